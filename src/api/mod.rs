@@ -1,0 +1,20 @@
+//! Exposing jobs over HTTP: routes, problem+json errors, OpenAPI, startup.
+//! The only module that knows axum; it talks to the core through `jobs`.
+
+pub mod error;
+pub mod router;
+pub mod routes;
+pub mod startup;
+
+use crate::jobs::Service;
+
+/// What every handler gets.
+#[derive(Clone)]
+pub struct AppState {
+    pub service: Service,
+    /// Largest request body accepted, bytes.
+    pub max_body_bytes: usize,
+}
+
+pub use router::{openapi_json, router};
+pub use startup::Application;

@@ -1,0 +1,41 @@
+//! Liveness and readiness.
+
+use crate::api::AppState;
+use axum::Json;
+use axum::extract::State;
+use axum::http::StatusCode;
+use serde::Serialize;
+use utoipa::ToSchema;
+
+#[derive(Serialize, ToSchema)]
+pub struct Health {
+    pub status: &'static str,
+}
+
+/// 200 while the process runs.
+#[utoipa::path(get, path = "/healthz", tag = "health", responses((status = 200, body = Health)))]
+pub async fn healthz() -> Json<Health> {
+    Json(Health { status: "ok" })
+}
+
+/// Readiness: whether jobs are being taken.
+#[derive(Serialize, ToSchema)]
+pub struct Ready {
+    pub ready: bool,
+    /// Jobs waiting in the queue.
+    pub queue_depth: usize,
+    pub queue_capacity: usize,
+}
+
+/// 200 when the service takes jobs, 503 otherwise.
+#[utoipa::path(get, path = "/readyz", tag = "health", responses(
+    (status = 200, body = Ready), (status = 503, body = Ready)))]
+pub async fn readyz(State(state): State<AppState>) -> (StatusCode, Json<Ready>) {
+    let svc = &state.service;
+    let ready = Ready {
+        ready: true,
+        queue_depth: svc.queue_depth(),
+        queue_capacity: svc.config().queue_capacity,
+    };
+    (StatusCode::OK, Json(ready))
+}

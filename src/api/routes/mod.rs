@@ -1,0 +1,59 @@
+//! One controller per resource.
+
+pub mod health;
+pub mod jobs;
+pub mod terrains;
+
+use crate::api::error::{ApiError, ApiResult};
+use crate::jobs::Problem;
+use axum::http::{HeaderMap, header};
+
+/// Requires a JSON body (415 otherwise): a curl without `-H` sends a form type.
+pub fn require_json(headers: &HeaderMap) -> ApiResult<()> {
+    let ct = headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .unwrap_or("");
+    let essence = ct
+        .split(';')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_ascii_lowercase();
+    if essence == "application/json" || essence.ends_with("+json") {
+        Ok(())
+    } else {
+        Err(ApiError(Problem::new(
+            "unsupported-media-type",
+            "Unsupported media type",
+            415,
+            format!("Content-Type must be application/json (got {:?})", ct),
+        )))
+    }
+}
+
+/// Runs blocking work (terrain generation, layers) off the async runtime.
+pub async fn blocking<T: Send + 'static>(
+    f: impl FnOnce() -> Result<T, Problem> + Send + 'static,
+) -> ApiResult<T> {
+    tokio::task::spawn_blocking(f)
+        .await
+        .map_err(|e| ApiError(Problem::internal(format!("worker task failed: {e}"))))?
+        .map_err(ApiError)
+}
+
+/// Reads a whole body up to the configured limit; over it is a 413 problem.
+pub async fn read_body(
+    state: &crate::api::AppState,
+    body: axum::body::Body,
+) -> ApiResult<axum::body::Bytes> {
+    let limit = state.max_body_bytes;
+    axum::body::to_bytes(body, limit).await.map_err(|e| {
+        ApiError(Problem::new(
+            "payload-too-large",
+            "The request body is too large",
+            413,
+            format!("the body exceeds max_body_bytes = {limit} bytes ({e})"),
+        ))
+    })
+}

@@ -1,0 +1,13 @@
+//! Running plans as work: requests, the queue, the worker pool and job state.
+//! Uses `terrain` and `plan`; knows nothing of HTTP.
+
+pub mod job;
+pub mod problem;
+pub mod request;
+pub mod service;
+pub mod terrains;
+
+pub use job::{JobStatus, JobView};
+pub use problem::Problem;
+pub use request::{DecodeError, JobRequest};
+pub use service::{Service, ServiceConfig, run_once};

@@ -1,0 +1,142 @@
+//! A job request as clients send it, decoded so that every error names its field.
+
+use crate::field::{self, FieldError};
+use crate::plan::{Constraints, CostSpec, Location, PlanRequest, PlannerSpec};
+use crate::terrain::TerrainSpec;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+fn default_waypoints() -> usize {
+    30
+}
+
+/// A planning job (`POST /v1/jobs`, `POST /v1/plan`, `rover-planner plan`).
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct JobRequest {
+    /// The ground: a stored terrain `{"id"}`, an inline grid, or a generator.
+    pub terrain: TerrainSpec,
+    /// Start cell or point (default: cell (0, 0)).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub start: Option<Location>,
+    /// Goal cell or point (default: the last cell, (rows-1, cols-1)).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub goal: Option<Location>,
+    #[serde(default)]
+    pub planner: PlannerSpec,
+    #[serde(default)]
+    pub constraints: Constraints,
+    #[serde(default)]
+    pub cost: CostSpec,
+    /// Number of waypoints in the resampled table (default 30).
+    #[serde(default = "default_waypoints")]
+    pub waypoints: usize,
+    /// Drive the path with the rover simulation (not available in this build: must be false).
+    #[serde(default)]
+    pub simulate: bool,
+}
+
+/// The wire form: terrain decoded in a second step so its errors say `terrain.x`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Wire {
+    terrain: serde_json::Value,
+    #[serde(default)]
+    start: Option<Location>,
+    #[serde(default)]
+    goal: Option<Location>,
+    #[serde(default)]
+    planner: PlannerSpec,
+    #[serde(default)]
+    constraints: Constraints,
+    #[serde(default)]
+    cost: CostSpec,
+    #[serde(default = "default_waypoints")]
+    waypoints: usize,
+    #[serde(default)]
+    simulate: bool,
+}
+
+/// Why a body could not become a [`JobRequest`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum DecodeError {
+    /// Not JSON at all (or truncated).
+    Syntax(FieldError),
+    /// JSON of the wrong shape or values.
+    Invalid(Vec<FieldError>),
+}
+
+impl JobRequest {
+    pub fn from_json(bytes: &[u8]) -> Result<Self, DecodeError> {
+        // Syntax first, so a truncated body is a 400 and not a complaint about a field.
+        let value: serde_json::Value = field::from_slice(bytes).map_err(DecodeError::Syntax)?;
+        let w: Wire = field::from_value(value).map_err(|e| DecodeError::Invalid(vec![e]))?;
+        let terrain = TerrainSpec::from_value(w.terrain)
+            .map_err(|e| DecodeError::Invalid(vec![e.within("terrain")]))?;
+        let req = JobRequest {
+            terrain,
+            start: w.start,
+            goal: w.goal,
+            planner: w.planner,
+            constraints: w.constraints,
+            cost: w.cost,
+            waypoints: w.waypoints,
+            simulate: w.simulate,
+        };
+        let mut errs = crate::plan::validate_params(&req.plan_request());
+        if req.simulate {
+            errs.push(FieldError::new(
+                "simulate",
+                "the rover simulation is not available in this build yet; send false or leave it out",
+            ));
+        }
+        if errs.is_empty() {
+            Ok(req)
+        } else {
+            Err(DecodeError::Invalid(errs))
+        }
+    }
+
+    /// The planner's view of the request.
+    pub fn plan_request(&self) -> PlanRequest {
+        PlanRequest {
+            start: self.start.clone(),
+            goal: self.goal.clone(),
+            planner: self.planner.clone(),
+            constraints: self.constraints.clone(),
+            cost: self.cost.clone(),
+            waypoints: self.waypoints,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_name_fields() {
+        let e = JobRequest::from_json(
+            br#"{"terrain":{"generator":"thesis"},"planner":{"connectivity":6}}"#,
+        )
+        .unwrap_err();
+        let DecodeError::Invalid(errs) = e else {
+            panic!("{e:?}")
+        };
+        assert_eq!(errs[0].field, "planner.connectivity");
+        let e =
+            JobRequest::from_json(br#"{"terrain":{"generator":"thesis","rows":"a"}}"#).unwrap_err();
+        let DecodeError::Invalid(errs) = e else {
+            panic!("{e:?}")
+        };
+        assert_eq!(errs[0].field, "terrain.rows");
+        let e =
+            JobRequest::from_json(br#"{"terrain":{"generator":"thesis"},"bogus":1}"#).unwrap_err();
+        assert!(matches!(e, DecodeError::Invalid(_)));
+        assert!(matches!(
+            JobRequest::from_json(br#"{"terrain":"#),
+            Err(DecodeError::Syntax(_))
+        ));
+        let ok = JobRequest::from_json(br#"{"terrain":{"generator":"thesis"}}"#).unwrap();
+        assert_eq!(ok.waypoints, 30);
+    }
+}

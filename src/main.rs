@@ -1,0 +1,3 @@
+fn main() -> std::process::ExitCode {
+    rover_planner::cli::main()
+}

@@ -1,0 +1,147 @@
+//! The planning part of a job request: what to plan with, under which limits.
+//! Terrain is not here: a planner only ever sees a resolved [`crate::terrain::Terrain`].
+
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+/// Planning algorithms this build provides.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum Algorithm {
+    /// A* on the grid (`weight` > 1 makes it weighted A*).
+    #[default]
+    Astar,
+    /// Dijkstra on the grid (A* with a zero heuristic).
+    Dijkstra,
+    /// The thesis's terrain-aware A*: eq. 3.9 heuristic
+    /// `alpha*h_dist + beta*h_normal + gamma*|z - z_goal|` on the eq. 4.0 cost.
+    ThesisAstar,
+}
+
+/// Grid heuristics, in metres.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum HeuristicKind {
+    /// `s * sqrt(dr^2 + dc^2)`: admissible and consistent on `reference-v1`.
+    #[default]
+    Euclidean,
+    /// `s * (max + (sqrt 2 - 1) min)` of |dr|, |dc|: admissible.
+    Octile,
+    /// `s * (|dr| + |dc|)`: admissible only with 4-connectivity.
+    Manhattan,
+    /// `s * max(|dr|, |dc|)`: admissible.
+    Chebyshev,
+}
+
+/// Planner selection and parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerSpec {
+    /// Algorithm (default `astar`).
+    pub algorithm: Algorithm,
+    /// Heuristic for `astar` (default `euclidean`); `dijkstra` ignores it.
+    pub heuristic: HeuristicKind,
+    /// 8 (default) or 4.
+    pub connectivity: u8,
+    /// Heuristic weight w >= 1 (default 1); the result's cost is within w x optimal.
+    pub weight: f64,
+    /// Seed for randomised planners; grid planners are deterministic and ignore it.
+    pub seed: Option<u64>,
+    /// Largest number of node expansions (default: the server's cap).
+    pub max_iterations: Option<u64>,
+    /// Planning time limit in milliseconds (default: the server's cap).
+    pub time_limit_ms: Option<u64>,
+    /// `thesis-astar`: weight of the Euclidean distance term (default 1).
+    pub alpha: f64,
+    /// `thesis-astar`: weight of the normal-angle term, radians (default 1).
+    pub beta: f64,
+    /// `thesis-astar`: weight of the height-difference term, metres (default 1).
+    pub gamma: f64,
+}
+
+impl Default for PlannerSpec {
+    fn default() -> Self {
+        Self {
+            algorithm: Algorithm::Astar,
+            heuristic: HeuristicKind::Euclidean,
+            connectivity: 8,
+            weight: 1.0,
+            seed: None,
+            max_iterations: None,
+            time_limit_ms: None,
+            alpha: 1.0,
+            beta: 1.0,
+            gamma: 1.0,
+        }
+    }
+}
+
+/// Vehicle limits the path must respect.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct Constraints {
+    /// Largest slope angle of a cell the rover may enter, degrees (default 30).
+    pub max_slope_deg: f64,
+    /// Largest height difference of one move in metres (default: no limit).
+    pub max_step_m: Option<f64>,
+}
+
+impl Default for Constraints {
+    fn default() -> Self {
+        Self {
+            max_slope_deg: 30.0,
+            max_step_m: None,
+        }
+    }
+}
+
+/// Cost models; `reference-v1` is the exact model of `cost-model.md`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+pub enum CostModel {
+    #[default]
+    #[serde(rename = "reference-v1")]
+    ReferenceV1,
+}
+
+/// Move cost: `sqrt(d^2 + dz^2) * (1 + normal_weight * (1 - n_a . n_b))`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct CostSpec {
+    pub model: CostModel,
+    /// `k` of eq. 4.0, >= 0 (default 1).
+    pub normal_weight: f64,
+}
+
+impl Default for CostSpec {
+    fn default() -> Self {
+        Self {
+            model: CostModel::ReferenceV1,
+            normal_weight: 1.0,
+        }
+    }
+}
+
+/// A start or goal: either a cell `{row, col}` or a point `{x, y}` in metres
+/// (snapped to the nearest cell centre).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Location {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub row: Option<i64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub col: Option<i64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y: Option<f64>,
+}
+
+impl Location {
+    pub fn cell(row: i64, col: i64) -> Self {
+        Self {
+            row: Some(row),
+            col: Some(col),
+            ..Self::default()
+        }
+    }
+}

@@ -1,0 +1,188 @@
+//! Where a job's terrain comes from: a stored id, an inline grid, or a generator.
+
+use super::generate::{GenerateError, GeneratorSpec};
+use super::grid::{Grid, GridError, check_shape};
+use crate::field::{self, FieldError};
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+/// An inline height grid as JSON (`api-contract.md`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct GridJson {
+    /// Number of rows (y direction; row 0 is the south edge).
+    pub rows: usize,
+    /// Number of columns (x direction).
+    pub cols: usize,
+    /// Cell size in metres, the same in x and y.
+    pub cell_size: f64,
+    /// Row-major heights in metres, row 0 first; `null` (or the `nodata` value) marks
+    /// a missing cell.
+    #[schema(value_type = Vec<Option<f64>>)]
+    pub heights: Vec<Option<f64>>,
+    /// World coordinates `[x0, y0]` of the centre of cell (0, 0) (default `[0, 0]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub origin: Option<[f64; 2]>,
+    /// A height value that means "missing".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nodata: Option<f64>,
+}
+
+/// A stored terrain, referenced by the id `POST /v1/terrains` returned.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TerrainRef {
+    /// The id returned by `POST /v1/terrains`.
+    pub id: String,
+}
+
+/// A job's terrain: `{"id"}`, an inline grid, or `{"generator": ...}`.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[serde(untagged)]
+pub enum TerrainSpec {
+    Stored(TerrainRef),
+    Generator(GeneratorSpec),
+    Grid(GridJson),
+}
+
+/// Why a terrain could not be had.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TerrainError {
+    /// The description itself is wrong (field relative to the terrain object).
+    #[error("{0}")]
+    Invalid(FieldError),
+    /// A stored id that this build path cannot resolve.
+    #[error("terrain {0} must be resolved through a terrain registry")]
+    Stored(String),
+}
+
+impl From<FieldError> for TerrainError {
+    fn from(e: FieldError) -> Self {
+        TerrainError::Invalid(e)
+    }
+}
+
+impl TerrainSpec {
+    /// Decodes a terrain description, dispatching on its keys so that errors name the
+    /// field inside the variant the caller meant (an untagged enum would only say
+    /// "did not match any variant").
+    pub fn from_value(value: serde_json::Value) -> Result<Self, FieldError> {
+        let Some(obj) = value.as_object() else {
+            return Err(FieldError::new(
+                "",
+                "expected an object: {\"id\": ...}, a grid {\"rows\", \"cols\", \"cell_size\", \"heights\"} or {\"generator\": ...}",
+            ));
+        };
+        if obj.contains_key("generator") {
+            GeneratorSpec::from_value(value).map(TerrainSpec::Generator)
+        } else if obj.contains_key("id") {
+            field::from_value(value).map(TerrainSpec::Stored)
+        } else if obj.contains_key("heights") || obj.contains_key("rows") {
+            field::from_value(value).map(TerrainSpec::Grid)
+        } else {
+            Err(FieldError::new(
+                "",
+                "needs one of `id` (a stored terrain), `generator`, or a grid with `heights`",
+            ))
+        }
+    }
+
+    /// Builds the grid of an inline terrain, refusing anything over `max_cells`
+    /// before allocating for it.
+    pub fn build(&self, max_cells: usize) -> Result<Grid, TerrainError> {
+        match self {
+            TerrainSpec::Stored(r) => Err(TerrainError::Stored(r.id.clone())),
+            TerrainSpec::Generator(g) => g.generate(max_cells).map_err(|e| match e {
+                GenerateError::Param { field, message } => FieldError::new(field, message).into(),
+                GenerateError::Grid(g) => grid_error(g).into(),
+            }),
+            TerrainSpec::Grid(g) => g.build(max_cells).map_err(Into::into),
+        }
+    }
+}
+
+impl GridJson {
+    pub fn build(&self, max_cells: usize) -> Result<Grid, FieldError> {
+        check_shape(self.rows, self.cols, max_cells).map_err(grid_error)?;
+        if self.heights.len() != self.rows * self.cols {
+            return Err(grid_error(GridError::Length {
+                got: self.heights.len(),
+                expected: self.rows * self.cols,
+            }));
+        }
+        if let Some(nd) = self.nodata
+            && !nd.is_finite()
+        {
+            return Err(FieldError::new("nodata", "must be a finite number"));
+        }
+        let heights = self
+            .heights
+            .iter()
+            .map(|h| match h {
+                Some(v) if Some(*v) == self.nodata => f64::NAN,
+                Some(v) => *v,
+                None => f64::NAN,
+            })
+            .collect();
+        Grid::new(
+            self.rows,
+            self.cols,
+            self.cell_size,
+            self.origin.unwrap_or([0.0, 0.0]),
+            heights,
+        )
+        .map_err(grid_error)
+    }
+}
+
+/// Names the JSON field behind each grid error.
+pub fn grid_error(e: GridError) -> FieldError {
+    let field = match &e {
+        GridError::Empty { .. } | GridError::TooLarge { .. } => "rows".to_string(),
+        GridError::CellSize(_) => "cell_size".to_string(),
+        GridError::Origin(..) => "origin".to_string(),
+        GridError::Length { .. } => "heights".to_string(),
+        GridError::NonFinite { index, .. } => format!("heights[{index}]"),
+    };
+    FieldError::new(field, e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn dispatches_by_key_and_names_inner_fields() {
+        let e = TerrainSpec::from_value(json!({"generator": "thesis", "rows": "x"})).unwrap_err();
+        assert_eq!(e.field, "rows");
+        let e = TerrainSpec::from_value(json!({"generator": "nope"})).unwrap_err();
+        assert!(e.message.contains("unknown generator"), "{e}");
+        let e = TerrainSpec::from_value(json!({"generator": "plane", "tilt": 3})).unwrap_err();
+        assert!(e.message.contains("unknown field"), "{e}");
+        assert!(matches!(
+            TerrainSpec::from_value(json!({"id": "t-1"})),
+            Ok(TerrainSpec::Stored(_))
+        ));
+        assert!(TerrainSpec::from_value(json!([1, 2])).is_err());
+    }
+
+    #[test]
+    fn grid_json_maps_nodata_and_null_to_missing() {
+        let g = GridJson {
+            rows: 1,
+            cols: 3,
+            cell_size: 1.0,
+            heights: vec![Some(1.0), None, Some(-9999.0)],
+            origin: None,
+            nodata: Some(-9999.0),
+        };
+        let grid = g.build(100).unwrap();
+        assert_eq!(grid.missing_count(), 2);
+        let bad = GridJson {
+            heights: vec![Some(1.0)],
+            ..g
+        };
+        assert_eq!(bad.build(100).unwrap_err().field, "heights");
+    }
+}

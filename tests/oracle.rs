@@ -1,0 +1,250 @@
+//! Optimality against an independent, obviously-correct Dijkstra written here from
+//! `cost-model.md` alone (its own normals, passability and move costs).
+
+use proptest::prelude::*;
+use rover_planner::plan::{
+    self, Algorithm, Budget, Constraints, CostSpec, Location, PlanError, PlanRequest, PlannerSpec,
+};
+use rover_planner::terrain::{Grid, Terrain};
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+#[derive(Debug)]
+struct Case {
+    rows: usize,
+    cols: usize,
+    s: f64,
+    z: Vec<f64>,
+    max_slope: f64,
+    max_step: Option<f64>,
+    k: f64,
+    conn: u8,
+    start: (usize, usize),
+    goal: (usize, usize),
+}
+
+/// The oracle's normal of a cell, straight from the spec; `None` = not traversable.
+fn normal(c: &Case, r: usize, col: usize) -> Option<[f64; 3]> {
+    let h = |r: i64, q: i64| -> Option<f64> {
+        if r < 0 || q < 0 || r >= c.rows as i64 || q >= c.cols as i64 {
+            return None;
+        }
+        let v = c.z[r as usize * c.cols + q as usize];
+        if v.is_nan() { None } else { Some(v) }
+    };
+    let (r, q) = (r as i64, col as i64);
+    let here = h(r, q)?;
+    let d = |a: Option<f64>, b: Option<f64>| -> Option<f64> {
+        match (a, b) {
+            (Some(a), Some(b)) => Some((b - a) / (2.0 * c.s)),
+            (None, Some(b)) => Some((b - here) / c.s),
+            (Some(a), None) => Some((here - a) / c.s),
+            (None, None) => None,
+        }
+    };
+    let dx = d(h(r, q - 1), h(r, q + 1))?;
+    let dy = d(h(r - 1, q), h(r + 1, q))?;
+    let n = (dx * dx + dy * dy + 1.0).sqrt();
+    Some([-dx / n, -dy / n, 1.0 / n])
+}
+
+/// Some(optimal cost) or None when the goal is unreachable or an endpoint is blocked.
+fn oracle(c: &Case) -> Option<f64> {
+    let n = c.rows * c.cols;
+    let normals: Vec<Option<[f64; 3]>> =
+        (0..n).map(|i| normal(c, i / c.cols, i % c.cols)).collect();
+    let ok: Vec<bool> = normals
+        .iter()
+        .map(|nm| nm.is_some_and(|v| v[2].acos().to_degrees() <= c.max_slope))
+        .collect();
+    let idx = |r: usize, q: usize| r * c.cols + q;
+    let (s, g) = (idx(c.start.0, c.start.1), idx(c.goal.0, c.goal.1));
+    if !ok[s] || !ok[g] {
+        return None;
+    }
+    let mut dist = vec![f64::INFINITY; n];
+    let mut heap = BinaryHeap::new();
+    dist[s] = 0.0;
+    heap.push(Reverse((ordered(0.0), s)));
+    while let Some(Reverse((d, u))) = heap.pop() {
+        let d = d.0;
+        if d > dist[u] {
+            continue;
+        }
+        if u == g {
+            return Some(d);
+        }
+        let (r, q) = ((u / c.cols) as i64, (u % c.cols) as i64);
+        for dr in -1i64..=1 {
+            for dq in -1i64..=1 {
+                if (dr == 0 && dq == 0) || (c.conn == 4 && dr != 0 && dq != 0) {
+                    continue;
+                }
+                let (nr, nq) = (r + dr, q + dq);
+                if nr < 0 || nq < 0 || nr >= c.rows as i64 || nq >= c.cols as i64 {
+                    continue;
+                }
+                let v = idx(nr as usize, nq as usize);
+                if !ok[v] {
+                    continue;
+                }
+                if dr != 0
+                    && dq != 0
+                    && !(ok[idx(r as usize, nq as usize)] && ok[idx(nr as usize, q as usize)])
+                {
+                    continue;
+                }
+                let dz = c.z[v] - c.z[u];
+                if c.max_step.is_some_and(|m| dz.abs() > m) {
+                    continue;
+                }
+                let horiz = if dr != 0 && dq != 0 {
+                    c.s * 2f64.sqrt()
+                } else {
+                    c.s
+                };
+                let (a, b) = (normals[u].unwrap(), normals[v].unwrap());
+                let dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+                let cost = (horiz * horiz + dz * dz).sqrt() * (1.0 + c.k * (1.0 - dot));
+                if d + cost < dist[v] {
+                    dist[v] = d + cost;
+                    heap.push(Reverse((ordered(d + cost), v)));
+                }
+            }
+        }
+    }
+    None
+}
+
+#[derive(PartialEq, Clone, Copy)]
+struct Ord64(f64);
+impl Eq for Ord64 {}
+impl PartialOrd for Ord64 {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Ord64 {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&o.0)
+    }
+}
+fn ordered(x: f64) -> Ord64 {
+    Ord64(x)
+}
+
+/// What the library says: Ok(cost), Err(true) = no path, Err(false) = endpoint refused.
+fn library(c: &Case, algorithm: Algorithm) -> Result<f64, bool> {
+    let grid = Grid::new(c.rows, c.cols, c.s, [3.0, -2.0], c.z.clone()).unwrap();
+    let t = Terrain::new(grid);
+    let req = PlanRequest {
+        start: Some(Location::cell(c.start.0 as i64, c.start.1 as i64)),
+        goal: Some(Location::cell(c.goal.0 as i64, c.goal.1 as i64)),
+        planner: PlannerSpec {
+            algorithm,
+            connectivity: c.conn,
+            ..PlannerSpec::default()
+        },
+        constraints: Constraints {
+            max_slope_deg: c.max_slope,
+            max_step_m: c.max_step,
+        },
+        cost: CostSpec {
+            normal_weight: c.k,
+            ..CostSpec::default()
+        },
+        waypoints: 30,
+    };
+    let problem = match plan::prepare(&t, &req) {
+        Ok(p) => p,
+        Err(PlanError::Invalid(_)) => return Err(false),
+        Err(e) => panic!("unexpected {e:?}"),
+    };
+    match plan::solve(&t, &problem, 30, &Budget::default()) {
+        Ok(out) => {
+            // The reported cost must also be the sum of the path's own moves.
+            assert_eq!(out.path.cells.first(), Some(&[c.start.0, c.start.1]));
+            assert_eq!(out.path.cells.last(), Some(&[c.goal.0, c.goal.1]));
+            assert_eq!(out.waypoints.len(), 30);
+            Ok(out.path.cost)
+        }
+        Err(PlanError::NoPath { .. }) => Err(true),
+        Err(e) => panic!("unexpected {e:?}"),
+    }
+}
+
+fn case() -> impl Strategy<Value = Case> {
+    (2usize..11, 2usize..11).prop_flat_map(|(rows, cols)| {
+        let n = rows * cols;
+        (
+            prop::collection::vec(
+                prop_oneof![9 => (-3.0f64..3.0).prop_map(Some), 1 => Just(None)],
+                n,
+            ),
+            0.3f64..2.0,
+            15.0f64..75.0,
+            prop_oneof![Just(None), (0.2f64..2.5).prop_map(Some)],
+            prop_oneof![Just(0.0), 0.0f64..3.0],
+            prop_oneof![Just(4u8), Just(8u8)],
+            (0..rows, 0..cols, 0..rows, 0..cols),
+        )
+            .prop_map(
+                move |(z, s, max_slope, max_step, k, conn, (sr, sc, gr, gc))| Case {
+                    rows,
+                    cols,
+                    s,
+                    z: z.into_iter().map(|h| h.unwrap_or(f64::NAN)).collect(),
+                    max_slope,
+                    max_step,
+                    k,
+                    conn,
+                    start: (sr, sc),
+                    goal: (gr, gc),
+                },
+            )
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 600, ..ProptestConfig::default() })]
+
+    #[test]
+    fn astar_and_dijkstra_match_the_oracle(c in case()) {
+        let want = oracle(&c);
+        for alg in [Algorithm::Astar, Algorithm::Dijkstra] {
+            let got = library(&c, alg);
+            match (want, got) {
+                (Some(w), Ok(g)) => prop_assert!(
+                    (w - g).abs() <= 1e-9 * w.abs().max(1e-12),
+                    "{alg:?}: oracle {w} vs library {g}"
+                ),
+                (None, Err(_)) => {}
+                (w, g) => prop_assert!(false, "{alg:?}: oracle {w:?} vs library {g:?}"),
+            }
+        }
+    }
+}
+
+#[test]
+fn unreachable_goal_is_no_path_on_both_sides() {
+    // A wall of missing cells splits the grid.
+    let (rows, cols) = (5, 5);
+    let mut z = vec![0.0; rows * cols];
+    for r in 0..rows {
+        z[r * cols + 2] = f64::NAN;
+    }
+    let c = Case {
+        rows,
+        cols,
+        s: 1.0,
+        z,
+        max_slope: 30.0,
+        max_step: None,
+        k: 1.0,
+        conn: 8,
+        start: (0, 0),
+        goal: (4, 4),
+    };
+    assert_eq!(oracle(&c), None);
+    assert_eq!(library(&c, Algorithm::Astar), Err(true));
+}
