@@ -50,6 +50,11 @@ fn normal(c: &Case, r: usize, col: usize) -> Option<[f64; 3]> {
 
 /// Some(optimal cost) or None when the goal is unreachable or an endpoint is blocked.
 fn oracle(c: &Case) -> Option<f64> {
+    oracle_tol(c, 0.0)
+}
+
+/// As [`oracle`], ending at any cell whose centre is within `tol` metres of the goal.
+fn oracle_tol(c: &Case, tol: f64) -> Option<f64> {
     let n = c.rows * c.cols;
     let normals: Vec<Option<[f64; 3]>> =
         (0..n).map(|i| normal(c, i / c.cols, i % c.cols)).collect();
@@ -71,7 +76,10 @@ fn oracle(c: &Case) -> Option<f64> {
         if d > dist[u] {
             continue;
         }
-        if u == g {
+        let (ur, uq) = ((u / c.cols) as f64, (u % c.cols) as f64);
+        let dist_goal =
+            c.s * ((ur - c.goal.0 as f64).powi(2) + (uq - c.goal.1 as f64).powi(2)).sqrt();
+        if u == g || dist_goal <= tol {
             return Some(d);
         }
         let (r, q) = ((u / c.cols) as i64, (u % c.cols) as i64);
@@ -135,15 +143,27 @@ fn ordered(x: f64) -> Ord64 {
 
 /// What the library says: Ok(cost), Err(true) = no path, Err(false) = endpoint refused.
 fn library(c: &Case, algorithm: Algorithm) -> Result<f64, bool> {
+    library_with(
+        c,
+        PlannerSpec {
+            algorithm,
+            ..PlannerSpec::default()
+        },
+    )
+    .map(|o| o.0)
+}
+
+/// The library with any planner settings: Ok((cost, optimal flag)).
+fn library_with(c: &Case, planner: PlannerSpec) -> Result<(f64, bool), bool> {
     let grid = Grid::new(c.rows, c.cols, c.s, [3.0, -2.0], c.z.clone()).unwrap();
     let t = Terrain::new(grid);
     let req = PlanRequest {
         start: Some(Location::cell(c.start.0 as i64, c.start.1 as i64)),
         goal: Some(Location::cell(c.goal.0 as i64, c.goal.1 as i64)),
+        via: Vec::new(),
         planner: PlannerSpec {
-            algorithm,
             connectivity: c.conn,
-            ..PlannerSpec::default()
+            ..planner.clone()
         },
         constraints: Constraints {
             max_slope_deg: c.max_slope,
@@ -164,13 +184,69 @@ fn library(c: &Case, algorithm: Algorithm) -> Result<f64, bool> {
         Ok(out) => {
             // The reported cost must also be the sum of the path's own moves.
             assert_eq!(out.path.cells.first(), Some(&[c.start.0, c.start.1]));
-            assert_eq!(out.path.cells.last(), Some(&[c.goal.0, c.goal.1]));
+            let end = out.path.cells.last().unwrap();
+            let d = c.s
+                * ((end[0] as f64 - c.goal.0 as f64).powi(2)
+                    + (end[1] as f64 - c.goal.1 as f64).powi(2))
+                .sqrt();
+            assert!(
+                d <= planner.goal_tolerance_m + 1e-12,
+                "ended {d} m from the goal"
+            );
             assert_eq!(out.waypoints.len(), 30);
-            Ok(out.path.cost)
+            // The reported cost is the sum of the moves along the reported cells.
+            let resum = path_cost(c, &out.path.cells);
+            assert!(
+                (resum - out.path.cost).abs() <= 1e-9 * resum.max(1e-12),
+                "{resum} vs {}",
+                out.path.cost
+            );
+            Ok((out.path.cost, out.path.optimal))
         }
         Err(PlanError::NoPath { .. }) => Err(true),
         Err(e) => panic!("unexpected {e:?}"),
     }
+}
+
+/// Re-adds a path's move costs with the oracle's own normals, checking every move is legal.
+fn path_cost(c: &Case, cells: &[[usize; 2]]) -> f64 {
+    let mut total = 0.0;
+    for w in cells.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let (dr, dq) = (b[0] as i64 - a[0] as i64, b[1] as i64 - a[1] as i64);
+        assert!(
+            dr.abs() <= 1 && dq.abs() <= 1 && (dr, dq) != (0, 0),
+            "not a move: {a:?} -> {b:?}"
+        );
+        assert!(
+            c.conn == 8 || dr == 0 || dq == 0,
+            "diagonal in 4-connectivity"
+        );
+        let na = normal(c, a[0], a[1]).expect("path cell has a normal");
+        let nb = normal(c, b[0], b[1]).expect("path cell has a normal");
+        for n in [na, nb] {
+            assert!(
+                n[2].acos().to_degrees() <= c.max_slope,
+                "path enters a steep cell"
+            );
+        }
+        if dr != 0 && dq != 0 {
+            for (r, q) in [(a[0], b[1]), (b[0], a[1])] {
+                let n = normal(c, r, q).expect("corner cell has a normal");
+                assert!(n[2].acos().to_degrees() <= c.max_slope, "corner cut");
+            }
+        }
+        let dz = c.z[b[0] * c.cols + b[1]] - c.z[a[0] * c.cols + a[1]];
+        assert!(c.max_step.is_none_or(|m| dz.abs() <= m), "step too high");
+        let horiz = if dr != 0 && dq != 0 {
+            c.s * 2f64.sqrt()
+        } else {
+            c.s
+        };
+        let dot = na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2];
+        total += (horiz * horiz + dz * dz).sqrt() * (1.0 + c.k * (1.0 - dot));
+    }
+    total
 }
 
 fn case() -> impl Strategy<Value = Case> {
@@ -221,6 +297,49 @@ proptest! {
                 (None, Err(_)) => {}
                 (w, g) => prop_assert!(false, "{alg:?}: oracle {w:?} vs library {g:?}"),
             }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    /// Every admissible heuristic gives the optimum and says so; the others stay
+    /// within their bound and do not claim optimality.
+    #[test]
+    fn heuristics_and_weights_keep_their_promises(c in case(), w in 1.0f64..3.0) {
+        use rover_planner::plan::HeuristicKind::*;
+        let Some(opt) = oracle(&c) else { return Ok(()) };
+        let close = |x: f64| (x - opt).abs() <= 1e-9 * opt.max(1e-12);
+        for h in [Euclidean, Octile, Chebyshev, Manhattan] {
+            let (cost, optimal) = library_with(&c, PlannerSpec { heuristic: h, ..PlannerSpec::default() }).unwrap();
+            let admissible = h != Manhattan || c.conn == 4;
+            if admissible {
+                prop_assert!(close(cost) && optimal, "{h:?}: {cost} vs {opt}");
+            } else {
+                prop_assert!(cost >= opt - 1e-9 && !optimal);
+            }
+        }
+        let (cost, optimal) = library_with(&c, PlannerSpec { weight: w, ..PlannerSpec::default() }).unwrap();
+        prop_assert!(cost <= w * opt * (1.0 + 1e-9) && cost >= opt * (1.0 - 1e-9), "weighted {w}: {cost} vs {opt}");
+        prop_assert_eq!(optimal, w == 1.0);
+        // The thesis heuristic with only its distance term is A*; with the others it is not claimed optimal.
+        let (cost, optimal) = library_with(&c, PlannerSpec { algorithm: Algorithm::ThesisAstar, alpha: 1.0, beta: 0.0, gamma: 0.0, ..PlannerSpec::default() }).unwrap();
+        prop_assert!(close(cost) && optimal);
+        let (cost, optimal) = library_with(&c, PlannerSpec { algorithm: Algorithm::ThesisAstar, ..PlannerSpec::default() }).unwrap();
+        prop_assert!(cost >= opt * (1.0 - 1e-9) && !optimal);
+    }
+
+    /// Goal tolerance: the cheapest path to any cell within r metres of the goal.
+    #[test]
+    fn goal_tolerance_matches_a_multi_goal_oracle(c in case(), tol_cells in 0.0f64..3.0) {
+        let tol = tol_cells * c.s;
+        let want = oracle_tol(&c, tol);
+        let got = library_with(&c, PlannerSpec { goal_tolerance_m: tol, ..PlannerSpec::default() });
+        match (want, got) {
+            (Some(w), Ok((g, optimal))) => prop_assert!((w - g).abs() <= 1e-9 * w.max(1e-12) && optimal, "{w} vs {g}"),
+            (None, Err(_)) => {}
+            (w, g) => prop_assert!(false, "oracle {w:?} vs library {g:?}"),
         }
     }
 }

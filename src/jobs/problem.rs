@@ -2,6 +2,7 @@
 //! failed job's `error`. `api` turns it into an `application/problem+json` response.
 
 use crate::field::FieldError;
+use crate::plan::grid::NoPathReport;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -20,7 +21,10 @@ pub struct Problem {
     pub errors: Vec<FieldError>,
     /// Seconds after which a retry may succeed (429, 503).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub retry_after_s: Option<u64>,
+    pub retry_after_s: Option<u32>,
+    /// For `no-path`: what the search saw at the edge of the reachable region.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub no_path: Option<Box<NoPathReport>>,
 }
 
 impl Problem {
@@ -32,6 +36,7 @@ impl Problem {
             detail: detail.into(),
             errors: Vec::new(),
             retry_after_s: None,
+            no_path: None,
         }
     }
 
@@ -70,7 +75,7 @@ impl Problem {
         )
     }
 
-    pub fn queue_full(capacity: usize, retry_after_s: u64) -> Self {
+    pub fn queue_full(capacity: usize, retry_after_s: u32) -> Self {
         Self {
             retry_after_s: Some(retry_after_s),
             ..Self::new(

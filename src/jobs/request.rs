@@ -21,6 +21,10 @@ pub struct JobRequest {
     /// Goal cell or point (default: the last cell, (rows-1, cols-1)).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub goal: Option<Location>,
+    /// Cells or points to pass through, in order; each leg is planned optimally and
+    /// reported in `legs`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub via: Vec<Location>,
     #[serde(default)]
     pub planner: PlannerSpec,
     #[serde(default)]
@@ -44,6 +48,8 @@ struct Wire {
     start: Option<Location>,
     #[serde(default)]
     goal: Option<Location>,
+    #[serde(default)]
+    via: Vec<Location>,
     #[serde(default)]
     planner: PlannerSpec,
     #[serde(default)]
@@ -76,6 +82,7 @@ impl JobRequest {
             terrain,
             start: w.start,
             goal: w.goal,
+            via: w.via,
             planner: w.planner,
             constraints: w.constraints,
             cost: w.cost,
@@ -101,6 +108,7 @@ impl JobRequest {
         PlanRequest {
             start: self.start.clone(),
             goal: self.goal.clone(),
+            via: self.via.clone(),
             planner: self.planner.clone(),
             constraints: self.constraints.clone(),
             cost: self.cost.clone(),

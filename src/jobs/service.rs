@@ -109,7 +109,10 @@ fn terrain_problem(e: TerrainError) -> Problem {
 pub fn plan_problem(e: PlanError) -> Problem {
     match e {
         PlanError::Invalid(errs) => Problem::invalid(errs),
-        PlanError::NoPath { detail, .. } => Problem::new("no-path", "No path exists", 422, detail),
+        PlanError::NoPath { detail, report, .. } => Problem {
+            no_path: Some(report),
+            ..Problem::new("no-path", "No path exists", 422, detail)
+        },
         PlanError::Stopped { reason, expanded } => match reason {
             StopReason::Cancelled => Problem::new(
                 "cancelled",

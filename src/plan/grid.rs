@@ -1,9 +1,19 @@
 //! The 8- or 4-connected grid of `reference-v1` as a [`SearchSpace`], and the grid
 //! planners built on the one engine: A*, Dijkstra, weighted A*, the thesis's A*.
+//!
+//! Per problem the planner builds one byte per cell: bit m is set when move m out of
+//! the cell is allowed (in bounds, target traversable, no corner cut, step within
+//! `max_step_m`). The hot loop then needs no bounds or limit checks, only the cost.
+//! Memory per cell during a search: move mask 1 B, g 8 B, parent 4 B, closed 1 B and
+//! payload 0 B, so 14 B, plus the open list (proportional to the frontier), on top
+//! of the terrain's shared layers (heights 8 B, normals 24 B, slope 8 B).
 
 use super::request::{Algorithm, Constraints, HeuristicKind};
 use super::search::{self, Budget, Outcome, SearchSpace, Settings, StopReason};
 use crate::terrain::Terrain;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
 
 /// Why a cell may not be entered under the given limits.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -34,7 +44,7 @@ impl CellVerdict {
     pub fn describe(&self, max_slope_deg: f64) -> String {
         match self {
             CellVerdict::Ok => "is traversable".into(),
-            CellVerdict::Missing => "has no height (missing or nodata)".into(),
+            CellVerdict::Missing => "has no height (missing, nodata or an obstacle)".into(),
             CellVerdict::NoNormal => {
                 "has no surface normal (no neighbour with a height along x or y)".into()
             }
@@ -45,11 +55,19 @@ impl CellVerdict {
     }
 }
 
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Connectivity {
+    Four,
+    Eight,
+}
+
 /// A fully validated grid problem (endpoints on the grid, parameters in range).
 #[derive(Debug, Clone)]
 pub struct GridProblem {
     pub start: (usize, usize),
     pub goal: (usize, usize),
+    /// Any cell whose centre lies within this many metres of the goal's ends the search.
+    pub goal_tolerance_m: f64,
     pub algorithm: Algorithm,
     pub heuristic: HeuristicKind,
     pub connectivity: Connectivity,
@@ -59,12 +77,22 @@ pub struct GridProblem {
     pub normal_weight: f64,
     /// Thesis heuristic weights (alpha, beta, gamma).
     pub thesis_weights: [f64; 3],
+    /// Cells to pass through, in order, between start and goal.
+    pub via: Vec<(usize, usize)>,
+    /// Any-angle smoothing of the result.
+    pub smoothing: Smoothing,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Connectivity {
-    Four,
-    Eight,
+/// Post-processing of a grid path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum Smoothing {
+    /// The grid path as found (default).
+    #[default]
+    None,
+    /// Line-of-sight shortcuts, each re-validated against every constraint at
+    /// sub-cell resolution; kept only where they do not raise the cost.
+    AnyAngle,
 }
 
 /// What a successful grid search returns.
@@ -79,39 +107,67 @@ pub struct GridPlan {
     pub suboptimality_bound: Option<f64>,
 }
 
-#[derive(Debug, Clone, PartialEq)]
-pub enum GridFailure {
-    /// The search exhausted the region reachable from the start.
-    NoPath {
-        expanded: u64,
-        reachable_cells: u64,
-    },
-    Stopped {
-        reason: StopReason,
-        expanded: u64,
-    },
+/// Why the goal could not be reached: what the search saw at the edge of the region
+/// it could reach.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct NoPathReport {
+    /// Cells reachable from the start under the constraints.
+    pub reachable_cells: u64,
+    /// The reachable cell nearest to the goal, `[row, col]`, and its distance in metres.
+    pub nearest_cell: [usize; 2],
+    pub nearest_distance_m: f64,
+    /// Moves out of the reachable region refused, by the constraint that refused them.
+    pub blocked_by: BlockedBy,
 }
 
-#[derive(Clone, Copy)]
-struct Move {
-    dr: isize,
-    dc: isize,
-    /// Squared horizontal length of the move.
-    d2: f64,
-    diagonal: bool,
+/// Counts of refused moves at the frontier of the reachable region.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct BlockedBy {
+    /// Target cell steeper than `max_slope_deg`.
+    pub slope: u64,
+    /// Height change larger than `max_step_m`.
+    pub step: u64,
+    /// Target cell without a height (nodata, missing or an obstacle).
+    pub nodata: u64,
+    /// Target cell without a surface normal (isolated height).
+    pub no_normal: u64,
+    /// Diagonal refused because it would cut a blocked corner.
+    pub corner: u64,
 }
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum GridFailure {
+    NoPath { expanded: u64, report: NoPathReport },
+    Stopped { reason: StopReason, expanded: u64 },
+}
+
+/// The eight moves: (dr, dc). The first four are straight.
+const MOVES: [(isize, isize); 8] = [
+    (0, 1),
+    (1, 0),
+    (0, -1),
+    (-1, 0),
+    (1, 1),
+    (1, -1),
+    (-1, 1),
+    (-1, -1),
+];
 
 /// The grid as a search space, for one problem.
 pub struct GridSpace<'a> {
     terrain: &'a Terrain,
-    rows: usize,
     cols: usize,
-    passable: Vec<bool>,
-    moves: Vec<Move>,
-    max_step: f64,
+    /// Bit m set: move m out of this cell is allowed.
+    masks: Vec<u8>,
+    /// Index offset and squared horizontal length of each move.
+    offsets: [isize; 8],
+    d2: [f64; 8],
     k: f64,
     goal: usize,
     goal_rc: (f64, f64),
+    /// Squared goal tolerance in cells^2 (0 = exact goal cell).
+    tol2_cells: f64,
+    tol_m: f64,
     goal_z: f64,
     heuristic: Heuristic,
 }
@@ -123,51 +179,63 @@ enum Heuristic {
     Thesis { alpha: f64, beta: f64, gamma: f64 },
 }
 
+/// Traversability of every cell under `max_slope_deg`.
+pub fn passable_cells(terrain: &Terrain, max_slope_deg: f64) -> Vec<bool> {
+    (0..terrain.grid.len())
+        .into_par_iter()
+        .map(|i| cell_verdict(terrain, max_slope_deg, i) == CellVerdict::Ok)
+        .collect()
+}
+
 impl<'a> GridSpace<'a> {
     pub fn new(terrain: &'a Terrain, p: &GridProblem) -> Self {
         let grid = &terrain.grid;
         let (rows, cols, s) = (grid.rows(), grid.cols(), grid.cell_size());
-        let passable = (0..grid.len())
-            .map(|i| cell_verdict(terrain, p.constraints.max_slope_deg, i) == CellVerdict::Ok)
+        let passable = passable_cells(terrain, p.constraints.max_slope_deg);
+        let nmoves = if p.connectivity == Connectivity::Eight {
+            8
+        } else {
+            4
+        };
+        let max_step = p.constraints.max_step_m.unwrap_or(f64::INFINITY);
+        let z = grid.heights();
+        let masks: Vec<u8> = (0..grid.len())
+            .into_par_iter()
+            .map(|i| {
+                if !passable[i] {
+                    return 0;
+                }
+                let (r, c) = ((i / cols) as isize, (i % cols) as isize);
+                let mut mask = 0u8;
+                for (m, &(dr, dc)) in MOVES.iter().enumerate().take(nmoves) {
+                    let (nr, nc) = (r + dr, c + dc);
+                    if nr < 0 || nc < 0 || nr as usize >= rows || nc as usize >= cols {
+                        continue;
+                    }
+                    let j = nr as usize * cols + nc as usize;
+                    if !passable[j] {
+                        continue;
+                    }
+                    // No corner cutting: both orthogonal cells of a diagonal must be passable.
+                    if m >= 4
+                        && !(passable[r as usize * cols + nc as usize]
+                            && passable[nr as usize * cols + c as usize])
+                    {
+                        continue;
+                    }
+                    if (z[j] - z[i]).abs() > max_step {
+                        continue;
+                    }
+                    mask |= 1 << m;
+                }
+                mask
+            })
             .collect();
-        let mut moves = vec![
-            Move {
-                dr: 0,
-                dc: 1,
-                d2: s * s,
-                diagonal: false,
-            },
-            Move {
-                dr: 1,
-                dc: 0,
-                d2: s * s,
-                diagonal: false,
-            },
-            Move {
-                dr: 0,
-                dc: -1,
-                d2: s * s,
-                diagonal: false,
-            },
-            Move {
-                dr: -1,
-                dc: 0,
-                d2: s * s,
-                diagonal: false,
-            },
-        ];
-        if p.connectivity == Connectivity::Eight {
-            // d = s * sqrt(2) exactly as the cost model writes it, squared.
-            let dd = (s * std::f64::consts::SQRT_2).powi(2);
-            for (dr, dc) in [(1, 1), (1, -1), (-1, 1), (-1, -1)] {
-                moves.push(Move {
-                    dr,
-                    dc,
-                    d2: dd,
-                    diagonal: true,
-                });
-            }
-        }
+        let icols = cols as isize;
+        let offsets = MOVES.map(|(dr, dc)| dr * icols + dc);
+        // d = s (straight) or s * sqrt(2) (diagonal) exactly as the cost model writes it.
+        let diag = s * std::f64::consts::SQRT_2;
+        let d2 = [0, 1, 2, 3, 4, 5, 6, 7].map(|m| if m < 4 { s * s } else { diag * diag });
         let heuristic = match p.algorithm {
             Algorithm::Dijkstra => Heuristic::Zero,
             Algorithm::Astar => Heuristic::Kind(p.heuristic, s),
@@ -178,23 +246,21 @@ impl<'a> GridSpace<'a> {
             },
         };
         let goal = grid.index(p.goal.0, p.goal.1);
+        let tol_cells = p.goal_tolerance_m / s;
         Self {
             terrain,
-            rows,
             cols,
-            passable,
-            moves,
-            max_step: p.constraints.max_step_m.unwrap_or(f64::INFINITY),
+            masks,
+            offsets,
+            d2,
             k: p.normal_weight,
             goal,
             goal_rc: (p.goal.0 as f64, p.goal.1 as f64),
-            goal_z: grid.heights()[goal],
+            tol2_cells: tol_cells * tol_cells,
+            tol_m: p.goal_tolerance_m,
+            goal_z: z[goal],
             heuristic,
         }
-    }
-
-    pub fn passable(&self, index: usize) -> bool {
-        self.passable[index]
     }
 }
 
@@ -202,7 +268,7 @@ impl SearchSpace for GridSpace<'_> {
     type Payload = ();
 
     fn num_states(&self) -> usize {
-        self.rows * self.cols
+        self.masks.len()
     }
 
     #[inline]
@@ -210,8 +276,8 @@ impl SearchSpace for GridSpace<'_> {
         let i = state as usize;
         let (r, c) = ((i / self.cols) as f64, (i % self.cols) as f64);
         let (dr, dc) = ((r - self.goal_rc.0).abs(), (c - self.goal_rc.1).abs());
-        match self.heuristic {
-            Heuristic::Zero => 0.0,
+        let h = match self.heuristic {
+            Heuristic::Zero => return 0.0,
             Heuristic::Kind(kind, s) => match kind {
                 HeuristicKind::Euclidean => s * (dr * dr + dc * dc).sqrt(),
                 HeuristicKind::Octile => {
@@ -225,54 +291,50 @@ impl SearchSpace for GridSpace<'_> {
                 let h_dist = s * (dr * dr + dc * dc).sqrt();
                 let h_normal = self.terrain.layers.slope_deg[i].to_radians();
                 let h_elev = (self.terrain.grid.heights()[i] - self.goal_z).abs();
-                alpha * h_dist + beta * h_normal + gamma * h_elev
+                return alpha * (h_dist - self.tol_m).max(0.0) + beta * h_normal + gamma * h_elev;
             }
-        }
+        };
+        // With a goal tolerance, any goal cell is up to tol closer: h - tol stays
+        // admissible and consistent (it is a distance minus a constant, floored at 0).
+        (h - self.tol_m).max(0.0)
     }
 
     #[inline]
     fn is_goal(&self, state: u32) -> bool {
-        state as usize == self.goal
+        let i = state as usize;
+        if i == self.goal {
+            return true;
+        }
+        if self.tol2_cells == 0.0 {
+            return false;
+        }
+        let (r, c) = ((i / self.cols) as f64, (i % self.cols) as f64);
+        let (dr, dc) = (r - self.goal_rc.0, c - self.goal_rc.1);
+        dr * dr + dc * dc <= self.tol2_cells
     }
 
     #[inline]
     fn expand(&self, state: u32, _: &(), emit: &mut impl FnMut(u32, f64, ())) {
         let i = state as usize;
-        let (r, c) = ((i / self.cols) as isize, (i % self.cols) as isize);
+        let mut mask = self.masks[i];
         let z = self.terrain.grid.heights();
         let normals = &self.terrain.layers.normals;
         let (za, na) = (z[i], normals[i]);
-        let cols = self.cols as isize;
-        for m in &self.moves {
-            let (nr, nc) = (r + m.dr, c + m.dc);
-            if nr < 0 || nc < 0 || nr as usize >= self.rows || nc >= cols {
-                continue;
-            }
-            let j = (nr * cols + nc) as usize;
-            if !self.passable[j] {
-                continue;
-            }
-            // No corner cutting: both orthogonal cells of a diagonal must be passable.
-            if m.diagonal
-                && !(self.passable[(r * cols + nc) as usize]
-                    && self.passable[(nr * cols + c) as usize])
-            {
-                continue;
-            }
+        while mask != 0 {
+            let m = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            let j = (i as isize + self.offsets[m]) as usize;
             let dz = z[j] - za;
-            if dz.abs() > self.max_step {
-                continue;
-            }
             let nb = normals[j];
             let dot = na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2];
-            let cost = (m.d2 + dz * dz).sqrt() * (1.0 + self.k * (1.0 - dot));
+            let cost = (self.d2[m] + dz * dz).sqrt() * (1.0 + self.k * (1.0 - dot));
             emit(j as u32, cost, ());
         }
     }
 }
 
-/// Whether the heuristic is admissible for this problem (so A* is optimal).
-fn admissible(p: &GridProblem) -> bool {
+/// Whether the heuristic is admissible and consistent for this problem.
+fn consistent(p: &GridProblem) -> bool {
     match p.algorithm {
         Algorithm::Dijkstra => true,
         Algorithm::Astar => match p.heuristic {
@@ -288,6 +350,62 @@ fn admissible(p: &GridProblem) -> bool {
     }
 }
 
+/// Classifies the moves out of the reachable region that the constraints refused.
+fn explain(terrain: &Terrain, p: &GridProblem, closed: &[bool]) -> NoPathReport {
+    let grid = &terrain.grid;
+    let (rows, cols, s) = (grid.rows(), grid.cols(), grid.cell_size());
+    let z = grid.heights();
+    let max_slope = p.constraints.max_slope_deg;
+    let max_step = p.constraints.max_step_m.unwrap_or(f64::INFINITY);
+    let nmoves = if p.connectivity == Connectivity::Eight {
+        8
+    } else {
+        4
+    };
+    let ok = |j: usize| cell_verdict(terrain, max_slope, j) == CellVerdict::Ok;
+    let mut blocked = BlockedBy::default();
+    let mut reachable = 0u64;
+    let mut nearest = (f64::INFINITY, p.start);
+    for (i, _) in closed.iter().enumerate().filter(|(_, c)| **c) {
+        reachable += 1;
+        let (r, c) = (i / cols, i % cols);
+        let d = s
+            * (((r as f64 - p.goal.0 as f64).powi(2)) + (c as f64 - p.goal.1 as f64).powi(2))
+                .sqrt();
+        if d < nearest.0 {
+            nearest = (d, (r, c));
+        }
+        for (m, &(dr, dc)) in MOVES.iter().enumerate().take(nmoves) {
+            let (nr, nc) = (r as isize + dr, c as isize + dc);
+            if nr < 0 || nc < 0 || nr as usize >= rows || nc as usize >= cols {
+                continue;
+            }
+            let j = nr as usize * cols + nc as usize;
+            if closed[j] {
+                continue;
+            }
+            match cell_verdict(terrain, max_slope, j) {
+                CellVerdict::Missing => blocked.nodata += 1,
+                CellVerdict::NoNormal => blocked.no_normal += 1,
+                CellVerdict::TooSteep { .. } => blocked.slope += 1,
+                CellVerdict::Ok => {
+                    if m >= 4 && !(ok(r * cols + nc as usize) && ok(nr as usize * cols + c)) {
+                        blocked.corner += 1;
+                    } else if (z[j] - z[i]).abs() > max_step {
+                        blocked.step += 1;
+                    }
+                }
+            }
+        }
+    }
+    NoPathReport {
+        reachable_cells: reachable,
+        nearest_cell: [nearest.1.0, nearest.1.1],
+        nearest_distance_m: nearest.0,
+        blocked_by: blocked,
+    }
+}
+
 /// Plans on the grid. Endpoints must already be validated as passable.
 pub fn plan(terrain: &Terrain, p: &GridProblem, budget: &Budget) -> Result<GridPlan, GridFailure> {
     let space = GridSpace::new(terrain, p);
@@ -298,22 +416,19 @@ pub fn plan(terrain: &Terrain, p: &GridProblem, budget: &Budget) -> Result<GridP
     } else {
         p.weight
     };
-    let report = search::best_first(&space, start, (), Settings { weight }, budget);
+    let consistent = consistent(p);
+    let report = search::best_first(&space, start, (), Settings { weight, consistent }, budget);
     match report.outcome {
-        Outcome::Found { path, cost } => {
-            let admissible = admissible(p);
-            let optimal = admissible && weight == 1.0;
-            Ok(GridPlan {
-                cells: path.iter().map(|&s| grid.cell_of(s as usize)).collect(),
-                cost,
-                expanded: report.expanded,
-                optimal,
-                suboptimality_bound: admissible.then_some(weight),
-            })
-        }
+        Outcome::Found { path, cost } => Ok(GridPlan {
+            cells: path.iter().map(|&s| grid.cell_of(s as usize)).collect(),
+            cost,
+            expanded: report.expanded,
+            optimal: consistent && weight == 1.0,
+            suboptimality_bound: consistent.then_some(weight),
+        }),
         Outcome::Exhausted => Err(GridFailure::NoPath {
             expanded: report.expanded,
-            reachable_cells: report.g.iter().filter(|g| g.is_finite()).count() as u64,
+            report: explain(terrain, p, &report.closed),
         }),
         Outcome::Stopped(reason) => Err(GridFailure::Stopped {
             reason,

@@ -4,26 +4,34 @@
 pub mod grid;
 pub mod request;
 pub mod search;
+pub mod smooth;
 pub mod trajectory;
 
 use crate::field::FieldError;
 use crate::terrain::Terrain;
-use grid::{CellVerdict, Connectivity, GridFailure, GridProblem, cell_verdict};
+use grid::{
+    CellVerdict, Connectivity, GridFailure, GridProblem, NoPathReport, Smoothing, cell_verdict,
+};
 pub use request::{Algorithm, Constraints, CostSpec, HeuristicKind, Location, PlannerSpec};
 pub use search::{Budget, CancelToken, Progress, StopReason};
 use serde::{Deserialize, Serialize};
+use smooth::SmoothingReport;
 use std::time::Instant;
-use trajectory::Waypoint;
+use trajectory::{PathStats, Waypoint};
 use utoipa::ToSchema;
 
 /// Most waypoints a table may ask for.
 pub const MAX_WAYPOINTS: usize = 100_000;
+/// Most via points in one mission.
+pub const MAX_VIA: usize = 64;
 
 /// Everything a planner needs besides the terrain.
 #[derive(Debug, Clone, Default)]
 pub struct PlanRequest {
     pub start: Option<Location>,
     pub goal: Option<Location>,
+    /// Points to pass through, in order.
+    pub via: Vec<Location>,
     pub planner: PlannerSpec,
     pub constraints: Constraints,
     pub cost: CostSpec,
@@ -39,7 +47,7 @@ pub enum PlanError {
     NoPath {
         detail: String,
         expanded: u64,
-        reachable_cells: u64,
+        report: Box<NoPathReport>,
     },
     /// The search stopped before it finished.
     Stopped { reason: StopReason, expanded: u64 },
@@ -74,10 +82,22 @@ pub struct Endpoint {
     pub z: f64,
 }
 
+/// One leg of a mission with via points.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Leg {
+    pub from: Endpoint,
+    pub to: Endpoint,
+    /// `reference-v1` cost of the leg.
+    pub cost: f64,
+    pub expanded: u64,
+    /// Number of cells in the leg, both ends included.
+    pub cells: usize,
+}
+
 /// Search statistics.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct PlanStats {
-    /// Nodes expanded by the search.
+    /// Nodes expanded by the search (all legs).
     pub expanded: u64,
     /// Wall time of the search and trajectory, milliseconds.
     pub plan_ms: f64,
@@ -92,8 +112,17 @@ pub struct PlanOutput {
     /// The path resampled evenly along its 3-D length: the slope table.
     pub waypoints: Vec<Waypoint>,
     pub start: Endpoint,
+    /// Where the path ends (within `goal_tolerance_m` of the requested goal).
     pub goal: Endpoint,
+    /// Geometry and vehicle demands of the path.
+    pub path_stats: PathStats,
     pub stats: PlanStats,
+    /// Legs between start, via points and goal (present when via points were given).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub legs: Vec<Leg>,
+    /// What any-angle smoothing did (present when it was asked for).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub smoothing: Option<SmoothingReport>,
 }
 
 /// Checks parameters that do not depend on the terrain.
@@ -119,6 +148,18 @@ pub fn validate_params(req: &PlanRequest) -> Vec<FieldError> {
                 format!("must be a finite number >= 0 (got {v})"),
             ));
         }
+    }
+    if !(p.goal_tolerance_m.is_finite() && p.goal_tolerance_m >= 0.0) {
+        errs.push(FieldError::new(
+            "planner.goal_tolerance_m",
+            format!("must be a finite number >= 0 (got {})", p.goal_tolerance_m),
+        ));
+    }
+    if req.via.len() > MAX_VIA {
+        errs.push(FieldError::new(
+            "via",
+            format!("at most {MAX_VIA} via points (got {})", req.via.len()),
+        ));
     }
     if p.max_iterations == Some(0) {
         errs.push(FieldError::new(
@@ -242,8 +283,15 @@ pub fn prepare(terrain: &Terrain, req: &PlanRequest) -> Result<GridProblem, Plan
     let corner = (grid.rows() - 1, grid.cols() - 1);
     let start = endpoint(terrain, req.start.as_ref(), (0, 0), "start", max_slope);
     let goal = endpoint(terrain, req.goal.as_ref(), corner, "goal", max_slope);
+    let mut via = Vec::with_capacity(req.via.len());
+    for (i, v) in req.via.iter().enumerate() {
+        match endpoint(terrain, Some(v), (0, 0), &format!("via[{i}]"), max_slope) {
+            Ok(c) => via.push(c),
+            Err(e) => errs.push(e),
+        }
+    }
     let (start, goal) = match (start, goal) {
-        (Ok(s), Ok(g)) => (s, g),
+        (Ok(s), Ok(g)) if errs.is_empty() => (s, g),
         (s, g) => {
             errs.extend(s.err());
             errs.extend(g.err());
@@ -265,6 +313,9 @@ pub fn prepare(terrain: &Terrain, req: &PlanRequest) -> Result<GridProblem, Plan
         constraints: req.constraints.clone(),
         normal_weight: req.cost.normal_weight,
         thesis_weights: [p.alpha, p.beta, p.gamma],
+        goal_tolerance_m: p.goal_tolerance_m,
+        via,
+        smoothing: p.smoothing,
     })
 }
 
@@ -280,7 +331,68 @@ fn endpoint_out(terrain: &Terrain, (row, col): (usize, usize)) -> Endpoint {
     }
 }
 
-/// Solves a prepared problem and builds the result body.
+fn no_path(
+    problem: &GridProblem,
+    from: (usize, usize),
+    to: (usize, usize),
+    expanded: u64,
+    report: NoPathReport,
+) -> PlanError {
+    let limits = format!(
+        "max_slope_deg {}{}",
+        problem.constraints.max_slope_deg,
+        problem
+            .constraints
+            .max_step_m
+            .map(|m| format!(", max_step_m {m}"))
+            .unwrap_or_default()
+    );
+    let b = &report.blocked_by;
+    PlanError::NoPath {
+        detail: format!(
+            "no path from ({},{}) to ({},{}) under {limits}: {} cells are reachable; the nearest to the goal is ({},{}) at {:.2} m. Moves out of the reachable region were refused by slope {} times, step {} times, nodata/obstacles {} times, missing normals {} times and corner cutting {} times",
+            from.0,
+            from.1,
+            to.0,
+            to.1,
+            report.reachable_cells,
+            report.nearest_cell[0],
+            report.nearest_cell[1],
+            report.nearest_distance_m,
+            b.slope,
+            b.step,
+            b.nodata,
+            b.no_normal,
+            b.corner
+        ),
+        expanded,
+        report: Box::new(report),
+    }
+}
+
+/// Densifies a polyline of grid vertices so each piece is at most one cell long,
+/// with heights read off the ground (bilinear) rather than interpolated in the air.
+fn densify(terrain: &Terrain, vertices: &[[f64; 3]]) -> Vec<[f64; 3]> {
+    let s = terrain.grid.cell_size();
+    let mut out = vec![vertices[0]];
+    for w in vertices.windows(2) {
+        let len = ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt();
+        let n = ((len / s).ceil() as usize).max(1);
+        for i in 1..n {
+            let t = i as f64 / n as f64;
+            let (x, y) = (
+                w[0][0] + t * (w[1][0] - w[0][0]),
+                w[0][1] + t * (w[1][1] - w[0][1]),
+            );
+            let z = smooth::height_at(terrain, x, y).unwrap_or(w[0][2] + t * (w[1][2] - w[0][2]));
+            out.push([x, y, z]);
+        }
+        out.push(w[1]);
+    }
+    out
+}
+
+/// Solves a prepared problem (all legs) and builds the result body.
 pub fn solve(
     terrain: &Terrain,
     problem: &GridProblem,
@@ -288,44 +400,108 @@ pub fn solve(
     budget: &Budget,
 ) -> Result<PlanOutput, PlanError> {
     let t0 = Instant::now();
-    let plan = grid::plan(terrain, problem, budget).map_err(|f| match f {
-        GridFailure::NoPath { expanded, reachable_cells } => PlanError::NoPath {
-            detail: format!(
-                "no path from start ({},{}) to goal ({},{}) under max_slope_deg {}{}: the {} cells reachable from the start do not include the goal",
-                problem.start.0,
-                problem.start.1,
-                problem.goal.0,
-                problem.goal.1,
-                problem.constraints.max_slope_deg,
-                problem
-                    .constraints
-                    .max_step_m
-                    .map(|m| format!(" and max_step_m {m}"))
-                    .unwrap_or_default(),
-                reachable_cells
-            ),
-            expanded,
-            reachable_cells,
-        },
-        GridFailure::Stopped { reason, expanded } => PlanError::Stopped { reason, expanded },
-    })?;
-    let traj = trajectory::from_cells(terrain, &plan.cells, waypoints);
+    let mut stops = vec![problem.start];
+    stops.extend(problem.via.iter().copied());
+    stops.push(problem.goal);
+    let mut cells: Vec<(usize, usize)> = Vec::new();
+    let mut legs = Vec::new();
+    let (mut cost, mut expanded) = (0.0, 0u64);
+    let (mut optimal, mut bound) = (true, Some(1.0f64));
+    let nlegs = stops.len() - 1;
+    for (i, w) in stops.windows(2).enumerate() {
+        let last = i + 1 == nlegs;
+        let leg = GridProblem {
+            start: w[0],
+            goal: w[1],
+            // Via points are exact; the tolerance applies to the final goal.
+            goal_tolerance_m: if last { problem.goal_tolerance_m } else { 0.0 },
+            via: Vec::new(),
+            ..problem.clone()
+        };
+        let plan = grid::plan(terrain, &leg, budget).map_err(|f| match f {
+            GridFailure::NoPath {
+                expanded: e,
+                report,
+            } => no_path(problem, w[0], w[1], expanded + e, report),
+            GridFailure::Stopped {
+                reason,
+                expanded: e,
+            } => PlanError::Stopped {
+                reason,
+                expanded: expanded + e,
+            },
+        })?;
+        cost += plan.cost;
+        expanded += plan.expanded;
+        optimal &= plan.optimal;
+        bound = bound.zip(plan.suboptimality_bound).map(|(a, b)| a.max(b));
+        let reached = *plan.cells.last().expect("a path has cells");
+        if nlegs > 1 {
+            legs.push(Leg {
+                from: endpoint_out(terrain, w[0]),
+                to: endpoint_out(terrain, reached),
+                cost: plan.cost,
+                expanded: plan.expanded,
+                cells: plan.cells.len(),
+            });
+        }
+        let skip = usize::from(!cells.is_empty());
+        cells.extend(plan.cells.into_iter().skip(skip));
+        if !last {
+            // The next leg starts where this one ended (the via cell itself).
+            debug_assert_eq!(reached, w[1]);
+        }
+    }
+    let grid_points: Vec<[f64; 3]> = cells
+        .iter()
+        .map(|&(r, c)| {
+            let (x, y) = terrain.grid.xy(r, c);
+            [x, y, terrain.grid.heights()[terrain.grid.index(r, c)]]
+        })
+        .collect();
+    let (points, smoothing) = match problem.smoothing {
+        Smoothing::None => (grid_points, None),
+        Smoothing::AnyAngle => {
+            let rules = smooth::SegmentRules {
+                terrain,
+                max_slope_deg: problem.constraints.max_slope_deg,
+                max_step_m: problem.constraints.max_step_m,
+                k: problem.normal_weight,
+            };
+            let (vertices, report) = smooth::smooth(&rules, &grid_points);
+            let pts = if report.applied {
+                densify(terrain, &vertices)
+            } else {
+                grid_points
+            };
+            (pts, Some(report))
+        }
+    };
+    let applied = smoothing.as_ref().is_some_and(|r| r.applied);
+    let traj = trajectory::from_points(terrain, points, waypoints);
+    let path_stats = trajectory::path_stats(terrain, &traj.points);
     let plan_ms = t0.elapsed().as_secs_f64() * 1e3;
     Ok(PlanOutput {
         path: PathOut {
-            cells: plan.cells.iter().map(|&(r, c)| [r, c]).collect(),
+            cells: cells.iter().map(|&(r, c)| [r, c]).collect(),
+            cost: if applied {
+                smoothing.as_ref().map_or(cost, |r| r.cost_after)
+            } else {
+                cost
+            },
             points: traj.points,
-            cost: plan.cost,
             length_m: traj.length_2d_m,
             length_3d_m: traj.length_3d_m,
-            optimal: plan.optimal,
-            suboptimality_bound: plan.suboptimality_bound,
+            // A smoothed path leaves the graph on which optimality is proven.
+            optimal: optimal && !applied,
+            suboptimality_bound: if applied { None } else { bound },
         },
         waypoints: traj.waypoints,
         start: endpoint_out(terrain, problem.start),
-        goal: endpoint_out(terrain, problem.goal),
+        goal: endpoint_out(terrain, *cells.last().expect("a path has cells")),
+        path_stats,
         stats: PlanStats {
-            expanded: plan.expanded,
+            expanded,
             plan_ms,
             algorithm: problem.algorithm,
             connectivity: match problem.connectivity {
@@ -333,5 +509,7 @@ pub fn solve(
                 Connectivity::Eight => 8,
             },
         },
+        legs,
+        smoothing,
     })
 }

@@ -57,6 +57,10 @@ pub struct PlannerSpec {
     pub beta: f64,
     /// `thesis-astar`: weight of the height-difference term, metres (default 1).
     pub gamma: f64,
+    /// Stop at any cell whose centre lies within this many metres of the goal (default 0).
+    pub goal_tolerance_m: f64,
+    /// `none` (default) or `any-angle` (line-of-sight shortcuts, re-validated).
+    pub smoothing: super::grid::Smoothing,
 }
 
 impl Default for PlannerSpec {
@@ -72,6 +76,8 @@ impl Default for PlannerSpec {
             alpha: 1.0,
             beta: 1.0,
             gamma: 1.0,
+            goal_tolerance_m: 0.0,
+            smoothing: super::grid::Smoothing::None,
         }
     }
 }

@@ -3,8 +3,9 @@
 //! the engine keeps its bookkeeping in flat arrays (g, parent, closed) sized once
 //! per search: nothing is hashed or allocated per expansion.
 
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
+pub mod queue;
+
+use queue::{HeapQueue, OpenList, RadixQueue};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering as AtomicOrdering};
 use std::time::Instant;
@@ -102,6 +103,8 @@ pub struct Report<P> {
     pub g: Vec<f64>,
     /// Payload stored with each state's best cost.
     pub payload: Vec<P>,
+    /// States that were expanded.
+    pub closed: Vec<bool>,
 }
 
 /// Search settings that are not part of the space.
@@ -109,39 +112,17 @@ pub struct Report<P> {
 pub struct Settings {
     /// Heuristic weight w >= 1 (weighted A*: cost <= w * optimal with a consistent h).
     pub weight: f64,
+    /// The heuristic is consistent (h(a) <= c(a, b) + h(b)), so with weight 1 the
+    /// keys taken off the open list never decrease and the radix heap applies.
+    pub consistent: bool,
 }
 
 impl Default for Settings {
     fn default() -> Self {
-        Self { weight: 1.0 }
-    }
-}
-
-#[derive(Clone, Copy)]
-struct Entry {
-    f: f64,
-    g: f64,
-    state: u32,
-}
-
-impl PartialEq for Entry {
-    fn eq(&self, o: &Self) -> bool {
-        self.cmp(o) == Ordering::Equal
-    }
-}
-impl Eq for Entry {}
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Entry {
-    /// Max-heap order: smallest f first; among equal f the larger g (deeper) first,
-    /// which cuts expansions on open ground without touching optimality.
-    fn cmp(&self, o: &Self) -> Ordering {
-        o.f.total_cmp(&self.f)
-            .then_with(|| self.g.total_cmp(&o.g))
-            .then_with(|| o.state.cmp(&self.state))
+        Self {
+            weight: 1.0,
+            consistent: true,
+        }
     }
 }
 
@@ -157,25 +138,49 @@ pub fn best_first<S: SearchSpace>(
     settings: Settings,
     budget: &Budget,
 ) -> Report<S::Payload> {
+    if settings.consistent && settings.weight == 1.0 {
+        run(
+            space,
+            start,
+            start_payload,
+            settings,
+            budget,
+            RadixQueue::default(),
+        )
+    } else {
+        run(
+            space,
+            start,
+            start_payload,
+            settings,
+            budget,
+            HeapQueue::default(),
+        )
+    }
+}
+
+fn run<S: SearchSpace, Q: OpenList>(
+    space: &S,
+    start: u32,
+    start_payload: S::Payload,
+    settings: Settings,
+    budget: &Budget,
+    mut open: Q,
+) -> Report<S::Payload> {
     let n = space.num_states();
     let mut g = vec![f64::INFINITY; n];
     let mut parent = vec![NO_PARENT; n];
     let mut closed = vec![false; n];
     let mut payload = vec![S::Payload::default(); n];
-    let mut open = BinaryHeap::new();
     let w = settings.weight;
 
     g[start as usize] = 0.0;
     payload[start as usize] = start_payload;
-    open.push(Entry {
-        f: w * space.heuristic(start, &start_payload),
-        g: 0.0,
-        state: start,
-    });
+    open.push(w * space.heuristic(start, &start_payload), 0.0, start);
     let mut expanded: u64 = 0;
 
     let outcome = loop {
-        let Some(Entry { g: gs, state, .. }) = open.pop() else {
+        let Some((gs, state)) = open.pop() else {
             break Outcome::Exhausted;
         };
         let si = state as usize;
@@ -217,11 +222,7 @@ pub fn best_first<S: SearchSpace>(
                 g[ni] = cand;
                 parent[ni] = state;
                 payload[ni] = p;
-                open.push(Entry {
-                    f: cand + w * space.heuristic(next, &p),
-                    g: cand,
-                    state: next,
-                });
+                open.push(cand + w * space.heuristic(next, &p), cand, next);
             }
         });
     };
@@ -231,6 +232,7 @@ pub fn best_first<S: SearchSpace>(
         expanded,
         g,
         payload,
+        closed,
     }
 }
 

@@ -1,0 +1,60 @@
+//! Times one corner-to-corner plan on a generated terrain and reports the planner's
+//! peak memory per cell (VmHWM growth from after the terrain is built).
+//!
+//! cargo run --release --example plan_timing -- '{"generator":"thesis","rows":2048,"cols":2048,"extent_m":1023.5}' [astar|dijkstra] [euclidean|octile]
+
+use rover_planner::plan::{self, Algorithm, Budget, HeuristicKind, PlanRequest, PlannerSpec};
+use rover_planner::terrain::{Terrain, TerrainSpec};
+use std::time::Instant;
+
+fn peak_rss_kib() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1).and_then(|v| v.parse().ok()))
+        })
+        .unwrap_or(0)
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let spec = args.get(1).expect("terrain JSON");
+    let algorithm = match args.get(2).map(String::as_str) {
+        Some("dijkstra") => Algorithm::Dijkstra,
+        _ => Algorithm::Astar,
+    };
+    let heuristic = match args.get(3).map(String::as_str) {
+        Some("octile") => HeuristicKind::Octile,
+        _ => HeuristicKind::Euclidean,
+    };
+    let t0 = Instant::now();
+    let spec = TerrainSpec::from_value(serde_json::from_str(spec).unwrap()).unwrap();
+    let grid = spec.build(usize::MAX).unwrap();
+    let terrain = Terrain::new(grid);
+    let cells = terrain.grid.len();
+    let build_s = t0.elapsed().as_secs_f64();
+    let rss_terrain = peak_rss_kib();
+    let req = PlanRequest {
+        planner: PlannerSpec {
+            algorithm,
+            heuristic,
+            ..PlannerSpec::default()
+        },
+        waypoints: 30,
+        ..PlanRequest::default()
+    };
+    let problem = plan::prepare(&terrain, &req).unwrap();
+    let t1 = Instant::now();
+    let out = plan::solve(&terrain, &problem, 30, &Budget::default()).unwrap();
+    let plan_s = t1.elapsed().as_secs_f64();
+    let rss_peak = peak_rss_kib();
+    println!(
+        "cells {cells} terrain_build_s {build_s:.3} plan_s {plan_s:.4} expanded {} cost {:.6} planner_peak_bytes_per_cell {:.1} total_peak_bytes_per_cell {:.1}",
+        out.stats.expanded,
+        out.path.cost,
+        (rss_peak.saturating_sub(rss_terrain)) as f64 * 1024.0 / cells as f64,
+        rss_peak as f64 * 1024.0 / cells as f64
+    );
+}

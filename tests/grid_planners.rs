@@ -1,0 +1,258 @@
+//! Grid planner products: failure explanations, via points, smoothing, cancellation.
+
+use rover_planner::plan::grid::Smoothing;
+use rover_planner::plan::smooth::height_at;
+use rover_planner::plan::{
+    self, Budget, Constraints, Location, PlanError, PlanRequest, PlannerSpec, StopReason,
+};
+use rover_planner::terrain::{Grid, Terrain};
+use std::time::{Duration, Instant};
+
+fn req(start: (i64, i64), goal: (i64, i64)) -> PlanRequest {
+    PlanRequest {
+        start: Some(Location::cell(start.0, start.1)),
+        goal: Some(Location::cell(goal.0, goal.1)),
+        waypoints: 30,
+        ..PlanRequest::default()
+    }
+}
+
+#[test]
+fn an_unreachable_goal_is_explained() {
+    // 9 x 9 flat ground; column 4 is a cliff face (steep), rows 0..9, so nothing crosses.
+    let grid = Grid::from_fn(
+        9,
+        9,
+        1.0,
+        [0.0, 0.0],
+        |x, _| if x >= 4.0 { 10.0 } else { 0.0 },
+    )
+    .unwrap();
+    let t = Terrain::new(grid);
+    let r = req((4, 0), (4, 8));
+    let problem = plan::prepare(&t, &r).unwrap();
+    let err = plan::solve(&t, &problem, 30, &Budget::default()).unwrap_err();
+    let PlanError::NoPath { report, detail, .. } = err else {
+        panic!("{err:?}")
+    };
+    // Columns 3 and 4 have the 10 m jump in their central differences: steep.
+    // Reachable: columns 0..=2, all 9 rows.
+    assert_eq!(report.reachable_cells, 27);
+    assert_eq!(report.nearest_cell, [4, 2]);
+    assert!((report.nearest_distance_m - 6.0).abs() < 1e-12);
+    // Each of the 9 cells in column 2 has 3 refused moves into column 3 (fewer at the edges).
+    assert_eq!(report.blocked_by.slope, 9 + 8 + 8);
+    assert_eq!(report.blocked_by.step + report.blocked_by.nodata, 0);
+    assert!(detail.contains("27 cells are reachable"), "{detail}");
+}
+
+#[test]
+fn step_limits_and_missing_cells_are_counted_separately() {
+    // A 0.4 m terrace at x >= 3 on gentle ground, below the slope limit but over max_step.
+    let mut grid = Grid::from_fn(
+        5,
+        7,
+        1.0,
+        [0.0, 0.0],
+        |x, _| if x >= 3.0 { 0.4 } else { 0.0 },
+    )
+    .unwrap();
+    grid.set_missing(grid.index(0, 2));
+    let t = Terrain::new(grid);
+    let mut r = req((2, 0), (2, 6));
+    r.constraints = Constraints {
+        max_slope_deg: 30.0,
+        max_step_m: Some(0.3),
+    };
+    let problem = plan::prepare(&t, &r).unwrap();
+    let PlanError::NoPath { report, .. } =
+        plan::solve(&t, &problem, 30, &Budget::default()).unwrap_err()
+    else {
+        panic!()
+    };
+    assert!(report.blocked_by.step > 0, "{report:?}");
+    assert!(report.blocked_by.nodata > 0, "{report:?}");
+}
+
+#[test]
+fn via_points_are_visited_in_order_and_legs_add_up() {
+    let grid = Grid::from_fn(20, 20, 0.5, [0.0, 0.0], |x, y| {
+        0.1 * (x * 0.7).sin() + 0.1 * (y * 0.5).cos()
+    })
+    .unwrap();
+    let t = Terrain::new(grid);
+    let mut r = req((0, 0), (19, 19));
+    r.via = vec![Location::cell(15, 2), Location::cell(3, 17)];
+    let problem = plan::prepare(&t, &r).unwrap();
+    let out = plan::solve(&t, &problem, 30, &Budget::default()).unwrap();
+    assert_eq!(out.legs.len(), 3);
+    let sum: f64 = out.legs.iter().map(|l| l.cost).sum();
+    assert!((sum - out.path.cost).abs() < 1e-9 * sum);
+    for via in [[15, 2], [3, 17]] {
+        assert!(out.path.cells.contains(&via), "{via:?} not on the path");
+    }
+    let p15 = out.path.cells.iter().position(|c| *c == [15, 2]).unwrap();
+    let p3 = out.path.cells.iter().position(|c| *c == [3, 17]).unwrap();
+    assert!(p15 < p3);
+    // Each leg alone costs what the leg says.
+    let leg = plan::prepare(&t, &req((15, 2), (3, 17))).unwrap();
+    let alone = plan::solve(&t, &leg, 30, &Budget::default()).unwrap();
+    assert!((alone.path.cost - out.legs[1].cost).abs() < 1e-12);
+    // A via point on a blocked cell is refused with its index.
+    let mut bad = req((0, 0), (19, 19));
+    bad.via = vec![Location::cell(40, 0)];
+    let PlanError::Invalid(errs) = plan::prepare(&t, &bad).unwrap_err() else {
+        panic!()
+    };
+    assert_eq!(errs[0].field, "via[0]");
+}
+
+/// Dense independent check that a polyline never enters a blocked cell.
+fn crosses_blocked(t: &Terrain, pts: &[[f64; 3]], blocked: impl Fn(usize, usize) -> bool) -> bool {
+    for w in pts.windows(2) {
+        for i in 0..=200 {
+            let u = i as f64 / 200.0;
+            let (x, y) = (
+                w[0][0] + u * (w[1][0] - w[0][0]),
+                w[0][1] + u * (w[1][1] - w[0][1]),
+            );
+            if let Some((r, c)) = t.grid.nearest_cell(x, y)
+                && blocked(r, c)
+            {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+#[test]
+fn any_angle_smoothing_shortens_open_paths_and_respects_obstacles() {
+    // Flat ground with a block of missing cells in the middle.
+    let mut grid = Grid::from_fn(30, 30, 1.0, [0.0, 0.0], |_, _| 0.0).unwrap();
+    let blocked = |r: usize, c: usize| (10..20).contains(&r) && (12..16).contains(&c);
+    for r in 0..30 {
+        for c in 0..30 {
+            if blocked(r, c) {
+                grid.set_missing(grid.index(r, c));
+            }
+        }
+    }
+    let t = Terrain::new(grid);
+    let mut r = req((14, 0), (16, 29));
+    let plain = plan::solve(&t, &plan::prepare(&t, &r).unwrap(), 30, &Budget::default()).unwrap();
+    r.planner = PlannerSpec {
+        smoothing: Smoothing::AnyAngle,
+        ..PlannerSpec::default()
+    };
+    let smooth = plan::solve(&t, &plan::prepare(&t, &r).unwrap(), 30, &Budget::default()).unwrap();
+    let rep = smooth.smoothing.clone().unwrap();
+    assert!(rep.applied && rep.valid);
+    assert!(rep.vertices_after < rep.vertices_before);
+    assert!(rep.cost_after <= rep.cost_before);
+    assert!(
+        smooth.path.length_m < plain.path.length_m - 0.5,
+        "{} vs {}",
+        smooth.path.length_m,
+        plain.path.length_m
+    );
+    assert!(!smooth.path.optimal);
+    // Missing cells and their neighbours lose their normals' validity; check the
+    // block itself and the one-cell ring whose normals are one-sided but fine.
+    assert!(!crosses_blocked(&t, &smooth.path.points, blocked));
+    // Points stay on the ground.
+    for p in &smooth.path.points {
+        assert!((height_at(&t, p[0], p[1]).unwrap() - p[2]).abs() < 1e-9);
+    }
+    assert_eq!(smooth.path.points.first().unwrap()[..2], [0.0, 14.0]);
+    assert_eq!(smooth.path.points.last().unwrap()[..2], [29.0, 16.0]);
+}
+
+#[test]
+fn a_running_search_stops_soon_after_cancel() {
+    let grid = Grid::from_fn(1500, 1500, 0.5, [0.0, 0.0], |x, y| {
+        0.3 * (x * 0.05).sin() * (y * 0.04).cos()
+    })
+    .unwrap();
+    let t = Terrain::new(grid);
+    let mut r = req((0, 0), (1499, 1499));
+    r.planner.algorithm = plan::Algorithm::Dijkstra;
+    let problem = plan::prepare(&t, &r).unwrap();
+    let budget = Budget::default();
+    let cancel = budget.cancel.clone();
+    let progress = budget.progress.clone();
+    let canceller = std::thread::spawn(move || {
+        // Wait until the search is under way, then cancel.
+        while progress.get() == 0 {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        let at = Instant::now();
+        cancel.cancel();
+        at
+    });
+    let res = plan::solve(&t, &problem, 30, &budget);
+    let stopped_at = Instant::now();
+    let cancelled_at = canceller.join().unwrap();
+    match res {
+        Err(PlanError::Stopped {
+            reason: StopReason::Cancelled,
+            ..
+        }) => {
+            assert!(stopped_at.duration_since(cancelled_at) < Duration::from_millis(100));
+        }
+        other => panic!(
+            "expected a cancelled search, got {:?}",
+            other.map(|o| o.stats)
+        ),
+    }
+}
+
+#[test]
+fn deadlines_and_expansion_limits_stop_the_search() {
+    let grid = Grid::from_fn(400, 400, 0.5, [0.0, 0.0], |_, _| 0.0).unwrap();
+    let t = Terrain::new(grid);
+    let mut r = req((0, 0), (399, 399));
+    r.planner.algorithm = plan::Algorithm::Dijkstra;
+    let problem = plan::prepare(&t, &r).unwrap();
+    let budget = Budget {
+        max_expansions: Some(5000),
+        ..Budget::default()
+    };
+    assert!(matches!(
+        plan::solve(&t, &problem, 30, &budget),
+        Err(PlanError::Stopped {
+            reason: StopReason::ExpansionLimit,
+            ..
+        })
+    ));
+    let budget = Budget {
+        deadline: Some(Instant::now()),
+        ..Budget::default()
+    };
+    assert!(matches!(
+        plan::solve(&t, &problem, 30, &budget),
+        Err(PlanError::Stopped {
+            reason: StopReason::Deadline,
+            ..
+        })
+    ));
+}
+
+#[test]
+fn waypoint_table_as_csv() {
+    let t = Terrain::new(Grid::from_fn(10, 10, 1.0, [0.0, 0.0], |x, _| 0.2 * x).unwrap());
+    let out = plan::solve(
+        &t,
+        &plan::prepare(&t, &req((0, 0), (9, 9))).unwrap(),
+        12,
+        &Budget::default(),
+    )
+    .unwrap();
+    let csv = plan::trajectory::waypoints_csv(&out.waypoints);
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 13);
+    assert!(lines[0].starts_with("index,x_m,y_m,z_m"));
+    let last: Vec<f64> = lines[12].split(',').map(|v| v.parse().unwrap()).collect();
+    assert_eq!(last[0], 11.0);
+    assert!((last[1] - 9.0).abs() < 1e-12 && (last[2] - 9.0).abs() < 1e-12);
+}
