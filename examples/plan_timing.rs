@@ -46,9 +46,17 @@ fn main() {
         ..PlanRequest::default()
     };
     let problem = plan::prepare(&terrain, &req).unwrap();
-    let t1 = Instant::now();
-    let out = plan::solve(&terrain, &problem, 30, &Budget::default()).unwrap();
-    let plan_s = t1.elapsed().as_secs_f64();
+    let mut plan_s = f64::INFINITY;
+    let mut out = None;
+    for _ in 0..3 {
+        let t1 = Instant::now();
+        out = Some(plan::solve(&terrain, &problem, 30, &Budget::default()).unwrap());
+        plan_s = plan_s.min(t1.elapsed().as_secs_f64());
+        let t2 = Instant::now();
+        let _space = plan::grid::GridSpace::new(&terrain, &problem);
+        eprintln!("space setup {:.4} s", t2.elapsed().as_secs_f64());
+    }
+    let out = out.unwrap();
     let rss_peak = peak_rss_kib();
     println!(
         "cells {cells} terrain_build_s {build_s:.3} plan_s {plan_s:.4} expanded {} cost {:.6} planner_peak_bytes_per_cell {:.1} total_peak_bytes_per_cell {:.1}",

@@ -1,17 +1,14 @@
 //! The 8- or 4-connected grid of `reference-v1` as a [`SearchSpace`], and the grid
 //! planners built on the one engine: A*, Dijkstra, weighted A*, the thesis's A*.
 //!
-//! Per problem the planner builds one byte per cell: bit m is set when move m out of
-//! the cell is allowed (in bounds, target traversable, no corner cut, step within
-//! `max_step_m`). The hot loop then needs no bounds or limit checks, only the cost.
-//! Memory per cell during a search: move mask 1 B, g 8 B, parent 4 B, closed 1 B and
-//! payload 0 B, so 14 B, plus the open list (proportional to the frontier), on top
-//! of the terrain's shared layers (heights 8 B, normals 24 B, slope 8 B).
+//! Memory per cell during a search: g 8 B, parent 4 B, state 1 B and payload 0 B, so
+//! 13 B, zero-initialised (only the pages a search touches are ever faulted in), plus
+//! the open list (proportional to the frontier), on top of the terrain's shared
+//! layers (heights 8 B, normals 24 B, slope 8 B).
 
 use super::request::{Algorithm, Constraints, HeuristicKind};
 use super::search::{self, Budget, Outcome, SearchSpace, Settings, StopReason};
 use crate::terrain::Terrain;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -153,12 +150,19 @@ const MOVES: [(isize, isize); 8] = [
     (-1, -1),
 ];
 
-/// The grid as a search space, for one problem.
+/// The grid as a search space, for one problem. Nothing is precomputed per problem:
+/// passability is read off the terrain's shared slope layer (NaN for missing cells
+/// and cells without a normal, so one comparison covers every cell verdict), so a
+/// short search on a large map costs only what it touches.
 pub struct GridSpace<'a> {
-    terrain: &'a Terrain,
+    z: &'a [f64],
+    normals: &'a [[f64; 3]],
+    slope: &'a [f64],
+    rows: usize,
     cols: usize,
-    /// Bit m set: move m out of this cell is allowed.
-    masks: Vec<u8>,
+    nmoves: usize,
+    max_slope: f64,
+    max_step: f64,
     /// Index offset and squared horizontal length of each move.
     offsets: [isize; 8],
     d2: [f64; 8],
@@ -172,6 +176,18 @@ pub struct GridSpace<'a> {
     heuristic: Heuristic,
 }
 
+/// For each diagonal move, the two straight moves whose cells it must not cut.
+const CORNERS: [(usize, usize); 8] = [
+    (0, 0),
+    (0, 0),
+    (0, 0),
+    (0, 0),
+    (0, 1),
+    (2, 1),
+    (0, 3),
+    (2, 3),
+];
+
 #[derive(Clone, Copy)]
 enum Heuristic {
     Zero,
@@ -179,58 +195,10 @@ enum Heuristic {
     Thesis { alpha: f64, beta: f64, gamma: f64 },
 }
 
-/// Traversability of every cell under `max_slope_deg`.
-pub fn passable_cells(terrain: &Terrain, max_slope_deg: f64) -> Vec<bool> {
-    (0..terrain.grid.len())
-        .into_par_iter()
-        .map(|i| cell_verdict(terrain, max_slope_deg, i) == CellVerdict::Ok)
-        .collect()
-}
-
 impl<'a> GridSpace<'a> {
     pub fn new(terrain: &'a Terrain, p: &GridProblem) -> Self {
         let grid = &terrain.grid;
         let (rows, cols, s) = (grid.rows(), grid.cols(), grid.cell_size());
-        let passable = passable_cells(terrain, p.constraints.max_slope_deg);
-        let nmoves = if p.connectivity == Connectivity::Eight {
-            8
-        } else {
-            4
-        };
-        let max_step = p.constraints.max_step_m.unwrap_or(f64::INFINITY);
-        let z = grid.heights();
-        let masks: Vec<u8> = (0..grid.len())
-            .into_par_iter()
-            .map(|i| {
-                if !passable[i] {
-                    return 0;
-                }
-                let (r, c) = ((i / cols) as isize, (i % cols) as isize);
-                let mut mask = 0u8;
-                for (m, &(dr, dc)) in MOVES.iter().enumerate().take(nmoves) {
-                    let (nr, nc) = (r + dr, c + dc);
-                    if nr < 0 || nc < 0 || nr as usize >= rows || nc as usize >= cols {
-                        continue;
-                    }
-                    let j = nr as usize * cols + nc as usize;
-                    if !passable[j] {
-                        continue;
-                    }
-                    // No corner cutting: both orthogonal cells of a diagonal must be passable.
-                    if m >= 4
-                        && !(passable[r as usize * cols + nc as usize]
-                            && passable[nr as usize * cols + c as usize])
-                    {
-                        continue;
-                    }
-                    if (z[j] - z[i]).abs() > max_step {
-                        continue;
-                    }
-                    mask |= 1 << m;
-                }
-                mask
-            })
-            .collect();
         let icols = cols as isize;
         let offsets = MOVES.map(|(dr, dc)| dr * icols + dc);
         // d = s (straight) or s * sqrt(2) (diagonal) exactly as the cost model writes it.
@@ -248,9 +216,18 @@ impl<'a> GridSpace<'a> {
         let goal = grid.index(p.goal.0, p.goal.1);
         let tol_cells = p.goal_tolerance_m / s;
         Self {
-            terrain,
+            z: grid.heights(),
+            normals: &terrain.layers.normals,
+            slope: &terrain.layers.slope_deg,
+            rows,
             cols,
-            masks,
+            nmoves: if p.connectivity == Connectivity::Eight {
+                8
+            } else {
+                4
+            },
+            max_slope: p.constraints.max_slope_deg,
+            max_step: p.constraints.max_step_m.unwrap_or(f64::INFINITY),
             offsets,
             d2,
             k: p.normal_weight,
@@ -258,9 +235,22 @@ impl<'a> GridSpace<'a> {
             goal_rc: (p.goal.0 as f64, p.goal.1 as f64),
             tol2_cells: tol_cells * tol_cells,
             tol_m: p.goal_tolerance_m,
-            goal_z: z[goal],
+            goal_z: grid.heights()[goal],
             heuristic,
         }
+    }
+
+    /// `slope <= max` is false for NaN: missing cells and cells without a normal.
+    #[inline(always)]
+    fn passable(&self, j: usize) -> bool {
+        self.slope[j] <= self.max_slope
+    }
+
+    /// Row and column of a state (u32 division: states fit in u32).
+    #[inline(always)]
+    fn rc(&self, i: usize) -> (usize, usize) {
+        let (i, cols) = (i as u32, self.cols as u32);
+        ((i / cols) as usize, (i % cols) as usize)
     }
 }
 
@@ -268,14 +258,17 @@ impl SearchSpace for GridSpace<'_> {
     type Payload = ();
 
     fn num_states(&self) -> usize {
-        self.masks.len()
+        self.z.len()
     }
 
     #[inline]
     fn heuristic(&self, state: u32, _: &()) -> f64 {
         let i = state as usize;
-        let (r, c) = ((i / self.cols) as f64, (i % self.cols) as f64);
-        let (dr, dc) = ((r - self.goal_rc.0).abs(), (c - self.goal_rc.1).abs());
+        let (r, c) = self.rc(i);
+        let (dr, dc) = (
+            (r as f64 - self.goal_rc.0).abs(),
+            (c as f64 - self.goal_rc.1).abs(),
+        );
         let h = match self.heuristic {
             Heuristic::Zero => return 0.0,
             Heuristic::Kind(kind, s) => match kind {
@@ -287,10 +280,10 @@ impl SearchSpace for GridSpace<'_> {
                 HeuristicKind::Chebyshev => s * dr.max(dc),
             },
             Heuristic::Thesis { alpha, beta, gamma } => {
-                let s = self.terrain.grid.cell_size();
+                let s = (self.d2[0]).sqrt();
                 let h_dist = s * (dr * dr + dc * dc).sqrt();
-                let h_normal = self.terrain.layers.slope_deg[i].to_radians();
-                let h_elev = (self.terrain.grid.heights()[i] - self.goal_z).abs();
+                let h_normal = self.slope[i].to_radians();
+                let h_elev = (self.z[i] - self.goal_z).abs();
                 return alpha * (h_dist - self.tol_m).max(0.0) + beta * h_normal + gamma * h_elev;
             }
         };
@@ -308,24 +301,42 @@ impl SearchSpace for GridSpace<'_> {
         if self.tol2_cells == 0.0 {
             return false;
         }
-        let (r, c) = ((i / self.cols) as f64, (i % self.cols) as f64);
-        let (dr, dc) = (r - self.goal_rc.0, c - self.goal_rc.1);
+        let (r, c) = self.rc(i);
+        let (dr, dc) = (r as f64 - self.goal_rc.0, c as f64 - self.goal_rc.1);
         dr * dr + dc * dc <= self.tol2_cells
     }
 
     #[inline]
     fn expand(&self, state: u32, _: &(), emit: &mut impl FnMut(u32, f64, ())) {
         let i = state as usize;
-        let mut mask = self.masks[i];
-        let z = self.terrain.grid.heights();
-        let normals = &self.terrain.layers.normals;
-        let (za, na) = (z[i], normals[i]);
-        while mask != 0 {
-            let m = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
+        let (r, c) = self.rc(i);
+        let interior = r > 0 && c > 0 && r + 1 < self.rows && c + 1 < self.cols;
+        let mut pass = [false; 8];
+        for (m, ok) in pass.iter_mut().enumerate().take(self.nmoves) {
+            if interior {
+                *ok = self.passable((i as isize + self.offsets[m]) as usize);
+            } else {
+                let (dr, dc) = MOVES[m];
+                let (nr, nc) = (r as isize + dr, c as isize + dc);
+                *ok = nr >= 0
+                    && nc >= 0
+                    && (nr as usize) < self.rows
+                    && (nc as usize) < self.cols
+                    && self.passable(nr as usize * self.cols + nc as usize);
+            }
+        }
+        let (za, na) = (self.z[i], self.normals[i]);
+        for m in 0..self.nmoves {
+            // No corner cutting: both orthogonal cells of a diagonal must be passable.
+            if !pass[m] || (m >= 4 && !(pass[CORNERS[m].0] && pass[CORNERS[m].1])) {
+                continue;
+            }
             let j = (i as isize + self.offsets[m]) as usize;
-            let dz = z[j] - za;
-            let nb = normals[j];
+            let dz = self.z[j] - za;
+            if dz.abs() > self.max_step {
+                continue;
+            }
+            let nb = self.normals[j];
             let dot = na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2];
             let cost = (self.d2[m] + dz * dz).sqrt() * (1.0 + self.k * (1.0 - dot));
             emit(j as u32, cost, ());
@@ -351,7 +362,7 @@ fn consistent(p: &GridProblem) -> bool {
 }
 
 /// Classifies the moves out of the reachable region that the constraints refused.
-fn explain(terrain: &Terrain, p: &GridProblem, closed: &[bool]) -> NoPathReport {
+fn explain(terrain: &Terrain, p: &GridProblem, closed: impl Fn(usize) -> bool) -> NoPathReport {
     let grid = &terrain.grid;
     let (rows, cols, s) = (grid.rows(), grid.cols(), grid.cell_size());
     let z = grid.heights();
@@ -366,7 +377,7 @@ fn explain(terrain: &Terrain, p: &GridProblem, closed: &[bool]) -> NoPathReport 
     let mut blocked = BlockedBy::default();
     let mut reachable = 0u64;
     let mut nearest = (f64::INFINITY, p.start);
-    for (i, _) in closed.iter().enumerate().filter(|(_, c)| **c) {
+    for i in (0..grid.len()).filter(|&i| closed(i)) {
         reachable += 1;
         let (r, c) = (i / cols, i % cols);
         let d = s
@@ -381,7 +392,7 @@ fn explain(terrain: &Terrain, p: &GridProblem, closed: &[bool]) -> NoPathReport 
                 continue;
             }
             let j = nr as usize * cols + nc as usize;
-            if closed[j] {
+            if closed(j) {
                 continue;
             }
             match cell_verdict(terrain, max_slope, j) {
@@ -428,7 +439,7 @@ pub fn plan(terrain: &Terrain, p: &GridProblem, budget: &Budget) -> Result<GridP
         }),
         Outcome::Exhausted => Err(GridFailure::NoPath {
             expanded: report.expanded,
-            report: explain(terrain, p, &report.closed),
+            report: explain(terrain, p, |i| report.closed(i as u32)),
         }),
         Outcome::Stopped(reason) => Err(GridFailure::Stopped {
             reason,

@@ -1,6 +1,6 @@
 //! One best-first search engine. Node types plug in through [`SearchSpace`]: the
 //! grid of `reference-v1` today, SE(2) poses later. States are dense indices, so
-//! the engine keeps its bookkeeping in flat arrays (g, parent, closed) sized once
+//! the engine keeps its bookkeeping in flat arrays (g, parent, state) sized once
 //! per search: nothing is hashed or allocated per expansion.
 
 pub mod queue;
@@ -99,12 +99,36 @@ pub enum Outcome {
 pub struct Report<P> {
     pub outcome: Outcome,
     pub expanded: u64,
-    /// Best known cost per state (`INFINITY` where never reached).
-    pub g: Vec<f64>,
-    /// Payload stored with each state's best cost.
-    pub payload: Vec<P>,
-    /// States that were expanded.
-    pub closed: Vec<bool>,
+    g: Vec<f64>,
+    payload: Vec<P>,
+    state: Vec<u8>,
+}
+
+const UNSEEN: u8 = 0;
+const OPEN: u8 = 1;
+const CLOSED: u8 = 2;
+
+impl<P: Copy> Report<P> {
+    /// Best known cost of a state (`INFINITY` where never reached).
+    pub fn g(&self, s: u32) -> f64 {
+        if self.state[s as usize] == UNSEEN {
+            f64::INFINITY
+        } else {
+            self.g[s as usize]
+        }
+    }
+    /// Payload stored with a reached state's best cost.
+    pub fn payload(&self, s: u32) -> Option<P> {
+        (self.state[s as usize] != UNSEEN).then(|| self.payload[s as usize])
+    }
+    /// Whether a state was expanded.
+    pub fn closed(&self, s: u32) -> bool {
+        self.state[s as usize] == CLOSED
+    }
+    /// Number of expanded states.
+    pub fn closed_count(&self) -> usize {
+        self.state.iter().filter(|&&x| x == CLOSED).count()
+    }
 }
 
 /// Search settings that are not part of the space.
@@ -168,13 +192,18 @@ fn run<S: SearchSpace, Q: OpenList>(
     mut open: Q,
 ) -> Report<S::Payload> {
     let n = space.num_states();
-    let mut g = vec![f64::INFINITY; n];
-    let mut parent = vec![NO_PARENT; n];
-    let mut closed = vec![false; n];
+    // All zero-initialised, so the allocator hands out untouched pages and a search
+    // that stays in a corridor of a large map only pays for the pages it touches.
+    // `g` and `parent` are meaningful only where `state` is not UNSEEN.
+    let mut g = vec![0.0f64; n];
+    let mut parent = vec![0u32; n];
+    let mut state_of = vec![UNSEEN; n];
     let mut payload = vec![S::Payload::default(); n];
     let w = settings.weight;
 
     g[start as usize] = 0.0;
+    parent[start as usize] = NO_PARENT;
+    state_of[start as usize] = OPEN;
     payload[start as usize] = start_payload;
     open.push(w * space.heuristic(start, &start_payload), 0.0, start);
     let mut expanded: u64 = 0;
@@ -184,7 +213,7 @@ fn run<S: SearchSpace, Q: OpenList>(
             break Outcome::Exhausted;
         };
         let si = state as usize;
-        if closed[si] || gs > g[si] {
+        if state_of[si] == CLOSED || gs > g[si] {
             continue; // stale entry
         }
         if space.is_goal(state) {
@@ -197,7 +226,7 @@ fn run<S: SearchSpace, Q: OpenList>(
             path.reverse();
             break Outcome::Found { path, cost: gs };
         }
-        closed[si] = true;
+        state_of[si] = CLOSED;
         expanded += 1;
         if expanded.is_multiple_of(POLL_EVERY) {
             budget.progress.set(expanded);
@@ -214,11 +243,13 @@ fn run<S: SearchSpace, Q: OpenList>(
         let here = payload[si];
         space.expand(state, &here, &mut |next, step, p| {
             let ni = next as usize;
-            if closed[ni] {
+            let seen = state_of[ni];
+            if seen == CLOSED {
                 return;
             }
             let cand = gs + step;
-            if cand < g[ni] {
+            if seen == UNSEEN || cand < g[ni] {
+                state_of[ni] = OPEN;
                 g[ni] = cand;
                 parent[ni] = state;
                 payload[ni] = p;
@@ -232,7 +263,7 @@ fn run<S: SearchSpace, Q: OpenList>(
         expanded,
         g,
         payload,
-        closed,
+        state: state_of,
     }
 }
 
