@@ -57,6 +57,29 @@ struct ServeArgs {
     /// Largest request body in bytes.
     #[arg(long, env = "ROVER_PLANNER_MAX_BODY_BYTES", default_value_t = DEFAULT_MAX_BODY_BYTES)]
     max_body_bytes: usize,
+    /// File of API keys, one `name:key` (or bare key) per line; without keys (and
+    /// without ROVER_PLANNER_API_KEYS) the service is open.
+    #[arg(long, env = "ROVER_PLANNER_API_KEYS_FILE")]
+    api_keys_file: Option<PathBuf>,
+    /// API keys inline, comma-separated `name:key` entries.
+    #[arg(long, env = "ROVER_PLANNER_API_KEYS", hide_env_values = true)]
+    api_keys: Option<String>,
+    /// Log format: `text` or `json`.
+    #[arg(long, env = "ROVER_PLANNER_LOG_FORMAT", default_value = "text")]
+    log_format: String,
+    /// How long running jobs may take to finish at shutdown, milliseconds.
+    #[arg(long, env = "ROVER_PLANNER_DRAIN_TIMEOUT_MS", default_value_t = 30_000)]
+    drain_timeout_ms: u64,
+    /// How long finished jobs are kept, seconds.
+    #[arg(long, env = "ROVER_PLANNER_RESULT_TTL_S", default_value_t = 86_400)]
+    result_ttl_s: u64,
+    /// Cap on a job's `deadline_ms`.
+    #[arg(
+        long,
+        env = "ROVER_PLANNER_MAX_DEADLINE_MS",
+        default_value_t = 3_600_000
+    )]
+    max_deadline_ms: u64,
     #[command(flatten)]
     limits: Limits,
 }
@@ -78,6 +101,7 @@ impl Limits {
             queue_capacity,
             max_cells: self.max_cells,
             max_plan_time: Duration::from_millis(self.max_plan_time_ms),
+            ..d
         }
     }
 }
@@ -96,19 +120,49 @@ pub fn main() -> ExitCode {
 }
 
 fn serve(args: ServeArgs) -> ExitCode {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| "info,tower_http=info".into()),
-        )
-        .with_writer(std::io::stderr)
-        .init();
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| "info,tower_http=info".into());
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr);
+    match args.log_format.as_str() {
+        "json" => builder.json().init(),
+        "text" => builder.init(),
+        other => {
+            eprintln!("--log-format must be `text` or `json` (got {other:?})");
+            return ExitCode::from(2);
+        }
+    }
+    let mut keys_text = args.api_keys.clone().unwrap_or_default();
+    if let Some(path) = &args.api_keys_file {
+        match std::fs::read_to_string(path) {
+            Ok(t) => {
+                keys_text.push('\n');
+                keys_text.push_str(&t);
+            }
+            Err(e) => {
+                eprintln!("cannot read --api-keys-file {}: {e}", path.display());
+                return ExitCode::from(2);
+            }
+        }
+    }
+    let api_keys = crate::api::auth::ApiKeys::parse(&keys_text);
+    let mut service = args.limits.service(args.workers, args.queue_capacity);
+    service.result_ttl = Duration::from_secs(args.result_ttl_s);
+    service.max_deadline = Duration::from_millis(args.max_deadline_ms);
     let settings = Settings {
         addr: args.addr.clone(),
         data_dir: args.data_dir.clone(),
         max_body_bytes: args.max_body_bytes,
-        service: args.limits.service(args.workers, args.queue_capacity),
+        api_keys,
+        drain_timeout: Duration::from_millis(args.drain_timeout_ms),
+        service,
     };
+    if settings.api_keys.is_empty() {
+        tracing::warn!("no API keys configured: the service is open to anyone who can reach it");
+    } else {
+        tracing::info!(keys = settings.api_keys.len(), "API keys required");
+    }
     let rt = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
@@ -128,6 +182,16 @@ fn serve(args: ServeArgs) -> ExitCode {
         );
         println!("listening on http://{}", app.local_addr());
         let shutdown = async {
+            #[cfg(unix)]
+            {
+                use tokio::signal::unix::{SignalKind, signal};
+                let mut term = signal(SignalKind::terminate()).expect("SIGTERM handler installs");
+                tokio::select! {
+                    _ = tokio::signal::ctrl_c() => {},
+                    _ = term.recv() => {},
+                }
+            }
+            #[cfg(not(unix))]
             let _ = tokio::signal::ctrl_c().await;
         };
         match app.run(shutdown).await {

@@ -12,6 +12,10 @@ pub struct Settings {
     pub data_dir: PathBuf,
     /// Largest request body, bytes.
     pub max_body_bytes: usize,
+    /// API keys; empty means the service is open.
+    pub api_keys: crate::api::auth::ApiKeys,
+    /// How long running jobs may take to finish at shutdown.
+    pub drain_timeout: std::time::Duration,
     pub service: ServiceConfig,
 }
 
@@ -24,16 +28,21 @@ impl Default for Settings {
             addr: "127.0.0.1:8080".into(),
             data_dir: PathBuf::from("./data"),
             max_body_bytes: DEFAULT_MAX_BODY_BYTES,
+            api_keys: Default::default(),
+            drain_timeout: std::time::Duration::from_secs(30),
             service: ServiceConfig::default(),
         }
     }
 }
 
 impl Settings {
-    /// Settings for tests: a free port on loopback.
+    /// Settings for tests: a free port on loopback and a fresh data dir under the
+    /// system temp dir.
     pub fn for_tests() -> Self {
+        let dir = std::env::temp_dir().join(format!("rover-planner-test-{}", uuid::Uuid::new_v4()));
         Self {
             addr: "127.0.0.1:0".into(),
+            data_dir: dir,
             ..Self::default()
         }
     }

@@ -1,6 +1,7 @@
 //! Exposing jobs over HTTP: routes, problem+json errors, OpenAPI, startup.
 //! The only module that knows axum; it talks to the core through `jobs`.
 
+pub mod auth;
 pub mod error;
 pub mod router;
 pub mod routes;
@@ -14,6 +15,8 @@ pub struct AppState {
     pub service: Service,
     /// Largest request body accepted, bytes.
     pub max_body_bytes: usize,
+    /// Configured API keys (empty: the service is open).
+    pub api_keys: auth::ApiKeys,
 }
 
 pub use router::{openapi_json, router};

@@ -1,15 +1,19 @@
 //! Routes, layers and the OpenAPI document assembled from the handlers.
 
 use super::AppState;
+use super::auth::authenticate;
 use super::error::ApiError;
-use super::routes::{health, jobs, terrains};
+use super::routes::{health, jobs, metrics, terrains};
 use crate::jobs::Problem;
 use axum::Router;
+use axum::http::Request;
 use axum::http::{HeaderValue, header};
 use axum::response::{IntoResponse, Response};
 use axum::routing::get;
+use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
 use tower_http::trace::TraceLayer;
-use utoipa::OpenApi;
+use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
+use utoipa::{Modify, OpenApi};
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 use utoipa_swagger_ui::{Config, SwaggerUi};
@@ -25,19 +29,54 @@ use utoipa_swagger_ui::{Config, SwaggerUi};
     tags(
         (name = "jobs", description = "Planning jobs"),
         (name = "terrains", description = "Stored terrains"),
-        (name = "health", description = "Liveness and readiness")
-    )
+        (name = "health", description = "Liveness, readiness and metrics")
+    ),
+    modifiers(&BearerAuth)
 )]
 struct ApiDoc;
 
-fn api_router() -> OpenApiRouter<AppState> {
+/// Declares the optional `Authorization: Bearer <key>` scheme.
+struct BearerAuth;
+
+impl Modify for BearerAuth {
+    fn modify(&self, openapi: &mut utoipa::openapi::OpenApi) {
+        let components = openapi.components.get_or_insert_with(Default::default);
+        components.add_security_scheme(
+            "bearer",
+            SecurityScheme::Http(
+                HttpBuilder::new()
+                    .scheme(HttpAuthScheme::Bearer)
+                    .description(Some(
+                        "API key, when the server is started with keys (--api-keys-file or ROVER_PLANNER_API_KEYS); \
+                         without keys the service is open",
+                    ))
+                    .build(),
+            ),
+        );
+    }
+}
+
+/// Routes under `/v1`: behind authentication.
+fn v1_router() -> OpenApiRouter<AppState> {
+    OpenApiRouter::new()
+        .routes(routes!(jobs::create_job, jobs::list_jobs))
+        .routes(routes!(jobs::get_job, jobs::cancel_job))
+        .routes(routes!(jobs::job_events))
+        .routes(routes!(jobs::plan_sync))
+        .routes(routes!(terrains::create_terrain))
+        .routes(routes!(terrains::get_terrain))
+}
+
+/// Open routes: health, metrics.
+fn open_router() -> OpenApiRouter<AppState> {
     OpenApiRouter::with_openapi(ApiDoc::openapi())
         .routes(routes!(health::healthz))
         .routes(routes!(health::readyz))
-        .routes(routes!(jobs::create_job))
-        .routes(routes!(jobs::get_job, jobs::cancel_job))
-        .routes(routes!(terrains::create_terrain))
-        .routes(routes!(terrains::get_terrain))
+        .routes(routes!(metrics::metrics))
+}
+
+fn api_router() -> OpenApiRouter<AppState> {
+    open_router().merge(v1_router())
 }
 
 /// The OpenAPI document as served at `/openapi.json` and committed in `openapi/`.
@@ -56,7 +95,15 @@ async fn not_found() -> ApiError {
 
 /// The whole application router.
 pub fn router(state: AppState) -> Router {
-    let (api, doc) = api_router().split_for_parts();
+    let (v1, _) = v1_router()
+        .layer(axum::middleware::from_fn_with_state(
+            state.clone(),
+            authenticate,
+        ))
+        .split_for_parts();
+    let (open, _) = open_router().split_for_parts();
+    let (_, doc) = api_router().split_for_parts();
+    let api = open.merge(v1);
     let mut json = doc
         .to_pretty_json()
         .expect("the OpenAPI document serializes");
@@ -75,6 +122,15 @@ pub fn router(state: AppState) -> Router {
     api.route("/openapi.json", get(openapi))
         .merge(SwaggerUi::new("/docs").config(Config::new(["/openapi.json"])))
         .fallback(not_found)
-        .layer(TraceLayer::new_for_http())
+        .layer(PropagateRequestIdLayer::x_request_id())
+        .layer(TraceLayer::new_for_http().make_span_with(|req: &Request<_>| {
+            let id = req
+                .headers()
+                .get("x-request-id")
+                .and_then(|v| v.to_str().ok())
+                .unwrap_or("-");
+            tracing::info_span!("request", method = %req.method(), uri = %req.uri(), request_id = %id)
+        }))
+        .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
         .with_state(state)
 }

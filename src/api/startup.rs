@@ -10,19 +10,28 @@ use tokio::net::TcpListener;
 pub struct Application {
     listener: TcpListener,
     state: AppState,
+    drain_timeout: std::time::Duration,
 }
 
 impl Application {
-    /// Binds the listener; the server accepts once [`Application::run`] is awaited.
+    /// Opens the store (re-queuing unfinished jobs) and binds the listener; the
+    /// server accepts once [`Application::run`] is awaited.
     pub async fn build(settings: &Settings) -> std::io::Result<Self> {
+        let mut config = settings.service.clone();
+        config.data_dir = Some(settings.data_dir.clone());
+        let service = tokio::task::spawn_blocking(move || Service::new(config))
+            .await
+            .map_err(std::io::Error::other)?
+            .map_err(std::io::Error::other)?;
         let listener = TcpListener::bind(&settings.addr).await?;
-        let service = Service::new(settings.service.clone());
         Ok(Self {
             listener,
             state: AppState {
                 service,
                 max_body_bytes: settings.max_body_bytes,
+                api_keys: settings.api_keys.clone(),
             },
+            drain_timeout: settings.drain_timeout,
         })
     }
 
@@ -36,13 +45,28 @@ impl Application {
         &self.state.service
     }
 
-    /// Serves until `shutdown` resolves.
+    /// Serves until `shutdown` resolves; then stops taking jobs (readyz turns 503),
+    /// finishes open requests, and lets running jobs finish within the drain
+    /// timeout. Queued jobs stay in the store for the next start.
     pub async fn run(
         self,
         shutdown: impl std::future::Future<Output = ()> + Send + 'static,
     ) -> std::io::Result<()> {
-        axum::serve(self.listener, router(self.state))
-            .with_graceful_shutdown(shutdown)
+        let service = self.state.service.clone();
+        let drain = self.drain_timeout;
+        let svc = service.clone();
+        let signal = async move {
+            shutdown.await;
+            tracing::info!("shutting down: draining");
+            let _ = tokio::task::spawn_blocking(move || svc.drain(std::time::Duration::ZERO)).await;
+        };
+        let served = axum::serve(self.listener, router(self.state))
+            .with_graceful_shutdown(signal)
+            .await;
+        let finished = tokio::task::spawn_blocking(move || service.drain(drain))
             .await
+            .unwrap_or(false);
+        tracing::info!(running_jobs_finished = finished, "stopped");
+        served
     }
 }

@@ -3,6 +3,7 @@
 use super::problem::Problem;
 use crate::plan::PlanOutput;
 use serde::{Deserialize, Serialize};
+use serde_json::value::RawValue;
 use utoipa::ToSchema;
 
 /// Lifecycle: `queued` -> `running` -> `succeeded` | `failed` | `cancelled`.
@@ -33,10 +34,14 @@ pub struct JobProgress {
 }
 
 /// A job as `GET /v1/jobs/{id}` shows it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
 pub struct JobView {
     pub id: String,
     pub status: JobStatus,
+    /// `low`, `normal` or `high`.
+    pub priority: Priority,
+    /// The algorithm the job runs.
+    pub algorithm: String,
     /// RFC 3339 timestamps.
     pub created_at: String,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -46,10 +51,73 @@ pub struct JobView {
     pub progress: JobProgress,
     /// The terrain the job runs on.
     pub terrain_id: String,
-    /// Present when `status` is `succeeded`.
+    /// When the job must be finished (RFC 3339), if it has a deadline.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub result: Option<PlanOutput>,
+    pub deadline_at: Option<String>,
+    /// Present when `status` is `succeeded` (stored as written, returned verbatim).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<PlanOutput>)]
+    pub result: Option<Box<RawValue>>,
     /// Present when `status` is `failed` or `cancelled`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<Problem>,
+}
+
+/// Queue priority: higher runs first; owners take turns within a priority.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum Priority {
+    Low,
+    #[default]
+    Normal,
+    High,
+}
+
+impl Priority {
+    pub fn level(self) -> usize {
+        match self {
+            Priority::Low => 0,
+            Priority::Normal => 1,
+            Priority::High => 2,
+        }
+    }
+    pub fn from_level(l: i64) -> Self {
+        match l {
+            0 => Priority::Low,
+            2 => Priority::High,
+            _ => Priority::Normal,
+        }
+    }
+}
+
+impl JobStatus {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            JobStatus::Queued => "queued",
+            JobStatus::Running => "running",
+            JobStatus::Succeeded => "succeeded",
+            JobStatus::Failed => "failed",
+            JobStatus::Cancelled => "cancelled",
+        }
+    }
+    pub fn parse(s: &str) -> Option<Self> {
+        Some(match s {
+            "queued" => JobStatus::Queued,
+            "running" => JobStatus::Running,
+            "succeeded" => JobStatus::Succeeded,
+            "failed" => JobStatus::Failed,
+            "cancelled" => JobStatus::Cancelled,
+            _ => return None,
+        })
+    }
+}
+
+/// One page of `GET /v1/jobs`.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct JobPage {
+    /// Jobs oldest first, without their results (read each job for those).
+    pub jobs: Vec<JobView>,
+    /// Pass as `page_token` for the next page; absent on the last page.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub next_page_token: Option<String>,
 }

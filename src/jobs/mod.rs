@@ -2,12 +2,15 @@
 //! Uses `terrain` and `plan`; knows nothing of HTTP.
 
 pub mod job;
+pub mod metrics;
 pub mod problem;
+pub mod queue;
 pub mod request;
 pub mod service;
+pub mod store;
 pub mod terrains;
 
 pub use job::{JobStatus, JobView};
 pub use problem::Problem;
 pub use request::{DecodeError, JobRequest};
-pub use service::{Service, ServiceConfig, run_once};
+pub use service::{ANONYMOUS, Service, ServiceConfig, Submitted, run_once};

@@ -1,5 +1,6 @@
 //! A job request as clients send it, decoded so that every error names its field.
 
+use super::job::Priority;
 use crate::field::{self, FieldError};
 use crate::plan::{Constraints, CostSpec, Location, PlanRequest, PlannerSpec};
 use crate::terrain::TerrainSpec;
@@ -37,6 +38,13 @@ pub struct JobRequest {
     /// Drive the path with the rover simulation (not available in this build: must be false).
     #[serde(default)]
     pub simulate: bool,
+    /// Queue priority (default `normal`).
+    #[serde(default)]
+    pub priority: Priority,
+    /// The job must be finished this many milliseconds after it was accepted, or it
+    /// fails with `deadline-exceeded` (capped by the server's `--max-deadline-ms`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub deadline_ms: Option<u64>,
 }
 
 /// The wire form: terrain decoded in a second step so its errors say `terrain.x`.
@@ -60,6 +68,10 @@ struct Wire {
     waypoints: usize,
     #[serde(default)]
     simulate: bool,
+    #[serde(default)]
+    priority: Priority,
+    #[serde(default)]
+    deadline_ms: Option<u64>,
 }
 
 /// Why a body could not become a [`JobRequest`].
@@ -88,8 +100,13 @@ impl JobRequest {
             cost: w.cost,
             waypoints: w.waypoints,
             simulate: w.simulate,
+            priority: w.priority,
+            deadline_ms: w.deadline_ms,
         };
         let mut errs = crate::plan::validate_params(&req.plan_request());
+        if req.deadline_ms == Some(0) {
+            errs.push(FieldError::new("deadline_ms", "must be at least 1"));
+        }
         if req.simulate {
             errs.push(FieldError::new(
                 "simulate",

@@ -1,18 +1,27 @@
-//! The job service: validates and admits jobs, queues them (bounded), runs them on
-//! a rayon pool and keeps their state. Results live in memory for now.
+//! The job service: admits jobs (validated against their terrain, committed to the
+//! durable store before they are acknowledged), queues them fairly, runs them on a
+//! rayon pool, and recovers unfinished ones after a restart.
 
-use super::job::{JobProgress, JobStatus, JobView};
+use super::job::{JobPage, JobProgress, JobStatus, JobView, Priority};
+use super::metrics::{AlgorithmLabel, Metrics, StatusLabel};
 use super::problem::Problem;
+use super::queue::FairQueue;
 use super::request::JobRequest;
+use super::store::{Store, StoredJob};
 use super::terrains::{TerrainInfo, TerrainRegistry};
 use crate::field::FieldError;
 use crate::plan::grid::GridProblem;
 use crate::plan::{self, Budget, PlanError, PlanOutput, StopReason};
 use crate::terrain::{Terrain, TerrainError, TerrainSpec};
 use parking_lot::Mutex;
-use std::collections::{HashMap, VecDeque};
-use std::sync::Arc;
-use std::time::{Duration, Instant, SystemTime};
+use serde_json::value::RawValue;
+use std::collections::{HashMap, HashSet};
+use std::num::NonZeroUsize;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Weak};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use tokio::sync::Notify;
 use uuid::Uuid;
 
 /// Limits and sizes of the service (see `config` for where they come from).
@@ -26,6 +35,12 @@ pub struct ServiceConfig {
     pub max_cells: usize,
     /// Server cap on a job's planning time.
     pub max_plan_time: Duration,
+    /// Server cap on a job's `deadline_ms`.
+    pub max_deadline: Duration,
+    /// How long finished jobs are kept.
+    pub result_ttl: Duration,
+    /// Where the job store lives; `None` keeps everything in memory (tests, `plan`).
+    pub data_dir: Option<PathBuf>,
 }
 
 impl Default for ServiceConfig {
@@ -35,11 +50,14 @@ impl Default for ServiceConfig {
             queue_capacity: 64,
             max_cells: 4096 * 4096,
             max_plan_time: Duration::from_secs(60),
+            max_deadline: Duration::from_secs(3600),
+            result_ttl: Duration::from_secs(24 * 3600),
+            data_dir: None,
         }
     }
 }
 
-/// A job ready to run: its terrain resolved and its problem validated at admission.
+/// A job ready to run: its terrain resolved and its problem validated.
 struct Prepared {
     terrain: Arc<Terrain>,
     problem: GridProblem,
@@ -48,23 +66,33 @@ struct Prepared {
     time_limit: Duration,
 }
 
-struct Record {
+/// A job that is queued or running; finished jobs live only in the store.
+struct Active {
+    owner: String,
     status: JobStatus,
-    created_at: SystemTime,
-    started_at: Option<SystemTime>,
-    finished_at: Option<SystemTime>,
+    priority: Priority,
+    created_ms: i64,
+    started_ms: Option<i64>,
+    deadline_ms: Option<i64>,
+    algorithm: String,
     prepared: Arc<Prepared>,
     budget: Budget,
-    result: Option<Arc<PlanOutput>>,
-    error: Option<Problem>,
+    done: Arc<Notify>,
 }
 
 struct Inner {
     config: ServiceConfig,
-    jobs: Mutex<HashMap<Uuid, Record>>,
-    queue: Mutex<VecDeque<Uuid>>,
+    store: Store,
+    active: Mutex<HashMap<Uuid, Active>>,
+    queue: Mutex<FairQueue>,
     pool: rayon::ThreadPool,
     terrains: TerrainRegistry,
+    /// Recently used inline terrains, by their canonical description, so a stream of
+    /// jobs on the same generator shares one grid and one set of layers.
+    inline: Mutex<lru::LruCache<String, Arc<Terrain>>>,
+    idempotency_in_flight: Mutex<HashSet<(String, String)>>,
+    draining: AtomicBool,
+    metrics: Metrics,
 }
 
 /// Cheap to clone; all clones share one service.
@@ -73,12 +101,29 @@ pub struct Service {
     inner: Arc<Inner>,
 }
 
-fn rfc3339(t: SystemTime) -> String {
+/// The owner of jobs submitted without authentication.
+pub const ANONYMOUS: &str = "anonymous";
+
+fn now_ms() -> i64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_millis() as i64)
+}
+
+fn rfc3339(ms: i64) -> String {
+    let t = UNIX_EPOCH + Duration::from_millis(ms.max(0) as u64);
     humantime::format_rfc3339_millis(t).to_string()
 }
 
-/// Resolves a terrain description and validates the request against it. Shared by
-/// the service and the `plan` command, so both give identical results.
+fn algorithm_name(req: &JobRequest) -> String {
+    serde_json::to_value(req.planner.algorithm)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
+}
+
+/// Validates a request against its terrain. Shared by the service and the `plan`
+/// command, so both give identical results.
 fn prepare(
     terrain: Arc<Terrain>,
     req: &JobRequest,
@@ -105,6 +150,19 @@ fn terrain_problem(e: TerrainError) -> Problem {
     }
 }
 
+fn cancelled(detail: &str) -> Problem {
+    Problem::new("cancelled", "The job was cancelled", 409, detail)
+}
+
+fn deadline_problem(detail: String) -> Problem {
+    Problem::new(
+        "deadline-exceeded",
+        "The job's deadline passed",
+        422,
+        detail,
+    )
+}
+
 /// Maps a planning failure to its problem.
 pub fn plan_problem(e: PlanError) -> Problem {
     match e {
@@ -114,20 +172,10 @@ pub fn plan_problem(e: PlanError) -> Problem {
             ..Problem::new("no-path", "No path exists", 422, detail)
         },
         PlanError::Stopped { reason, expanded } => match reason {
-            StopReason::Cancelled => Problem::new(
-                "cancelled",
-                "The job was cancelled",
-                409,
-                format!("cancelled after {expanded} expansions"),
-            ),
-            StopReason::Deadline => Problem::new(
-                "deadline-exceeded",
-                "The planning time limit was reached",
-                422,
-                format!(
-                    "stopped at the time limit after {expanded} expansions (planner.time_limit_ms or the server cap)"
-                ),
-            ),
+            StopReason::Cancelled => cancelled(&format!("cancelled after {expanded} expansions")),
+            StopReason::Deadline => deadline_problem(format!(
+                "stopped at the time limit after {expanded} expansions (planner.time_limit_ms, deadline_ms or the server cap)"
+            )),
             StopReason::ExpansionLimit => Problem::new(
                 "iteration-limit",
                 "The expansion limit was reached",
@@ -138,10 +186,15 @@ pub fn plan_problem(e: PlanError) -> Problem {
     }
 }
 
-fn run_prepared(p: &Prepared, budget: &Budget) -> Result<PlanOutput, Problem> {
+fn run_prepared(
+    p: &Prepared,
+    budget: &Budget,
+    deadline: Option<Instant>,
+) -> Result<PlanOutput, Problem> {
+    let by_limit = Instant::now() + p.time_limit;
     let budget = Budget {
         max_expansions: p.max_iterations,
-        deadline: Some(Instant::now() + p.time_limit),
+        deadline: Some(deadline.map_or(by_limit, |d| d.min(by_limit))),
         ..budget.clone()
     };
     plan::solve(&p.terrain, &p.problem, p.waypoints, &budget).map_err(plan_problem)
@@ -158,29 +211,112 @@ pub fn run_once(req: &JobRequest, config: &ServiceConfig) -> Result<PlanOutput, 
         e => terrain_problem(e),
     })?;
     let p = prepare(Arc::new(Terrain::new(grid)), req, config.max_plan_time)?;
-    run_prepared(&p, &Budget::default())
+    run_prepared(&p, &Budget::default(), None)
+}
+
+/// How a submission was answered.
+pub struct Submitted {
+    pub view: JobView,
+    /// An earlier submission with the same idempotency key and body.
+    pub replayed: bool,
 }
 
 impl Service {
-    pub fn new(config: ServiceConfig) -> Self {
+    /// Opens the store (if a data dir is configured) and re-queues the jobs that
+    /// were queued or running when the process last stopped.
+    pub fn new(config: ServiceConfig) -> Result<Self, String> {
+        let store = match &config.data_dir {
+            Some(dir) => Store::open(dir),
+            None => Store::open_in_memory(),
+        }
+        .map_err(|e| format!("cannot open the job store: {e}"))?;
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(config.workers.max(1))
             .thread_name(|i| format!("planner-{i}"))
             .build()
-            .expect("the planner thread pool starts");
-        Self {
+            .map_err(|e| format!("cannot start the planner pool: {e}"))?;
+        let svc = Self {
             inner: Arc::new(Inner {
+                queue: Mutex::new(FairQueue::new(config.queue_capacity)),
                 config,
-                jobs: Mutex::new(HashMap::new()),
-                queue: Mutex::new(VecDeque::new()),
+                store,
+                active: Mutex::new(HashMap::new()),
                 pool,
                 terrains: TerrainRegistry::default(),
+                inline: Mutex::new(lru::LruCache::new(NonZeroUsize::new(16).expect("16 > 0"))),
+                idempotency_in_flight: Mutex::new(HashSet::new()),
+                draining: AtomicBool::new(false),
+                metrics: Metrics::default(),
             }),
-        }
+        };
+        svc.recover();
+        svc.start_janitor();
+        Ok(svc)
     }
 
     pub fn config(&self) -> &ServiceConfig {
         &self.inner.config
+    }
+
+    pub fn metrics(&self) -> &Metrics {
+        &self.inner.metrics
+    }
+
+    /// Re-queues unfinished jobs from the store; those that can no longer be
+    /// prepared (a terrain that is gone) fail with the reason.
+    fn recover(&self) {
+        let Ok(rows) = self.inner.store.unfinished() else {
+            return;
+        };
+        for row in rows {
+            let Ok(id) = Uuid::parse_str(&row.id) else {
+                continue;
+            };
+            let prepared = JobRequest::from_json(row.request.as_bytes())
+                .map_err(|_| Problem::internal("the stored request no longer decodes"))
+                .and_then(|req| {
+                    let terrain = self.resolve(&req.terrain)?;
+                    prepare(terrain, &req, self.inner.config.max_plan_time)
+                });
+            match prepared {
+                Ok(p) => {
+                    let priority = Priority::from_level(row.priority);
+                    self.enqueue(id, &row, priority, Arc::new(p), true);
+                    let _ = self.inner.store.finish_reset(&row.id);
+                }
+                Err(p) => {
+                    let error = serde_json::to_string(&p).ok();
+                    let _ = self.inner.store.finish(
+                        &row.id,
+                        "failed",
+                        now_ms(),
+                        None,
+                        error.as_deref(),
+                    );
+                }
+            }
+        }
+    }
+
+    /// Deletes finished jobs past their TTL, once a minute, while the service lives.
+    fn start_janitor(&self) {
+        let weak: Weak<Inner> = Arc::downgrade(&self.inner);
+        std::thread::Builder::new()
+            .name("job-janitor".into())
+            .spawn(move || {
+                loop {
+                    for _ in 0..60 {
+                        std::thread::sleep(Duration::from_secs(1));
+                        if weak.strong_count() == 0 {
+                            return;
+                        }
+                    }
+                    let Some(inner) = weak.upgrade() else { return };
+                    let cutoff = now_ms() - inner.config.result_ttl.as_millis() as i64;
+                    let _ = inner.store.purge_finished_before(cutoff);
+                }
+            })
+            .expect("the janitor thread starts");
     }
 
     /// Stores a terrain description (blocking: generators and layers take time).
@@ -204,132 +340,482 @@ impl Service {
                 .get(&r.id)
                 .ok_or_else(|| Problem::not_found("terrain", &r.id)),
             inline => {
+                let key = serde_json::to_string(inline).unwrap_or_default();
+                if let Some(t) = self.inner.inline.lock().get(&key) {
+                    return Ok(t.clone());
+                }
                 let grid = inline
                     .build(self.inner.config.max_cells)
                     .map_err(terrain_problem)?;
-                Ok(Arc::new(Terrain::new(grid)))
+                let t = Arc::new(Terrain::new(grid));
+                // Only small grids are worth keeping; big inline uploads belong in /v1/terrains.
+                if t.grid.len() <= 1 << 20 {
+                    self.inner.inline.lock().put(key, t.clone());
+                }
+                Ok(t)
             }
         }
     }
 
-    /// Validates a request against its terrain and queues it (blocking). Fails with
-    /// 422 for a request that cannot run and 429 when the queue is full.
-    pub fn submit(&self, req: &JobRequest) -> Result<JobView, Problem> {
-        let terrain = self.resolve(&req.terrain)?;
-        let prepared = Arc::new(prepare(terrain, req, self.inner.config.max_plan_time)?);
-        let id = Uuid::new_v4();
-        {
-            let mut queue = self.inner.queue.lock();
-            if queue.len() >= self.inner.config.queue_capacity {
-                return Err(Problem::queue_full(self.inner.config.queue_capacity, 1));
-            }
-            self.inner.jobs.lock().insert(
-                id,
-                Record {
-                    status: JobStatus::Queued,
-                    created_at: SystemTime::now(),
-                    started_at: None,
-                    finished_at: None,
-                    prepared,
-                    budget: Budget::default(),
-                    result: None,
-                    error: None,
-                },
-            );
-            queue.push_back(id);
+    fn enqueue(
+        &self,
+        id: Uuid,
+        row: &StoredJob,
+        priority: Priority,
+        prepared: Arc<Prepared>,
+        force: bool,
+    ) -> bool {
+        let mut queue = self.inner.queue.lock();
+        if !queue.push(&row.owner, priority.level(), id, force) {
+            return false;
         }
+        self.inner.active.lock().insert(
+            id,
+            Active {
+                owner: row.owner.clone(),
+                status: JobStatus::Queued,
+                priority,
+                created_ms: row.created_ms,
+                started_ms: None,
+                deadline_ms: row.deadline_ms,
+                algorithm: row.algorithm.clone(),
+                prepared,
+                budget: Budget::default(),
+                done: Arc::new(Notify::new()),
+            },
+        );
+        self.inner.metrics.queue_depth.set(queue.len() as i64);
+        drop(queue);
         let inner = self.inner.clone();
         self.inner
             .pool
             .spawn_fifo(move || Service { inner }.run_next());
-        Ok(self.get(&id).expect("the job was just stored"))
+        true
+    }
+
+    /// Validates a request against its terrain, commits it and queues it (blocking).
+    /// 422 for a request that cannot run, 429 when the queue is full, 503 while
+    /// draining; with an idempotency key, a repeat returns the first job (409 while
+    /// the first is still being admitted, 422 when the body differs).
+    pub fn submit(
+        &self,
+        owner: &str,
+        req: &JobRequest,
+        body: &[u8],
+        idempotency_key: Option<&str>,
+    ) -> Result<Submitted, Problem> {
+        let m = &self.inner.metrics;
+        if self.inner.draining.load(Ordering::SeqCst) {
+            m.reject("draining");
+            return Err(Problem {
+                retry_after_s: Some(5),
+                ..Problem::new(
+                    "draining",
+                    "The service is shutting down",
+                    503,
+                    "not taking new jobs while draining; retry on another replica or after restart",
+                )
+            });
+        }
+        let guard = match idempotency_key {
+            Some(key) => Some(self.idempotencyguard(owner, key, body)?),
+            None => None,
+        };
+        if let Some(Some(existing)) = guard.as_ref().map(|g| g.existing) {
+            let view = self
+                .get(owner, &existing)
+                .ok_or_else(|| Problem::internal("idempotent job vanished"))?;
+            return Ok(Submitted {
+                view,
+                replayed: true,
+            });
+        }
+        let terrain = self
+            .resolve(&req.terrain)
+            .inspect_err(|_| m.reject("invalid"))?;
+        let prepared = Arc::new(
+            prepare(terrain, req, self.inner.config.max_plan_time)
+                .inspect_err(|_| m.reject("invalid"))?,
+        );
+        if self.inner.queue.lock().is_full() {
+            m.reject("queue_full");
+            return Err(Problem::queue_full(self.inner.config.queue_capacity, 1));
+        }
+        let id = Uuid::new_v4();
+        let created_ms = now_ms();
+        let deadline_ms = req.deadline_ms.map(|d| {
+            created_ms
+                + Duration::from_millis(d)
+                    .min(self.inner.config.max_deadline)
+                    .as_millis() as i64
+        });
+        let row = StoredJob {
+            id: id.to_string(),
+            owner: owner.to_string(),
+            status: "queued".into(),
+            priority: req.priority.level() as i64,
+            created_ms,
+            started_ms: None,
+            finished_ms: None,
+            deadline_ms,
+            request: String::from_utf8_lossy(body).into_owned(),
+            result: None,
+            error: None,
+            terrain_id: prepared.terrain.id.clone(),
+            algorithm: algorithm_name(req),
+        };
+        let idem =
+            idempotency_key.map(|k| (k, guard.as_ref().map(|g| g.hash.as_str()).unwrap_or("")));
+        self.inner
+            .store
+            .insert(&row, idem)
+            .map_err(|e| Problem::internal(format!("cannot store the job: {e}")))?;
+        if !self.enqueue(id, &row, req.priority, prepared, false) {
+            // Lost the race for the last slot: the job was never acknowledged.
+            let _ = self.inner.store.delete(&row.id);
+            m.reject("queue_full");
+            return Err(Problem::queue_full(self.inner.config.queue_capacity, 1));
+        }
+        m.submitted.inc();
+        let view = self
+            .get(owner, &id)
+            .ok_or_else(|| Problem::internal("job vanished"))?;
+        Ok(Submitted {
+            view,
+            replayed: false,
+        })
+    }
+
+    fn idempotencyguard(&self, owner: &str, key: &str, body: &[u8]) -> Result<IdemGuard, Problem> {
+        use sha2::{Digest, Sha256};
+        let hash = hex::encode(Sha256::digest(body));
+        let slot = (owner.to_string(), key.to_string());
+        if !self.inner.idempotency_in_flight.lock().insert(slot.clone()) {
+            return Err(Problem::new(
+                "idempotency-conflict",
+                "A request with this Idempotency-Key is in progress",
+                409,
+                format!("Idempotency-Key {key:?} is being processed; retry shortly"),
+            ));
+        }
+        let mut guard = IdemGuard {
+            svc: self.clone(),
+            slot,
+            hash,
+            existing: None,
+        };
+        match self.inner.store.find_idempotent(owner, key) {
+            Ok(Some((id, h))) if h == guard.hash => {
+                let id = Uuid::parse_str(&id).map_err(|_| Problem::internal("bad stored id"))?;
+                guard.existing = Some(id);
+                Ok(guard)
+            }
+            Ok(Some(_)) => Err(Problem::invalid(vec![FieldError::new(
+                "Idempotency-Key",
+                format!("{key:?} was already used with a different request body"),
+            )])),
+            Ok(None) => Ok(guard),
+            Err(e) => Err(Problem::internal(format!("idempotency lookup failed: {e}"))),
+        }
     }
 
     /// Takes the job at the head of the queue and runs it.
     fn run_next(&self) {
-        let Some(id) = self.inner.queue.lock().pop_front() else {
+        if self.inner.draining.load(Ordering::SeqCst) {
+            return; // Left queued in the store; the next start runs it.
+        }
+        let Some(id) = ({
+            let mut q = self.inner.queue.lock();
+            let id = q.pop();
+            self.inner.metrics.queue_depth.set(q.len() as i64);
+            id
+        }) else {
             return;
         };
-        let (prepared, budget) = {
-            let mut jobs = self.inner.jobs.lock();
-            let Some(rec) = jobs.get_mut(&id) else { return };
-            if rec.status != JobStatus::Queued {
+        let started = now_ms();
+        let (prepared, budget, deadline_ms, created_ms, algorithm) = {
+            let mut active = self.inner.active.lock();
+            let Some(a) = active.get_mut(&id) else { return };
+            if a.status != JobStatus::Queued {
                 return;
             }
-            rec.status = JobStatus::Running;
-            rec.started_at = Some(SystemTime::now());
-            (rec.prepared.clone(), rec.budget.clone())
+            a.status = JobStatus::Running;
+            a.started_ms = Some(started);
+            (
+                a.prepared.clone(),
+                a.budget.clone(),
+                a.deadline_ms,
+                a.created_ms,
+                a.algorithm.clone(),
+            )
         };
-        let outcome = run_prepared(&prepared, &budget);
-        let mut jobs = self.inner.jobs.lock();
-        let Some(rec) = jobs.get_mut(&id) else { return };
-        rec.finished_at = Some(SystemTime::now());
-        match outcome {
-            Ok(out) => {
-                rec.status = JobStatus::Succeeded;
-                rec.result = Some(Arc::new(out));
-            }
+        self.inner.metrics.running.inc();
+        let _ = self.inner.store.mark_running(&id.to_string(), started);
+        let t0 = Instant::now();
+        let outcome = match deadline_ms {
+            Some(d) if d <= started => Err(deadline_problem(format!(
+                "the deadline passed after {} ms in the queue, before the job could start",
+                started - created_ms
+            ))),
+            Some(d) => run_prepared(
+                &prepared,
+                &budget,
+                Some(t0 + Duration::from_millis((d - started) as u64)),
+            ),
+            None => run_prepared(&prepared, &budget, None),
+        };
+        let label = AlgorithmLabel { algorithm };
+        let m = &self.inner.metrics;
+        m.run_seconds
+            .get_or_create(&label)
+            .observe(t0.elapsed().as_secs_f64());
+        if let Ok(out) = &outcome {
+            m.expansions
+                .get_or_create(&label)
+                .observe(out.stats.expanded as f64);
+        }
+        let (status, result, error) = match outcome {
+            Ok(out) => (JobStatus::Succeeded, serde_json::to_string(&out).ok(), None),
             Err(p) => {
-                rec.status = if p.kind() == "cancelled" {
+                let status = if p.kind() == "cancelled" {
                     JobStatus::Cancelled
                 } else {
                     JobStatus::Failed
                 };
-                rec.error = Some(p);
+                (status, None, serde_json::to_string(&p).ok())
             }
+        };
+        let finished = now_ms();
+        m.latency_seconds
+            .get_or_create(&label)
+            .observe((finished - created_ms).max(0) as f64 / 1e3);
+        self.finish(&id, status, finished, result.as_deref(), error.as_deref());
+        m.running.dec();
+    }
+
+    /// Commits a final state, then retires the active record and wakes waiters.
+    fn finish(
+        &self,
+        id: &Uuid,
+        status: JobStatus,
+        at: i64,
+        result: Option<&str>,
+        error: Option<&str>,
+    ) {
+        let _ = self
+            .inner
+            .store
+            .finish(&id.to_string(), status.as_str(), at, result, error);
+        self.inner
+            .metrics
+            .finished
+            .get_or_create(&StatusLabel {
+                status: status.as_str().into(),
+            })
+            .inc();
+        if let Some(a) = self.inner.active.lock().remove(id) {
+            a.done.notify_waiters();
         }
     }
 
-    pub fn get(&self, id: &Uuid) -> Option<JobView> {
-        let jobs = self.inner.jobs.lock();
-        let rec = jobs.get(id)?;
-        Some(JobView {
+    fn view_of_row(row: StoredJob, with_result: bool) -> JobView {
+        let status = JobStatus::parse(&row.status).unwrap_or(JobStatus::Failed);
+        let result = if with_result {
+            row.result.and_then(|r| RawValue::from_string(r).ok())
+        } else {
+            None
+        };
+        let error = row
+            .error
+            .and_then(|e| serde_json::from_str::<Problem>(&e).ok());
+        let expanded = result
+            .as_ref()
+            .and_then(|r| serde_json::from_str::<serde_json::Value>(r.get()).ok())
+            .and_then(|v| v["stats"]["expanded"].as_u64())
+            .unwrap_or(0);
+        JobView {
+            id: row.id,
+            status,
+            priority: Priority::from_level(row.priority),
+            algorithm: row.algorithm,
+            created_at: rfc3339(row.created_ms),
+            started_at: row.started_ms.map(rfc3339),
+            finished_at: row.finished_ms.map(rfc3339),
+            deadline_at: row.deadline_ms.map(rfc3339),
+            progress: JobProgress { expanded },
+            terrain_id: row.terrain_id,
+            result,
+            error,
+        }
+    }
+
+    fn view_of_active(id: &Uuid, a: &Active) -> JobView {
+        JobView {
             id: id.to_string(),
-            status: rec.status,
-            created_at: rfc3339(rec.created_at),
-            started_at: rec.started_at.map(rfc3339),
-            finished_at: rec.finished_at.map(rfc3339),
+            status: a.status,
+            priority: a.priority,
+            algorithm: a.algorithm.clone(),
+            created_at: rfc3339(a.created_ms),
+            started_at: a.started_ms.map(rfc3339),
+            finished_at: None,
+            deadline_at: a.deadline_ms.map(rfc3339),
             progress: JobProgress {
-                expanded: rec
-                    .result
-                    .as_ref()
-                    .map_or_else(|| rec.budget.progress.get(), |r| r.stats.expanded),
+                expanded: a.budget.progress.get(),
             },
-            terrain_id: rec.prepared.terrain.id.clone(),
-            result: rec.result.as_deref().cloned(),
-            error: rec.error.clone(),
+            terrain_id: a.prepared.terrain.id.clone(),
+            result: None,
+            error: None,
+        }
+    }
+
+    /// A job as its owner sees it; another owner's job does not exist for them.
+    pub fn get(&self, owner: &str, id: &Uuid) -> Option<JobView> {
+        if let Some(a) = self.inner.active.lock().get(id) {
+            return (a.owner == owner).then(|| Self::view_of_active(id, a));
+        }
+        let row = self.inner.store.get(&id.to_string()).ok().flatten()?;
+        (row.owner == owner).then(|| Self::view_of_row(row, true))
+    }
+
+    /// Waits until a job is finished or `wait` passes; returns its view either way.
+    pub async fn wait(&self, owner: &str, id: &Uuid, wait: Duration) -> Option<JobView> {
+        let done = self.inner.active.lock().get(id).map(|a| a.done.clone());
+        if let Some(done) = done {
+            let notified = done.notified();
+            tokio::pin!(notified);
+            notified.as_mut().enable();
+            // Re-check after registering, so a finish in between is not missed.
+            if self.inner.active.lock().contains_key(id) {
+                let _ = tokio::time::timeout(wait, notified).await;
+            }
+        }
+        self.get(owner, id)
+    }
+
+    /// An owner's jobs, oldest first, optionally by status; `page_token` continues.
+    pub fn list(
+        &self,
+        owner: &str,
+        status: Option<JobStatus>,
+        limit: usize,
+        page_token: Option<&str>,
+    ) -> Result<JobPage, Problem> {
+        let after = match page_token {
+            None => None,
+            Some(t) => {
+                let (ms, id) = t
+                    .split_once('_')
+                    .and_then(|(ms, id)| Some((ms.parse::<i64>().ok()?, id.to_string())))
+                    .ok_or_else(|| {
+                        Problem::invalid(vec![FieldError::new(
+                            "page_token",
+                            "not a token this server issued",
+                        )])
+                    })?;
+                Some((ms, id))
+            }
+        };
+        let rows = self
+            .inner
+            .store
+            .list(owner, status.map(JobStatus::as_str), after, limit + 1)
+            .map_err(|e| Problem::internal(format!("cannot list jobs: {e}")))?;
+        let more = rows.len() > limit;
+        let rows: Vec<StoredJob> = rows.into_iter().take(limit).collect();
+        let next_page_token = more.then(|| {
+            let last = rows.last().expect("a full page has a last row");
+            format!("{}_{}", last.created_ms, last.id)
+        });
+        let active = self.inner.active.lock();
+        let jobs = rows
+            .into_iter()
+            .map(|row| {
+                match Uuid::parse_str(&row.id)
+                    .ok()
+                    .and_then(|id| active.get(&id).map(|a| (id, a)))
+                {
+                    Some((id, a)) => Self::view_of_active(&id, a),
+                    None => Self::view_of_row(row, false),
+                }
+            })
+            .collect();
+        Ok(JobPage {
+            jobs,
+            next_page_token,
         })
     }
 
-    /// Cancels a queued job at once, or asks a running one to stop; a finished job
-    /// is left as it is.
-    pub fn cancel(&self, id: &Uuid) -> Option<JobView> {
-        {
-            // Lock order everywhere: queue, then jobs.
+    /// Cancels a queued job at once, or asks a running one to stop (it stops within
+    /// one poll of its search, 1024 expansions); a finished job is left as it is.
+    pub fn cancel(&self, owner: &str, id: &Uuid) -> Option<JobView> {
+        let queued_cancel = {
             let mut queue = self.inner.queue.lock();
-            let mut jobs = self.inner.jobs.lock();
-            let rec = jobs.get_mut(id)?;
-            match rec.status {
-                JobStatus::Queued => {
-                    rec.status = JobStatus::Cancelled;
-                    rec.finished_at = Some(SystemTime::now());
-                    rec.error = Some(Problem::new(
-                        "cancelled",
-                        "The job was cancelled",
-                        409,
-                        "cancelled before it started",
-                    ));
-                    queue.retain(|q| q != id);
+            let active = self.inner.active.lock();
+            match active.get(id) {
+                Some(a) if a.owner != owner => return None,
+                Some(a) if a.status == JobStatus::Queued => queue.remove(id),
+                Some(a) => {
+                    a.budget.cancel.cancel();
+                    false
                 }
-                JobStatus::Running => rec.budget.cancel.cancel(),
-                _ => {}
+                None => false,
             }
+        };
+        if queued_cancel {
+            let p = serde_json::to_string(&cancelled("cancelled before it started")).ok();
+            self.finish(id, JobStatus::Cancelled, now_ms(), None, p.as_deref());
         }
-        self.get(id)
+        self.get(owner, id)
     }
 
     /// Jobs waiting to run.
     pub fn queue_depth(&self) -> usize {
         self.inner.queue.lock().len()
+    }
+
+    /// Jobs running now.
+    pub fn running(&self) -> usize {
+        self.inner
+            .active
+            .lock()
+            .values()
+            .filter(|a| a.status == JobStatus::Running)
+            .count()
+    }
+
+    pub fn is_draining(&self) -> bool {
+        self.inner.draining.load(Ordering::SeqCst)
+    }
+
+    /// Stops taking and starting jobs, then waits up to `timeout` for running ones.
+    /// Queued jobs stay queued in the store and run after the next start.
+    pub fn drain(&self, timeout: Duration) -> bool {
+        self.inner.draining.store(true, Ordering::SeqCst);
+        let end = Instant::now() + timeout;
+        while Instant::now() < end {
+            if self.running() == 0 {
+                return true;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        self.running() == 0
+    }
+}
+
+/// Holds an idempotency key as "in progress" until the submission returns.
+struct IdemGuard {
+    svc: Service,
+    slot: (String, String),
+    hash: String,
+    existing: Option<Uuid>,
+}
+
+impl Drop for IdemGuard {
+    fn drop(&mut self) {
+        self.svc
+            .inner
+            .idempotency_in_flight
+            .lock()
+            .remove(&self.slot);
     }
 }

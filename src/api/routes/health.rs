@@ -33,9 +33,14 @@ pub struct Ready {
 pub async fn readyz(State(state): State<AppState>) -> (StatusCode, Json<Ready>) {
     let svc = &state.service;
     let ready = Ready {
-        ready: true,
+        ready: !svc.is_draining(),
         queue_depth: svc.queue_depth(),
         queue_capacity: svc.config().queue_capacity,
     };
-    (StatusCode::OK, Json(ready))
+    let status = if ready.ready {
+        StatusCode::OK
+    } else {
+        StatusCode::SERVICE_UNAVAILABLE
+    };
+    (status, Json(ready))
 }

@@ -1,14 +1,22 @@
-//! `/v1/jobs`: submit, read and cancel planning jobs.
+//! `/v1/jobs` and `/v1/plan`: submit, read, list, stream and cancel planning jobs.
 
 use super::{blocking, read_body, require_json};
 use crate::api::AppState;
+use crate::api::auth::Owner;
 use crate::api::error::{ApiError, ApiResult};
-use crate::jobs::{DecodeError, JobRequest, JobView, Problem};
+use crate::jobs::job::JobPage;
+use crate::jobs::{DecodeError, JobRequest, JobStatus, JobView, Problem, Submitted};
 use axum::Json;
 use axum::body::Body;
-use axum::extract::{Path, State};
+use axum::extract::{Extension, Path, Query, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
+use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{IntoResponse, Response};
+use futures_util::stream::Stream;
+use serde::Deserialize;
+use std::convert::Infallible;
+use std::time::Duration;
+use utoipa::{IntoParams, ToSchema};
 use uuid::Uuid;
 
 /// Decodes a job body: 415 for a non-JSON type, 400 for broken JSON, 422 for bad fields.
@@ -26,37 +34,127 @@ fn parse_id(id: &str) -> ApiResult<Uuid> {
     Uuid::parse_str(id).map_err(|_| ApiError(Problem::not_found("job", id)))
 }
 
+fn idempotency_key(headers: &HeaderMap) -> ApiResult<Option<String>> {
+    match headers.get("idempotency-key") {
+        None => Ok(None),
+        Some(v) => match v.to_str() {
+            Ok(s) if !s.is_empty() && s.len() <= 255 => Ok(Some(s.to_string())),
+            _ => Err(ApiError(Problem::invalid(vec![
+                crate::field::FieldError::new(
+                    "Idempotency-Key",
+                    "must be 1 to 255 visible ASCII characters",
+                ),
+            ]))),
+        },
+    }
+}
+
+fn with_location(status: StatusCode, view: JobView, replayed: bool) -> Response {
+    let location = format!("/v1/jobs/{}", view.id);
+    let pending = !view.status.is_final();
+    let mut res = (status, Json(view)).into_response();
+    let h = res.headers_mut();
+    h.insert(
+        header::LOCATION,
+        HeaderValue::from_str(&location).expect("a uuid path is a valid header"),
+    );
+    if pending {
+        h.insert(header::RETRY_AFTER, HeaderValue::from(1));
+    }
+    if replayed {
+        h.insert("idempotent-replayed", HeaderValue::from_static("true"));
+    }
+    res
+}
+
+async fn submit(
+    state: &AppState,
+    owner: &Owner,
+    headers: &HeaderMap,
+    body: Body,
+) -> ApiResult<Submitted> {
+    let body = read_body(state, body).await?;
+    let req = decode(headers, &body)?;
+    let key = idempotency_key(headers)?;
+    let svc = state.service.clone();
+    let owner = owner.0.clone();
+    blocking(move || svc.submit(&owner, &req, &body, key.as_deref())).await
+}
+
 /// Queue a planning job.
 ///
-/// The request is validated against its terrain before it is accepted: a start or
-/// goal off the grid or on a cell that breaks a limit is a 422 naming the limit.
+/// The request is validated against its terrain and committed to the durable store
+/// before the 202 is sent. A start or goal off the grid or on a cell that breaks a
+/// limit is a 422 naming the limit. With an `Idempotency-Key`, repeating the same
+/// body returns the first job (header `Idempotent-Replayed: true`).
 #[utoipa::path(post, path = "/v1/jobs", tag = "jobs",
     request_body(content = JobRequest, content_type = "application/json"),
+    params(("Idempotency-Key" = Option<String>, Header, description = "Makes retries safe: the same key and body give the same job")),
     responses(
         (status = 202, description = "Accepted; poll the `Location`", body = JobView,
             headers(("Location" = String, description = "/v1/jobs/{id}"))),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "Missing or wrong API key", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "Unknown terrain id", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Same Idempotency-Key still in progress", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid request", body = Problem, content_type = "application/problem+json"),
         (status = 429, description = "Queue full; see `Retry-After`", body = Problem, content_type = "application/problem+json",
-            headers(("Retry-After" = u64, description = "seconds")))))]
+            headers(("Retry-After" = u64, description = "seconds"))),
+        (status = 503, description = "Draining", body = Problem, content_type = "application/problem+json")),
+    security(("bearer" = [])))]
 pub async fn create_job(
     State(state): State<AppState>,
+    Extension(owner): Extension<Owner>,
     headers: HeaderMap,
     body: Body,
 ) -> ApiResult<Response> {
-    let body = read_body(&state, body).await?;
-    let req = decode(&headers, &body)?;
-    let svc = state.service.clone();
-    let view = blocking(move || svc.submit(&req)).await?;
-    let location = format!("/v1/jobs/{}", view.id);
-    let mut res = (StatusCode::ACCEPTED, Json(view)).into_response();
-    res.headers_mut().insert(
-        header::LOCATION,
-        HeaderValue::from_str(&location).expect("a uuid path is a valid header"),
-    );
-    Ok(res)
+    let s = submit(&state, &owner, &headers, body).await?;
+    Ok(with_location(StatusCode::ACCEPTED, s.view, s.replayed))
+}
+
+#[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct PlanQuery {
+    /// How long to wait for the result, ms (default 10000, at most 60000); after it
+    /// the answer is a 202 to poll, as from `POST /v1/jobs`.
+    pub wait_ms: Option<u64>,
+}
+
+/// Plan synchronously: the finished job (200), or a 202 after `wait_ms`.
+#[utoipa::path(post, path = "/v1/plan", tag = "jobs",
+    request_body(content = JobRequest, content_type = "application/json"),
+    params(PlanQuery, ("Idempotency-Key" = Option<String>, Header, description = "As for POST /v1/jobs")),
+    responses(
+        (status = 200, description = "Finished (succeeded, failed or cancelled)", body = JobView),
+        (status = 202, description = "Still running after wait_ms", body = JobView),
+        (status = 400, body = Problem, content_type = "application/problem+json"),
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 422, body = Problem, content_type = "application/problem+json"),
+        (status = 429, body = Problem, content_type = "application/problem+json")),
+    security(("bearer" = [])))]
+pub async fn plan_sync(
+    State(state): State<AppState>,
+    Extension(owner): Extension<Owner>,
+    Query(q): Query<PlanQuery>,
+    headers: HeaderMap,
+    body: Body,
+) -> ApiResult<Response> {
+    let wait = Duration::from_millis(q.wait_ms.unwrap_or(10_000).min(60_000));
+    let s = submit(&state, &owner, &headers, body).await?;
+    let id = parse_id(&s.view.id)?;
+    let view = state
+        .service
+        .wait(&owner.0, &id, wait)
+        .await
+        .unwrap_or(s.view);
+    let status = if view.status.is_final() {
+        StatusCode::OK
+    } else {
+        StatusCode::ACCEPTED
+    };
+    Ok(with_location(status, view, s.replayed))
 }
 
 /// Read a job: its status, progress and, once finished, its result or error.
@@ -64,12 +162,18 @@ pub async fn create_job(
     params(("id" = String, Path, description = "Job id")),
     responses(
         (status = 200, body = JobView, headers(("Retry-After" = u64, description = "while not finished"))),
-        (status = 404, body = Problem, content_type = "application/problem+json")))]
-pub async fn get_job(State(state): State<AppState>, Path(id): Path<String>) -> ApiResult<Response> {
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 404, body = Problem, content_type = "application/problem+json")),
+    security(("bearer" = [])))]
+pub async fn get_job(
+    State(state): State<AppState>,
+    Extension(owner): Extension<Owner>,
+    Path(id): Path<String>,
+) -> ApiResult<Response> {
     let uuid = parse_id(&id)?;
     let view = state
         .service
-        .get(&uuid)
+        .get(&owner.0, &uuid)
         .ok_or_else(|| ApiError(Problem::not_found("job", &id)))?;
     let pending = !view.status.is_final();
     let mut res = Json(view).into_response();
@@ -80,20 +184,105 @@ pub async fn get_job(State(state): State<AppState>, Path(id): Path<String>) -> A
     Ok(res)
 }
 
+#[derive(Debug, Deserialize, IntoParams, ToSchema)]
+#[into_params(parameter_in = Query)]
+pub struct ListQuery {
+    /// Only jobs in this state.
+    pub status: Option<JobStatus>,
+    /// Page size (default 50, at most 500).
+    pub page_size: Option<usize>,
+    /// `next_page_token` of the previous page.
+    pub page_token: Option<String>,
+}
+
+/// List the caller's jobs, oldest first (results omitted; read each job for them).
+#[utoipa::path(get, path = "/v1/jobs", tag = "jobs", params(ListQuery),
+    responses(
+        (status = 200, body = JobPage),
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 422, body = Problem, content_type = "application/problem+json")),
+    security(("bearer" = [])))]
+pub async fn list_jobs(
+    State(state): State<AppState>,
+    Extension(owner): Extension<Owner>,
+    Query(q): Query<ListQuery>,
+) -> ApiResult<Json<JobPage>> {
+    let size = q.page_size.unwrap_or(50).clamp(1, 500);
+    let svc = state.service.clone();
+    blocking(move || svc.list(&owner.0, q.status, size, q.page_token.as_deref()))
+        .await
+        .map(Json)
+}
+
 /// Cancel a queued or running job (a finished job is returned unchanged).
 #[utoipa::path(delete, path = "/v1/jobs/{id}", tag = "jobs",
     params(("id" = String, Path, description = "Job id")),
     responses(
         (status = 200, body = JobView),
-        (status = 404, body = Problem, content_type = "application/problem+json")))]
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 404, body = Problem, content_type = "application/problem+json")),
+    security(("bearer" = [])))]
 pub async fn cancel_job(
     State(state): State<AppState>,
+    Extension(owner): Extension<Owner>,
     Path(id): Path<String>,
 ) -> ApiResult<Json<JobView>> {
     let uuid = parse_id(&id)?;
     state
         .service
-        .cancel(&uuid)
+        .cancel(&owner.0, &uuid)
         .map(Json)
         .ok_or_else(|| ApiError(Problem::not_found("job", &id)))
+}
+
+/// Stream a job's status changes and progress as Server-Sent Events (`event: job`,
+/// data = the job view without its result); the stream ends after the final state.
+#[utoipa::path(get, path = "/v1/jobs/{id}/events", tag = "jobs",
+    params(("id" = String, Path, description = "Job id")),
+    responses(
+        (status = 200, description = "text/event-stream of job views", content_type = "text/event-stream", body = String),
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 404, body = Problem, content_type = "application/problem+json")),
+    security(("bearer" = [])))]
+pub async fn job_events(
+    State(state): State<AppState>,
+    Extension(owner): Extension<Owner>,
+    Path(id): Path<String>,
+) -> ApiResult<Sse<impl Stream<Item = Result<Event, Infallible>>>> {
+    let uuid = parse_id(&id)?;
+    if state.service.get(&owner.0, &uuid).is_none() {
+        return Err(ApiError(Problem::not_found("job", &id)));
+    }
+    struct St {
+        svc: crate::jobs::Service,
+        owner: String,
+        id: Uuid,
+        last: Option<(JobStatus, u64)>,
+        done: bool,
+    }
+    let st = St {
+        svc: state.service.clone(),
+        owner: owner.0,
+        id: uuid,
+        last: None,
+        done: false,
+    };
+    let stream = futures_util::stream::unfold(st, |mut st| async move {
+        if st.done {
+            return None;
+        }
+        loop {
+            let mut view = st.svc.get(&st.owner, &st.id)?;
+            let now = (view.status, view.progress.expanded);
+            if st.last != Some(now) {
+                st.last = Some(now);
+                st.done = view.status.is_final();
+                view.result = None;
+                let data = serde_json::to_string(&view).unwrap_or_default();
+                return Some((Ok(Event::default().event("job").data(data)), st));
+            }
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    });
+    Ok(Sse::new(stream).keep_alive(KeepAlive::default()))
 }

@@ -1,0 +1,294 @@
+//! The durable job store: SQLite in WAL mode in the data dir. A job is committed here
+//! before its 202 is sent, so an accepted job survives a crash; on start, queued and
+//! interrupted jobs are read back and run again.
+
+use parking_lot::Mutex;
+use rusqlite::{Connection, OptionalExtension, params};
+use std::path::Path;
+
+/// One row of the `jobs` table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StoredJob {
+    pub id: String,
+    pub owner: String,
+    pub status: String,
+    pub priority: i64,
+    /// Milliseconds since the Unix epoch.
+    pub created_ms: i64,
+    pub started_ms: Option<i64>,
+    pub finished_ms: Option<i64>,
+    /// Absolute deadline, ms since the epoch.
+    pub deadline_ms: Option<i64>,
+    pub request: String,
+    pub result: Option<String>,
+    pub error: Option<String>,
+    pub terrain_id: String,
+    pub algorithm: String,
+}
+
+pub struct Store {
+    conn: Mutex<Connection>,
+}
+
+pub type StoreResult<T> = Result<T, rusqlite::Error>;
+
+const SCHEMA: &str = "
+CREATE TABLE IF NOT EXISTS jobs (
+    id           TEXT PRIMARY KEY,
+    owner        TEXT NOT NULL,
+    status       TEXT NOT NULL,
+    priority     INTEGER NOT NULL,
+    created_ms   INTEGER NOT NULL,
+    started_ms   INTEGER,
+    finished_ms  INTEGER,
+    deadline_ms  INTEGER,
+    request      TEXT NOT NULL,
+    result       TEXT,
+    error        TEXT,
+    terrain_id   TEXT NOT NULL,
+    algorithm    TEXT NOT NULL,
+    idem_key     TEXT,
+    idem_hash    TEXT
+);
+CREATE INDEX IF NOT EXISTS jobs_owner_created ON jobs(owner, created_ms, id);
+CREATE INDEX IF NOT EXISTS jobs_status ON jobs(status);
+CREATE UNIQUE INDEX IF NOT EXISTS jobs_idem ON jobs(owner, idem_key) WHERE idem_key IS NOT NULL;
+";
+
+const COLS: &str = "id, owner, status, priority, created_ms, started_ms, finished_ms, deadline_ms, request, result, error, terrain_id, algorithm";
+
+fn row(r: &rusqlite::Row<'_>) -> rusqlite::Result<StoredJob> {
+    Ok(StoredJob {
+        id: r.get(0)?,
+        owner: r.get(1)?,
+        status: r.get(2)?,
+        priority: r.get(3)?,
+        created_ms: r.get(4)?,
+        started_ms: r.get(5)?,
+        finished_ms: r.get(6)?,
+        deadline_ms: r.get(7)?,
+        request: r.get(8)?,
+        result: r.get(9)?,
+        error: r.get(10)?,
+        terrain_id: r.get(11)?,
+        algorithm: r.get(12)?,
+    })
+}
+
+impl Store {
+    /// Opens (or creates) `<dir>/jobs.sqlite3`.
+    pub fn open(dir: &Path) -> StoreResult<Self> {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| rusqlite::Error::InvalidPath(format!("{}: {e}", dir.display()).into()))?;
+        let conn = Connection::open(dir.join("jobs.sqlite3"))?;
+        // WAL + NORMAL: a commit survives a process crash (the WAL is written before
+        // the call returns); only an OS crash can lose the last commits.
+        conn.pragma_update(None, "journal_mode", "WAL")?;
+        conn.pragma_update(None, "synchronous", "NORMAL")?;
+        conn.busy_timeout(std::time::Duration::from_secs(5))?;
+        conn.execute_batch(SCHEMA)?;
+        Ok(Self {
+            conn: Mutex::new(conn),
+        })
+    }
+
+    /// A private in-memory store (tests and the one-shot `plan` command).
+    pub fn open_in_memory() -> StoreResult<Self> {
+        let conn = Connection::open_in_memory()?;
+        conn.execute_batch(SCHEMA)?;
+        Ok(Self {
+            conn: Mutex::new(conn),
+        })
+    }
+
+    /// Removes a job that was never acknowledged.
+    pub fn delete(&self, id: &str) -> StoreResult<()> {
+        let c = self.conn.lock();
+        c.execute("DELETE FROM jobs WHERE id = ?1", params![id])?;
+        Ok(())
+    }
+
+    /// Puts an interrupted job back to `queued` (it runs again from the start).
+    pub fn finish_reset(&self, id: &str) -> StoreResult<()> {
+        let c = self.conn.lock();
+        c.execute(
+            "UPDATE jobs SET status = 'queued', started_ms = NULL WHERE id = ?1 AND status = 'running'",
+            params![id],
+        )?;
+        Ok(())
+    }
+
+    pub fn insert(&self, job: &StoredJob, idempotency: Option<(&str, &str)>) -> StoreResult<()> {
+        let c = self.conn.lock();
+        c.prepare_cached(
+            "INSERT INTO jobs (id, owner, status, priority, created_ms, deadline_ms, request, terrain_id, algorithm, idem_key, idem_hash)
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)",
+        )?
+        .execute(params![
+            job.id,
+            job.owner,
+            job.status,
+            job.priority,
+            job.created_ms,
+            job.deadline_ms,
+            job.request,
+            job.terrain_id,
+            job.algorithm,
+            idempotency.map(|i| i.0),
+            idempotency.map(|i| i.1),
+        ])?;
+        Ok(())
+    }
+
+    pub fn mark_running(&self, id: &str, started_ms: i64) -> StoreResult<()> {
+        let c = self.conn.lock();
+        c.prepare_cached("UPDATE jobs SET status = 'running', started_ms = ?2 WHERE id = ?1")?
+            .execute(params![id, started_ms])?;
+        Ok(())
+    }
+
+    pub fn finish(
+        &self,
+        id: &str,
+        status: &str,
+        finished_ms: i64,
+        result: Option<&str>,
+        error: Option<&str>,
+    ) -> StoreResult<()> {
+        let c = self.conn.lock();
+        c.prepare_cached(
+            "UPDATE jobs SET status = ?2, finished_ms = ?3, result = ?4, error = ?5 WHERE id = ?1",
+        )?
+        .execute(params![id, status, finished_ms, result, error])?;
+        Ok(())
+    }
+
+    pub fn get(&self, id: &str) -> StoreResult<Option<StoredJob>> {
+        let c = self.conn.lock();
+        c.prepare_cached(&format!("SELECT {COLS} FROM jobs WHERE id = ?1"))?
+            .query_row(params![id], row)
+            .optional()
+    }
+
+    /// An owner's jobs, oldest first, after the `(created_ms, id)` cursor.
+    pub fn list(
+        &self,
+        owner: &str,
+        status: Option<&str>,
+        after: Option<(i64, String)>,
+        limit: usize,
+    ) -> StoreResult<Vec<StoredJob>> {
+        let c = self.conn.lock();
+        let (after_ms, after_id) = after.unwrap_or((i64::MIN, String::new()));
+        let mut stmt = c.prepare_cached(&format!(
+            "SELECT {COLS} FROM jobs WHERE owner = ?1 AND (?2 IS NULL OR status = ?2)
+             AND (created_ms > ?3 OR (created_ms = ?3 AND id > ?4))
+             ORDER BY created_ms, id LIMIT ?5"
+        ))?;
+        let rows = stmt.query_map(
+            params![owner, status, after_ms, after_id, limit as i64],
+            row,
+        )?;
+        rows.collect()
+    }
+
+    /// Jobs that were queued or running when the process last stopped.
+    pub fn unfinished(&self) -> StoreResult<Vec<StoredJob>> {
+        let c = self.conn.lock();
+        let mut stmt = c.prepare(&format!(
+            "SELECT {COLS} FROM jobs WHERE status IN ('queued', 'running') ORDER BY created_ms, id"
+        ))?;
+        let rows = stmt.query_map([], row)?;
+        rows.collect()
+    }
+
+    /// The job an owner submitted under an idempotency key, with its body hash.
+    pub fn find_idempotent(&self, owner: &str, key: &str) -> StoreResult<Option<(String, String)>> {
+        let c = self.conn.lock();
+        c.prepare_cached("SELECT id, idem_hash FROM jobs WHERE owner = ?1 AND idem_key = ?2")?
+            .query_row(params![owner, key], |r| Ok((r.get(0)?, r.get(1)?)))
+            .optional()
+    }
+
+    /// Deletes finished jobs older than the cut-off; returns how many.
+    pub fn purge_finished_before(&self, cutoff_ms: i64) -> StoreResult<usize> {
+        let c = self.conn.lock();
+        c.execute(
+            "DELETE FROM jobs WHERE finished_ms IS NOT NULL AND finished_ms < ?1",
+            params![cutoff_ms],
+        )
+    }
+
+    /// Counts by status (for metrics).
+    pub fn count_by_status(&self) -> StoreResult<Vec<(String, i64)>> {
+        let c = self.conn.lock();
+        let mut stmt = c.prepare_cached("SELECT status, COUNT(*) FROM jobs GROUP BY status")?;
+        let rows = stmt.query_map([], |r| Ok((r.get(0)?, r.get(1)?)))?;
+        rows.collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn job(id: &str, created: i64) -> StoredJob {
+        StoredJob {
+            id: id.into(),
+            owner: "a".into(),
+            status: "queued".into(),
+            priority: 1,
+            created_ms: created,
+            started_ms: None,
+            finished_ms: None,
+            deadline_ms: None,
+            request: "{}".into(),
+            result: None,
+            error: None,
+            terrain_id: "t".into(),
+            algorithm: "astar".into(),
+        }
+    }
+
+    #[test]
+    fn jobs_survive_reopening_and_page_in_order() {
+        let dir = tempfile::tempdir().unwrap();
+        {
+            let s = Store::open(dir.path()).unwrap();
+            for i in 0..5 {
+                s.insert(&job(&format!("j{i}"), 100 + i), None).unwrap();
+            }
+            s.mark_running("j1", 200).unwrap();
+            s.finish("j0", "succeeded", 300, Some("{\"x\":1}"), None)
+                .unwrap();
+        }
+        let s = Store::open(dir.path()).unwrap();
+        let un: Vec<String> = s.unfinished().unwrap().into_iter().map(|j| j.id).collect();
+        assert_eq!(un, ["j1", "j2", "j3", "j4"]);
+        assert_eq!(
+            s.get("j0").unwrap().unwrap().result.as_deref(),
+            Some("{\"x\":1}")
+        );
+        let page = s.list("a", None, Some((101, "j1".into())), 2).unwrap();
+        assert_eq!(
+            page.iter().map(|j| j.id.as_str()).collect::<Vec<_>>(),
+            ["j2", "j3"]
+        );
+        assert_eq!(s.list("b", None, None, 10).unwrap().len(), 0);
+        assert_eq!(s.purge_finished_before(301).unwrap(), 1);
+        assert!(s.get("j0").unwrap().is_none());
+    }
+
+    #[test]
+    fn idempotency_keys_are_unique_per_owner() {
+        let dir = tempfile::tempdir().unwrap();
+        let s = Store::open(dir.path()).unwrap();
+        s.insert(&job("j0", 1), Some(("k", "h0"))).unwrap();
+        assert_eq!(
+            s.find_idempotent("a", "k").unwrap(),
+            Some(("j0".into(), "h0".into()))
+        );
+        assert!(s.insert(&job("j1", 2), Some(("k", "h1"))).is_err());
+        assert_eq!(s.find_idempotent("b", "k").unwrap(), None);
+    }
+}
