@@ -1,0 +1,222 @@
+//! The real binary as a separate process: SIGKILL mid-run loses no accepted job;
+//! overload is answered with 202 or 429 only and every 202 finishes.
+
+use serde_json::{Value, json};
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+struct Server {
+    child: Child,
+    base: String,
+}
+
+fn start(data_dir: &Path, extra: &[&str]) -> Server {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rover-planner"))
+        .args(["serve", "--addr", "127.0.0.1:0", "--data-dir"])
+        .arg(data_dir)
+        .args(extra)
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("server starts");
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let base = line
+        .trim()
+        .strip_prefix("listening on ")
+        .expect("listening line")
+        .to_string();
+    Server { child, base }
+}
+
+fn rss_kib(pid: u32) -> u64 {
+    std::fs::read_to_string(format!("/proc/{pid}/status"))
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmRSS:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse().ok())
+        })
+        .unwrap_or(0)
+}
+
+async fn wait_all(client: &reqwest::Client, base: &str, ids: &[String]) -> Vec<Value> {
+    let mut out = Vec::new();
+    let end = Instant::now() + Duration::from_secs(240);
+    for id in ids {
+        loop {
+            assert!(Instant::now() < end, "jobs did not finish in time");
+            let v: Value = client
+                .get(format!("{base}/v1/jobs/{id}"))
+                .send()
+                .await
+                .unwrap()
+                .json()
+                .await
+                .unwrap();
+            if !["queued", "running"].contains(&v["status"].as_str().unwrap()) {
+                out.push(v);
+                break;
+            }
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+    }
+    out
+}
+
+#[tokio::test]
+async fn sigkill_mid_run_loses_no_accepted_job() {
+    let dir = tempfile::tempdir().unwrap();
+    let client = reqwest::Client::new();
+    let mut server = start(dir.path(), &["--workers", "1"]);
+    let job = json!({"terrain": {"generator": "plane", "rows": 700, "cols": 700}, "planner": {"algorithm": "dijkstra"}});
+    let mut ids = Vec::new();
+    for _ in 0..6 {
+        let res = client
+            .post(format!("{}/v1/jobs", server.base))
+            .json(&job)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(res.status().as_u16(), 202);
+        ids.push(
+            res.json::<Value>().await.unwrap()["id"]
+                .as_str()
+                .unwrap()
+                .to_string(),
+        );
+    }
+    // Wait until the first job runs, then kill the process without warning.
+    let end = Instant::now() + Duration::from_secs(60);
+    loop {
+        let v: Value = client
+            .get(format!("{}/v1/jobs/{}", server.base, ids[0]))
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
+        if v["status"] != "queued" {
+            break;
+        }
+        assert!(Instant::now() < end);
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    server.child.kill().unwrap();
+    server.child.wait().unwrap();
+
+    let mut server = start(dir.path(), &["--workers", "2"]);
+    let done = wait_all(&client, &server.base, &ids).await;
+    for v in &done {
+        assert_eq!(v["status"], "succeeded", "{v}");
+        assert_eq!(v["result"]["waypoints"].as_array().unwrap().len(), 30);
+    }
+    server.child.kill().unwrap();
+    server.child.wait().unwrap();
+}
+
+#[tokio::test]
+async fn overload_gets_202_or_429_and_every_202_completes() {
+    let dir = tempfile::tempdir().unwrap();
+    let client = reqwest::Client::new();
+    let mut server = start(dir.path(), &["--workers", "1", "--queue-capacity", "8"]);
+    let pid = server.child.id();
+    let job = json!({"terrain": {"generator": "thesis", "rows": 120, "cols": 120}, "planner": {"algorithm": "dijkstra"}});
+    let mut accepted = Vec::new();
+    let mut rejected = 0;
+    let mut peak_rss = 0;
+    for round in 0..10 {
+        let futs: Vec<_> = (0..40)
+            .map(|_| {
+                client
+                    .post(format!("{}/v1/jobs", server.base))
+                    .json(&job)
+                    .send()
+            })
+            .collect();
+        for res in futures_util::future::join_all(futs).await {
+            let res = res.unwrap();
+            match res.status().as_u16() {
+                202 => accepted.push(
+                    res.json::<Value>().await.unwrap()["id"]
+                        .as_str()
+                        .unwrap()
+                        .to_string(),
+                ),
+                429 => {
+                    assert!(res.headers().contains_key("retry-after"));
+                    rejected += 1;
+                }
+                s => panic!("round {round}: unexpected status {s}"),
+            }
+        }
+        peak_rss = peak_rss.max(rss_kib(pid));
+    }
+    assert!(
+        rejected > 0,
+        "400 submissions to a queue of 8 were never refused"
+    );
+    assert!(!accepted.is_empty());
+    // Bounded: the queue holds at most 8 jobs, so memory stays far below a few hundred MB.
+    assert!(peak_rss < 400 * 1024, "server RSS grew to {peak_rss} KiB");
+    let done = wait_all(&client, &server.base, &accepted).await;
+    assert!(done.iter().all(|v| v["status"] == "succeeded"));
+    server.child.kill().unwrap();
+    server.child.wait().unwrap();
+}
+
+#[tokio::test]
+async fn sigterm_drains_and_queued_jobs_run_after_restart() {
+    let dir = tempfile::tempdir().unwrap();
+    let client = reqwest::Client::new();
+    let mut server = start(dir.path(), &["--workers", "1"]);
+    let job = json!({"terrain": {"generator": "plane", "rows": 600, "cols": 600}, "planner": {"algorithm": "dijkstra"}});
+    let mut ids = Vec::new();
+    for _ in 0..4 {
+        let res = client
+            .post(format!("{}/v1/jobs", server.base))
+            .json(&job)
+            .send()
+            .await
+            .unwrap();
+        ids.push(
+            res.json::<Value>().await.unwrap()["id"]
+                .as_str()
+                .unwrap()
+                .to_string(),
+        );
+    }
+    // SIGTERM: the running job may finish; the process exits on its own.
+    let pid = server.child.id() as i32;
+    unsafe_kill_term(pid);
+    let end = Instant::now() + Duration::from_secs(60);
+    loop {
+        if let Some(status) = server.child.try_wait().unwrap() {
+            assert!(status.success(), "graceful exit expected, got {status}");
+            break;
+        }
+        assert!(Instant::now() < end, "server did not exit after SIGTERM");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let mut server = start(dir.path(), &["--workers", "2"]);
+    let done = wait_all(&client, &server.base, &ids).await;
+    assert!(done.iter().all(|v| v["status"] == "succeeded"), "{done:?}");
+    server.child.kill().unwrap();
+    server.child.wait().unwrap();
+}
+
+/// SIGTERM through the `kill` command (no libc dependency needed).
+fn unsafe_kill_term(pid: i32) {
+    let ok = Command::new("kill")
+        .args(["-TERM", &pid.to_string()])
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok);
+}
