@@ -1,0 +1,218 @@
+//! Open-loop load generator for rover-planner.
+//!
+//! Requests are scheduled at a constant rate and each latency is measured from its
+//! *scheduled* send time, so a stalled server cannot hide its queueing delay
+//! (coordinated-omission correction). Every accepted job is polled to a terminal
+//! state; the run fails if any is lost.
+//!
+//! cargo run --release --example loadtest -- --url http://127.0.0.1:8080 --rate 1000 --duration-s 20
+
+use hdrhistogram::Histogram;
+use serde_json::{Value, json};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tokio::sync::Mutex;
+
+struct Args {
+    url: String,
+    rate: f64,
+    duration_s: f64,
+    poll_ms: u64,
+}
+
+fn args() -> Args {
+    let mut a = Args {
+        url: "http://127.0.0.1:8080".into(),
+        rate: 500.0,
+        duration_s: 10.0,
+        poll_ms: 5,
+    };
+    let v: Vec<String> = std::env::args().skip(1).collect();
+    let mut i = 0;
+    while i + 1 < v.len() {
+        match v[i].as_str() {
+            "--url" => a.url = v[i + 1].clone(),
+            "--rate" => a.rate = v[i + 1].parse().expect("--rate is a number"),
+            "--duration-s" => a.duration_s = v[i + 1].parse().expect("--duration-s is a number"),
+            "--poll-ms" => a.poll_ms = v[i + 1].parse().expect("--poll-ms is a number"),
+            other => panic!("unknown flag {other}"),
+        }
+        i += 2;
+    }
+    a
+}
+
+/// The thesis scenario mix: the thesis preset with the corner-to-corner mission and
+/// its variants (reverse direction, other corners, slope limits 25-35, k 0-2).
+fn scenario(i: u64) -> Value {
+    let corners = [
+        ((0, 0), (99, 99)),
+        ((99, 99), (0, 0)),
+        ((0, 99), (99, 0)),
+        ((10, 5), (90, 95)),
+    ];
+    let (s, g) = corners[(i % 4) as usize];
+    let slope = [30.0, 35.0, 30.0, 32.0][((i / 4) % 4) as usize];
+    let k = [1.0, 0.0, 2.0][((i / 16) % 3) as usize];
+    json!({
+        "terrain": {"generator": "thesis"},
+        "start": {"row": s.0, "col": s.1},
+        "goal": {"row": g.0, "col": g.1},
+        "constraints": {"max_slope_deg": slope},
+        "cost": {"normal_weight": k}
+    })
+}
+
+#[derive(Default)]
+struct Tally {
+    accepted: u64,
+    rejected_429: u64,
+    other: u64,
+    errors: u64,
+    succeeded: u64,
+    failed: u64,
+    lost: u64,
+}
+
+#[tokio::main]
+async fn main() {
+    let a = args();
+    let client = reqwest::Client::builder()
+        .pool_max_idle_per_host(512)
+        .build()
+        .unwrap();
+    let submit_h = Arc::new(Mutex::new(Histogram::<u64>::new(3).unwrap()));
+    let done_h = Arc::new(Mutex::new(Histogram::<u64>::new(3).unwrap()));
+    let tally = Arc::new(Mutex::new(Tally::default()));
+    let total = (a.rate * a.duration_s) as u64;
+    let interval = Duration::from_secs_f64(1.0 / a.rate);
+    let t0 = Instant::now();
+    let mut tasks = Vec::with_capacity(total as usize);
+    for i in 0..total {
+        let scheduled = t0 + interval.mul_f64(i as f64);
+        tokio::time::sleep_until(scheduled.into()).await;
+        let (client, url, sh, dh, tally) = (
+            client.clone(),
+            a.url.clone(),
+            submit_h.clone(),
+            done_h.clone(),
+            tally.clone(),
+        );
+        let poll = Duration::from_millis(a.poll_ms);
+        tasks.push(tokio::spawn(async move {
+            let res = client
+                .post(format!("{url}/v1/jobs"))
+                .json(&scenario(i))
+                .send()
+                .await;
+            let submitted = Instant::now();
+            sh.lock()
+                .await
+                .record(submitted.duration_since(scheduled).as_micros() as u64)
+                .ok();
+            let res = match res {
+                Ok(r) => r,
+                Err(_) => {
+                    tally.lock().await.errors += 1;
+                    return;
+                }
+            };
+            match res.status().as_u16() {
+                202 => tally.lock().await.accepted += 1,
+                429 => {
+                    tally.lock().await.rejected_429 += 1;
+                    return;
+                }
+                _ => {
+                    tally.lock().await.other += 1;
+                    return;
+                }
+            }
+            let loc = res.headers()["location"].to_str().unwrap().to_string();
+            let deadline = Instant::now() + Duration::from_secs(120);
+            loop {
+                tokio::time::sleep(poll).await;
+                let Ok(r) = client.get(format!("{url}{loc}")).send().await else {
+                    continue;
+                };
+                let Ok(v) = r.json::<Value>().await else {
+                    continue;
+                };
+                match v["status"].as_str() {
+                    Some("succeeded") => {
+                        dh.lock()
+                            .await
+                            .record(scheduled.elapsed().as_micros() as u64)
+                            .ok();
+                        tally.lock().await.succeeded += 1;
+                        return;
+                    }
+                    Some("failed") | Some("cancelled") => {
+                        dh.lock()
+                            .await
+                            .record(scheduled.elapsed().as_micros() as u64)
+                            .ok();
+                        tally.lock().await.failed += 1;
+                        return;
+                    }
+                    _ if Instant::now() > deadline => {
+                        tally.lock().await.lost += 1;
+                        return;
+                    }
+                    _ => {}
+                }
+            }
+        }));
+    }
+    let offered_s = t0.elapsed().as_secs_f64();
+    for t in tasks {
+        let _ = t.await;
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let t = tally.lock().await;
+    let sh = submit_h.lock().await;
+    let dh = done_h.lock().await;
+    let ms = |h: &Histogram<u64>, q: f64| h.value_at_quantile(q) as f64 / 1000.0;
+    println!(
+        "offered {total} requests at {} req/s over {offered_s:.1} s (wall {wall:.1} s)",
+        a.rate
+    );
+    println!(
+        "accepted {} | 429 {} ({:.1} %) | other {} | transport errors {}",
+        t.accepted,
+        t.rejected_429,
+        100.0 * t.rejected_429 as f64 / total.max(1) as f64,
+        t.other,
+        t.errors
+    );
+    println!(
+        "completed {} (succeeded {}, failed {}) = {:.0} jobs/s over the offered window; lost {}",
+        t.succeeded + t.failed,
+        t.succeeded,
+        t.failed,
+        (t.succeeded + t.failed) as f64 / offered_s,
+        t.lost
+    );
+    println!(
+        "submit latency ms: p50 {:.2} p90 {:.2} p99 {:.2} max {:.2}",
+        ms(&sh, 0.5),
+        ms(&sh, 0.9),
+        ms(&sh, 0.99),
+        sh.max() as f64 / 1000.0
+    );
+    println!(
+        "submit-to-done ms: p50 {:.2} p90 {:.2} p99 {:.2} max {:.2} (poll interval {} ms)",
+        ms(&dh, 0.5),
+        ms(&dh, 0.9),
+        ms(&dh, 0.99),
+        dh.max() as f64 / 1000.0,
+        a.poll_ms
+    );
+    if t.lost > 0 || t.accepted != t.succeeded + t.failed {
+        eprintln!(
+            "FAIL: {} accepted jobs did not reach a terminal state",
+            t.accepted - (t.succeeded + t.failed)
+        );
+        std::process::exit(1);
+    }
+}
