@@ -17,13 +17,21 @@ fn terrain(spec: serde_json::Value) -> Terrain {
 }
 
 fn fractal(n: usize) -> Terrain {
-    terrain(serde_json::json!({"generator": "fractal", "rows": n, "cols": n, "cell_size": 0.5, "seed": 7}))
+    terrain(
+        serde_json::json!({"generator": "fractal", "rows": n, "cols": n, "cell_size": 0.5, "seed": 7}),
+    )
 }
 
 fn ours(t: &Terrain) -> f64 {
-    let req = PlanRequest { waypoints: 30, ..PlanRequest::default() };
+    let req = PlanRequest {
+        waypoints: 30,
+        ..PlanRequest::default()
+    };
     let p = plan::prepare(t, &req).expect("corners are traversable");
-    plan::solve(t, &p, 30, &Budget::default()).expect("a path exists").path.cost
+    plan::solve(t, &p, 30, &Budget::default())
+        .expect("a path exists")
+        .path
+        .cost
 }
 
 /// The same problem through `pathfinding`: 8-connected, no corner cutting, 30 deg.
@@ -33,7 +41,9 @@ fn peer(t: &Terrain) -> f64 {
     let z = g.heights();
     let n = &t.layers.normals;
     let slope = &t.layers.slope_deg;
-    let ok = |r: i64, c: i64| r >= 0 && c >= 0 && r < rows && c < cols && slope[(r * cols + c) as usize] <= 30.0;
+    let ok = |r: i64, c: i64| {
+        r >= 0 && c >= 0 && r < rows && c < cols && slope[(r * cols + c) as usize] <= 30.0
+    };
     let goal = (rows - 1, cols - 1);
     let diag = s * std::f64::consts::SQRT_2;
     let (_, cost) = pathfinding::directed::astar::astar(
@@ -41,7 +51,16 @@ fn peer(t: &Terrain) -> f64 {
         |&(r, c)| {
             let i = (r * cols + c) as usize;
             let mut out = Vec::with_capacity(8);
-            for (dr, dc) in [(0, 1), (1, 0), (0, -1), (-1, 0), (1, 1), (1, -1), (-1, 1), (-1, -1)] {
+            for (dr, dc) in [
+                (0, 1),
+                (1, 0),
+                (0, -1),
+                (-1, 0),
+                (1, 1),
+                (1, -1),
+                (-1, 1),
+                (-1, -1),
+            ] {
                 let (nr, nc) = (r + dr, c + dc);
                 if !ok(nr, nc) || (dr != 0 && dc != 0 && !(ok(r, nc) && ok(nr, c))) {
                     continue;
@@ -50,7 +69,10 @@ fn peer(t: &Terrain) -> f64 {
                 let d = if dr != 0 && dc != 0 { diag } else { s };
                 let dz = z[j] - z[i];
                 let dot = n[i][0] * n[j][0] + n[i][1] * n[j][1] + n[i][2] * n[j][2];
-                out.push(((nr, nc), OrderedFloat((d * d + dz * dz).sqrt() * (1.0 + (1.0 - dot)))));
+                out.push((
+                    (nr, nc),
+                    OrderedFloat((d * d + dz * dz).sqrt() * (1.0 + (1.0 - dot))),
+                ));
             }
             out
         },
@@ -63,16 +85,27 @@ fn peer(t: &Terrain) -> f64 {
 
 fn bench(c: &mut Criterion) {
     let cases = [
-        ("thesis_100", terrain(serde_json::json!({"generator": "thesis"}))),
+        (
+            "thesis_100",
+            terrain(serde_json::json!({"generator": "thesis"})),
+        ),
         ("fractal_1024", fractal(1024)),
         ("fractal_2048", fractal(2048)),
     ];
     for (name, t) in &cases {
         // Same problem, same answer: checked here so the comparison is honest.
         let (a, b) = (ours(t), peer(t));
-        assert!((a - b).abs() <= 1e-9 * a, "{name}: ours {a} vs pathfinding {b}");
+        assert!(
+            (a - b).abs() <= 1e-9 * a,
+            "{name}: ours {a} vs pathfinding {b}"
+        );
         let mut g = c.benchmark_group(*name);
-        g.sample_size(10).measurement_time(Duration::from_secs(if t.grid.len() > 1 << 21 { 12 } else { 4 }));
+        g.sample_size(10)
+            .measurement_time(Duration::from_secs(if t.grid.len() > 1 << 21 {
+                12
+            } else {
+                4
+            }));
         g.bench_function("rover_planner_astar", |bch| bch.iter(|| black_box(ours(t))));
         g.bench_function("pathfinding_astar", |bch| bch.iter(|| black_box(peer(t))));
         g.finish();

@@ -70,6 +70,9 @@ struct ServeArgs {
     /// How long running jobs may take to finish at shutdown, milliseconds.
     #[arg(long, env = "ROVER_PLANNER_DRAIN_TIMEOUT_MS", default_value_t = 30_000)]
     drain_timeout_ms: u64,
+    /// Longest time a request body may take to arrive, milliseconds (then 408).
+    #[arg(long, env = "ROVER_PLANNER_BODY_TIMEOUT_MS", default_value_t = 30_000)]
+    body_timeout_ms: u64,
     /// How long finished jobs are kept, seconds.
     #[arg(long, env = "ROVER_PLANNER_RESULT_TTL_S", default_value_t = 86_400)]
     result_ttl_s: u64,
@@ -156,6 +159,7 @@ fn serve(args: ServeArgs) -> ExitCode {
         max_body_bytes: args.max_body_bytes,
         api_keys,
         drain_timeout: Duration::from_millis(args.drain_timeout_ms),
+        body_timeout: Duration::from_millis(args.body_timeout_ms),
         service,
     };
     if settings.api_keys.is_empty() {

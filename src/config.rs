@@ -16,6 +16,8 @@ pub struct Settings {
     pub api_keys: crate::api::auth::ApiKeys,
     /// How long running jobs may take to finish at shutdown.
     pub drain_timeout: std::time::Duration,
+    /// Longest time a request body may take to arrive.
+    pub body_timeout: std::time::Duration,
     pub service: ServiceConfig,
 }
 
@@ -30,6 +32,7 @@ impl Default for Settings {
             max_body_bytes: DEFAULT_MAX_BODY_BYTES,
             api_keys: Default::default(),
             drain_timeout: std::time::Duration::from_secs(30),
+            body_timeout: std::time::Duration::from_secs(30),
             service: ServiceConfig::default(),
         }
     }

@@ -17,6 +17,8 @@ pub struct AppState {
     pub max_body_bytes: usize,
     /// Configured API keys (empty: the service is open).
     pub api_keys: auth::ApiKeys,
+    /// A body that takes longer than this to arrive is refused with 408.
+    pub body_timeout: std::time::Duration,
 }
 
 pub use router::{openapi_json, router};

@@ -30,6 +30,7 @@ impl Application {
                 service,
                 max_body_bytes: settings.max_body_bytes,
                 api_keys: settings.api_keys.clone(),
+                body_timeout: settings.body_timeout,
             },
             drain_timeout: settings.drain_timeout,
         })

@@ -43,18 +43,42 @@ pub async fn blocking<T: Send + 'static>(
         .map_err(ApiError)
 }
 
-/// Reads a whole body up to the configured limit; over it is a 413 problem.
+/// Reads a whole body up to the configured limit: over it is a 413, a body that
+/// drips slower than `--body-timeout-ms` a 408, any other read failure a 400.
 pub async fn read_body(
     state: &crate::api::AppState,
     body: axum::body::Body,
 ) -> ApiResult<axum::body::Bytes> {
     let limit = state.max_body_bytes;
     axum::body::to_bytes(body, limit).await.map_err(|e| {
-        ApiError(Problem::new(
-            "payload-too-large",
-            "The request body is too large",
-            413,
-            format!("the body exceeds max_body_bytes = {limit} bytes ({e})"),
-        ))
+        let mut timed_out = false;
+        let mut source: Option<&(dyn std::error::Error + 'static)> = std::error::Error::source(&e);
+        while let Some(s) = source {
+            timed_out |= s.is::<tower_http::timeout::TimeoutError>();
+            source = s.source();
+        }
+        let text = e.to_string();
+        ApiError(if timed_out {
+            Problem::new(
+                "body-timeout",
+                "The request body arrived too slowly",
+                408,
+                format!("the body was not received within the body timeout ({text})"),
+            )
+        } else if text.contains("length limit") {
+            Problem::new(
+                "payload-too-large",
+                "The request body is too large",
+                413,
+                format!("the body exceeds max_body_bytes = {limit} bytes"),
+            )
+        } else {
+            Problem::new(
+                "unreadable-body",
+                "The request body could not be read",
+                400,
+                text,
+            )
+        })
     })
 }
