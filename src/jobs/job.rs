@@ -2,6 +2,7 @@
 
 use super::problem::Problem;
 use crate::plan::PlanOutput;
+use crate::rover::SimulationResult;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -32,6 +33,16 @@ pub struct JobProgress {
     pub expanded: u64,
 }
 
+/// A finished job's result: the plan, and the rover simulation when it was asked for.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct JobResult {
+    #[serde(flatten)]
+    pub plan: PlanOutput,
+    /// Present when the request set `simulate`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub simulation: Option<SimulationResult>,
+}
+
 /// A job as `GET /v1/jobs/{id}` shows it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct JobView {
@@ -48,7 +59,7 @@ pub struct JobView {
     pub terrain_id: String,
     /// Present when `status` is `succeeded`.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub result: Option<PlanOutput>,
+    pub result: Option<JobResult>,
     /// Present when `status` is `failed` or `cancelled`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<Problem>,

@@ -7,7 +7,7 @@ pub mod request;
 pub mod service;
 pub mod terrains;
 
-pub use job::{JobStatus, JobView};
+pub use job::{JobResult, JobStatus, JobView};
 pub use problem::Problem;
 pub use request::{DecodeError, JobRequest};
 pub use service::{Service, ServiceConfig, run_once};

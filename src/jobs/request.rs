@@ -2,6 +2,7 @@
 
 use crate::field::{self, FieldError};
 use crate::plan::{Constraints, CostSpec, Location, PlanRequest, PlannerSpec};
+use crate::rover::SimulationSettings;
 use crate::terrain::TerrainSpec;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -30,9 +31,11 @@ pub struct JobRequest {
     /// Number of waypoints in the resampled table (default 30).
     #[serde(default = "default_waypoints")]
     pub waypoints: usize,
-    /// Drive the path with the rover simulation (not available in this build: must be false).
-    #[serde(default)]
-    pub simulate: bool,
+    /// Drive the path with the rover simulation: `true` (defaults) or a settings
+    /// object; absent or `false` for none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<crate::rover::settings::SimulateField>)]
+    pub simulate: Option<SimulationSettings>,
 }
 
 /// The wire form: terrain decoded in a second step so its errors say `terrain.x`.
@@ -53,7 +56,7 @@ struct Wire {
     #[serde(default = "default_waypoints")]
     waypoints: usize,
     #[serde(default)]
-    simulate: bool,
+    simulate: serde_json::Value,
 }
 
 /// Why a body could not become a [`JobRequest`].
@@ -72,6 +75,8 @@ impl JobRequest {
         let w: Wire = field::from_value(value).map_err(|e| DecodeError::Invalid(vec![e]))?;
         let terrain = TerrainSpec::from_value(w.terrain)
             .map_err(|e| DecodeError::Invalid(vec![e.within("terrain")]))?;
+        let simulate = SimulationSettings::from_request_value(w.simulate)
+            .map_err(|e| DecodeError::Invalid(vec![e.within("simulate")]))?;
         let req = JobRequest {
             terrain,
             start: w.start,
@@ -80,15 +85,9 @@ impl JobRequest {
             constraints: w.constraints,
             cost: w.cost,
             waypoints: w.waypoints,
-            simulate: w.simulate,
+            simulate,
         };
-        let mut errs = crate::plan::validate_params(&req.plan_request());
-        if req.simulate {
-            errs.push(FieldError::new(
-                "simulate",
-                "the rover simulation is not available in this build yet; send false or leave it out",
-            ));
-        }
+        let errs = crate::plan::validate_params(&req.plan_request());
         if errs.is_empty() {
             Ok(req)
         } else {
@@ -138,5 +137,24 @@ mod tests {
         ));
         let ok = JobRequest::from_json(br#"{"terrain":{"generator":"thesis"}}"#).unwrap();
         assert_eq!(ok.waypoints, 30);
+        assert_eq!(ok.simulate, None);
+    }
+
+    #[test]
+    fn simulate_is_a_flag_or_settings_with_named_errors() {
+        let on = JobRequest::from_json(br#"{"terrain":{"generator":"thesis"},"simulate":true}"#)
+            .unwrap();
+        assert_eq!(on.simulate, Some(SimulationSettings::default()));
+        let off = JobRequest::from_json(br#"{"terrain":{"generator":"thesis"},"simulate":false}"#)
+            .unwrap();
+        assert_eq!(off.simulate, None);
+        let e = JobRequest::from_json(
+            br#"{"terrain":{"generator":"thesis"},"simulate":{"rover":{"mass_kg":-1}}}"#,
+        )
+        .unwrap_err();
+        let DecodeError::Invalid(errs) = e else {
+            panic!("{e:?}")
+        };
+        assert_eq!(errs[0].field, "simulate.rover.mass_kg");
     }
 }

@@ -1,13 +1,14 @@
 //! The job service: validates and admits jobs, queues them (bounded), runs them on
 //! a rayon pool and keeps their state. Results live in memory for now.
 
-use super::job::{JobProgress, JobStatus, JobView};
+use super::job::{JobProgress, JobResult, JobStatus, JobView};
 use super::problem::Problem;
 use super::request::JobRequest;
 use super::terrains::{TerrainInfo, TerrainRegistry};
 use crate::field::FieldError;
 use crate::plan::grid::GridProblem;
-use crate::plan::{self, Budget, PlanError, PlanOutput, StopReason};
+use crate::plan::{self, Budget, PlanError, StopReason};
+use crate::rover::{self, SimulationSettings};
 use crate::terrain::{Terrain, TerrainError, TerrainSpec};
 use parking_lot::Mutex;
 use std::collections::{HashMap, VecDeque};
@@ -46,6 +47,7 @@ struct Prepared {
     waypoints: usize,
     max_iterations: Option<u64>,
     time_limit: Duration,
+    simulate: Option<SimulationSettings>,
 }
 
 struct Record {
@@ -55,7 +57,7 @@ struct Record {
     finished_at: Option<SystemTime>,
     prepared: Arc<Prepared>,
     budget: Budget,
-    result: Option<Arc<PlanOutput>>,
+    result: Option<Arc<JobResult>>,
     error: Option<Problem>,
 }
 
@@ -86,6 +88,12 @@ fn prepare(
 ) -> Result<Prepared, Problem> {
     let plan_req = req.plan_request();
     let problem = plan::prepare(&terrain, &plan_req).map_err(plan_problem)?;
+    if req.simulate.is_some() && problem.start == problem.goal {
+        return Err(Problem::invalid(vec![FieldError::new(
+            "simulate",
+            "start and goal are the same cell: there is no path to drive",
+        )]));
+    }
     let time_limit = req.planner.time_limit_ms.map_or(max_plan_time, |ms| {
         Duration::from_millis(ms).min(max_plan_time)
     });
@@ -95,6 +103,7 @@ fn prepare(
         waypoints: req.waypoints,
         max_iterations: req.planner.max_iterations,
         time_limit,
+        simulate: req.simulate.clone(),
     })
 }
 
@@ -135,18 +144,26 @@ pub fn plan_problem(e: PlanError) -> Problem {
     }
 }
 
-fn run_prepared(p: &Prepared, budget: &Budget) -> Result<PlanOutput, Problem> {
+fn run_prepared(p: &Prepared, budget: &Budget) -> Result<JobResult, Problem> {
     let budget = Budget {
         max_expansions: p.max_iterations,
         deadline: Some(Instant::now() + p.time_limit),
         ..budget.clone()
     };
-    plan::solve(&p.terrain, &p.problem, p.waypoints, &budget).map_err(plan_problem)
+    let plan = plan::solve(&p.terrain, &p.problem, p.waypoints, &budget).map_err(plan_problem)?;
+    let simulation = match &p.simulate {
+        Some(s) => Some(
+            rover::simulate(&p.terrain, &plan.path.points, s)
+                .map_err(|e| Problem::invalid(vec![e.within("simulate")]))?,
+        ),
+        None => None,
+    };
+    Ok(JobResult { plan, simulation })
 }
 
 /// Runs one request to completion without a server (`rover-planner plan`). Stored
 /// terrains are not reachable from here.
-pub fn run_once(req: &JobRequest, config: &ServiceConfig) -> Result<PlanOutput, Problem> {
+pub fn run_once(req: &JobRequest, config: &ServiceConfig) -> Result<JobResult, Problem> {
     let grid = req.terrain.build(config.max_cells).map_err(|e| match e {
         TerrainError::Stored(id) => Problem::invalid(vec![FieldError::new(
             "terrain.id",
@@ -290,7 +307,7 @@ impl Service {
                 expanded: rec
                     .result
                     .as_ref()
-                    .map_or_else(|| rec.budget.progress.get(), |r| r.stats.expanded),
+                    .map_or_else(|| rec.budget.progress.get(), |r| r.plan.stats.expanded),
             },
             terrain_id: rec.prepared.terrain.id.clone(),
             result: rec.result.as_deref().cloned(),

@@ -141,6 +141,15 @@ pub struct SimulationSettings {
     pub max_cross_track_m: Option<f64>,
 }
 
+/// How a job request's `simulate` field is written: `true`/`false`, or a settings
+/// object (which means `true`). Used for the request schema only.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(untagged)]
+pub enum SimulateField {
+    Enabled(bool),
+    Settings(Box<SimulationSettings>),
+}
+
 /// Settings after defaults and validation: what a run uses.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Resolved {
