@@ -94,3 +94,68 @@ async fn simulate_false_or_absent_adds_nothing_and_bad_settings_are_named() {
     let res = app.post_json("/v1/jobs", &same).await;
     assert_eq!(res.status().as_u16(), 422);
 }
+
+#[tokio::test]
+async fn a_supplied_path_is_driven_by_its_own_endpoint() {
+    let app = spawn_app().await;
+    // 10 degrees up along +x: pitch 10, and a point in [x, y] form.
+    let body = json!({
+        "terrain": {"generator": "plane", "tilt_x_deg": 10},
+        "path": [[5.0, 20.0, 0.0], [15.0, 20.0], [25.0, 20.0, 3.0]],
+        "simulate": {"max_samples": 10}
+    });
+    let res = app.post_json("/v1/simulate", &body).await;
+    assert_eq!(res.status().as_u16(), 200);
+    let sim: Value = res.json().await.unwrap();
+    assert_eq!(sim["metrics"]["reached_goal"], json!(true), "{sim}");
+    let pitch = sim["metrics"]["max_pitch_deg"].as_f64().unwrap();
+    assert!((pitch - 10.0).abs() < 1e-6, "{pitch}");
+    assert_eq!(sim["samples"].as_array().unwrap().len(), 10);
+    assert_eq!(sim["verdict"]["feasible"], json!(true));
+
+    // Without settings: the defaults.
+    let res = app
+        .post_json(
+            "/v1/simulate",
+            &json!({"terrain": {"generator": "plane"}, "path": [[1, 1], [4, 1]]}),
+        )
+        .await;
+    assert_eq!(res.status().as_u16(), 200);
+
+    for (body, status, field) in [
+        (
+            json!({"terrain": {"generator": "plane"}, "path": [[1, 1], [2, 2, 2, 2]]}),
+            422,
+            "path[1]",
+        ),
+        (
+            json!({"terrain": {"generator": "plane"}, "path": [[1, 1], [80, 1]]}),
+            422,
+            "path[1]",
+        ),
+        (
+            json!({"terrain": {"generator": "plane"}, "path": [[1, 1], [2, 1]], "simulate": {"dt_s": 5}}),
+            422,
+            "simulate.dt_s",
+        ),
+        (
+            json!({"terrain": {"generator": "plane"}, "path": [[1, 1]]}),
+            422,
+            "path",
+        ),
+    ] {
+        let res = app.post_json("/v1/simulate", &body).await;
+        assert_eq!(res.status().as_u16(), status, "{body}");
+        let p: Value = res.json().await.unwrap();
+        assert_eq!(p["errors"][0]["field"], field, "{body}: {p}");
+    }
+    let res = app
+        .post_json(
+            "/v1/simulate",
+            &json!({"terrain": {"id": "t-000000000000000000000000"}, "path": [[1, 1], [2, 1]]}),
+        )
+        .await;
+    assert_eq!(res.status().as_u16(), 404);
+    let doc: Value = app.get("/openapi.json").await.json().await.unwrap();
+    assert!(doc["paths"].get("/v1/simulate").is_some());
+}

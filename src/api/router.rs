@@ -2,7 +2,7 @@
 
 use super::AppState;
 use super::error::ApiError;
-use super::routes::{health, jobs, terrains};
+use super::routes::{health, jobs, simulate, terrains};
 use crate::jobs::Problem;
 use axum::Router;
 use axum::http::{HeaderValue, header};
@@ -25,6 +25,7 @@ use utoipa_swagger_ui::{Config, SwaggerUi};
     tags(
         (name = "jobs", description = "Planning jobs"),
         (name = "terrains", description = "Stored terrains"),
+        (name = "simulate", description = "Driving a supplied path with the rover model"),
         (name = "health", description = "Liveness and readiness")
     )
 )]
@@ -38,6 +39,7 @@ fn api_router() -> OpenApiRouter<AppState> {
         .routes(routes!(jobs::get_job, jobs::cancel_job))
         .routes(routes!(terrains::create_terrain))
         .routes(routes!(terrains::get_terrain))
+        .routes(routes!(simulate::simulate_path))
 }
 
 /// The OpenAPI document as served at `/openapi.json` and committed in `openapi/`.

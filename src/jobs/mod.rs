@@ -5,6 +5,7 @@ pub mod job;
 pub mod problem;
 pub mod request;
 pub mod service;
+pub mod simulate;
 pub mod terrains;
 
 pub use job::{JobResult, JobStatus, JobView};

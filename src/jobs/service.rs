@@ -210,7 +210,7 @@ impl Service {
         self.inner.terrains.get(id).map(|t| TerrainInfo::of(&t))
     }
 
-    fn resolve(&self, spec: &TerrainSpec) -> Result<Arc<Terrain>, Problem> {
+    pub(crate) fn resolve(&self, spec: &TerrainSpec) -> Result<Arc<Terrain>, Problem> {
         match spec {
             TerrainSpec::Stored(r) => self
                 .inner

@@ -2,6 +2,7 @@
 
 pub mod health;
 pub mod jobs;
+pub mod simulate;
 pub mod terrains;
 
 use crate::api::error::{ApiError, ApiResult};

@@ -1,0 +1,40 @@
+//! `/v1/simulate`: drive a client-supplied path with the rover model.
+
+use super::{blocking, read_body, require_json};
+use crate::api::AppState;
+use crate::api::error::{ApiError, ApiResult};
+use crate::jobs::simulate::SimulateRequest;
+use crate::jobs::{DecodeError, Problem};
+use crate::rover::SimulationResult;
+use axum::Json;
+use axum::body::Body;
+use axum::extract::State;
+use axum::http::HeaderMap;
+
+/// Drive a path over a terrain with the six-wheel rover and report metrics, a
+/// feasibility verdict and the time series, exactly as a planning job's
+/// `result.simulation`. Answered synchronously.
+#[utoipa::path(post, path = "/v1/simulate", tag = "simulate",
+    request_body(content = SimulateRequest, content_type = "application/json"),
+    responses(
+        (status = 200, body = SimulationResult),
+        (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "Unknown terrain id", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid request", body = Problem, content_type = "application/problem+json")))]
+pub async fn simulate_path(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    body: Body,
+) -> ApiResult<Json<SimulationResult>> {
+    let body = read_body(&state, body).await?;
+    require_json(&headers)?;
+    let req = SimulateRequest::from_json(&body).map_err(|e| {
+        ApiError(match e {
+            DecodeError::Syntax(f) => Problem::malformed(f),
+            DecodeError::Invalid(errs) => Problem::invalid(errs),
+        })
+    })?;
+    let svc = state.service.clone();
+    blocking(move || svc.simulate_path(&req)).await.map(Json)
+}
