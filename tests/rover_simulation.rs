@@ -411,6 +411,31 @@ fn large_heading_error_turns_in_place_first() {
 }
 
 #[test]
+fn sharp_corners_are_turned_in_place_by_both_controllers() {
+    // A 99 degree corner at (12, 15): beyond the 45 degree rotate threshold.
+    let t = flat(40, 0.5);
+    let path = [
+        [3.0, 3.0, 0.0],
+        [10.0, 8.0, 0.0],
+        [12.0, 15.0, 0.0],
+        [4.0, 16.0, 0.0],
+    ];
+    for preset in ["thesis-six-wheel", "open-source-rover"] {
+        for algorithm in ["pure-pursuit", "stanley"] {
+            let s = settings(json!({
+                "rover": {"preset": preset},
+                "controller": {"algorithm": algorithm}
+            }));
+            let r = simulate(&t, &path, &s).unwrap();
+            let m = &r.metrics;
+            assert!(m.reached_goal, "{preset} {algorithm}: {m:?}");
+            assert!(m.point_turns >= 1, "{preset} {algorithm}: {m:?}");
+            assert!(r.verdict.feasible, "{preset} {algorithm}: {:?}", r.verdict);
+        }
+    }
+}
+
+#[test]
 fn thesis_scenario_is_driven_to_the_goal_deterministically_by_both_controllers() {
     let (terrain, path) = thesis_path();
     let mut results = Vec::new();

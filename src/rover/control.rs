@@ -122,7 +122,9 @@ impl Track {
                 beyond_end: self.cum[i] + along - self.length(),
             };
             let key = dist;
-            if best.as_ref().is_none_or(|(d, _)| key < *d) {
+            // Ties (outside a vertex, where both segments are nearest at the vertex)
+            // go to the later segment: the rover has passed the corner.
+            if best.as_ref().is_none_or(|(d, _)| key <= *d) {
                 best = Some((key, proj));
             }
             if i == last_seg || self.cum[i + 1] > hint + ahead {
@@ -137,7 +139,7 @@ impl Track {
 /// What a controller asks for this step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Steer {
-    /// Curvature to drive, 1/m (positive = left), before the rover's limits.
+    /// Curvature to drive, 1/m (positive = left), within the rover's limit.
     pub kappa: f64,
     /// Speed after curvature and approach regulation, m/s.
     pub speed: f64,
@@ -177,8 +179,15 @@ fn to_goal(track: &Track, view: &View) -> f64 {
 }
 
 /// Pure pursuit: carrot at `s + L` with `L = clamp(v t, L_min, L_max)`, curvature
-/// `2 y_c / (x_c^2 + y_c^2)` in the rover frame; heading error = bearing of the carrot.
-pub fn pure_pursuit(track: &Track, view: &View, c: &ControllerSettings, target: f64) -> Steer {
+/// `2 y_c / (x_c^2 + y_c^2)` in the rover frame, clamped to `kappa_max`; heading
+/// error = bearing of the carrot.
+pub fn pure_pursuit(
+    track: &Track,
+    view: &View,
+    c: &ControllerSettings,
+    target: f64,
+    kappa_max: f64,
+) -> Steer {
     let l = (view.speed * c.lookahead_time_s).clamp(c.min_lookahead_m, c.max_lookahead_m);
     let carrot = track.point_at(view.s + l);
     let (dx, dy) = (carrot[0] - view.x, carrot[1] - view.y);
@@ -186,6 +195,9 @@ pub fn pure_pursuit(track: &Track, view: &View, c: &ControllerSettings, target: 
     let (xc, yc) = (cs * dx + sn * dy, -sn * dx + cs * dy);
     let d2 = xc * xc + yc * yc;
     let kappa = if d2 > 1e-18 { 2.0 * yc / d2 } else { 0.0 };
+    // Regulate on the curvature the rover can drive: an unreachable demand would
+    // otherwise slow it to a crawl without turning it any tighter.
+    let kappa = kappa.clamp(-kappa_max, kappa_max);
     Steer {
         kappa,
         speed: regulate(c, target, kappa, to_goal(track, view)),
@@ -196,7 +208,8 @@ pub fn pure_pursuit(track: &Track, view: &View, c: &ControllerSettings, target: 
 /// Stanley on the front axle: `delta = heading error + atan(-k e / (v + v_soft))`,
 /// turned into body curvature `tan(delta) / d3` (the middle axle is the rover's
 /// turn centre, so the front axle sits at `d3` ahead of it as on a bicycle).
-/// `front` is the projection of the front axle centre.
+/// `front` is the projection of the front axle centre; the curvature is clamped to
+/// `kappa_max` before the speed is regulated on it.
 pub fn stanley(
     track: &Track,
     view: &View,
@@ -204,12 +217,13 @@ pub fn stanley(
     c: &ControllerSettings,
     target: f64,
     d3: f64,
+    kappa_max: f64,
 ) -> Steer {
     let heading_error = wrap(front.heading - view.heading);
     let delta = heading_error
         + (-c.stanley_gain * front.cross_track).atan2(view.speed + c.stanley_softening_m_s);
     let delta = delta.clamp(-1.5, 1.5);
-    let kappa = delta.tan() / d3;
+    let kappa = (delta.tan() / d3).clamp(-kappa_max, kappa_max);
     Steer {
         kappa,
         speed: regulate(c, target, kappa, to_goal(track, view)),
@@ -297,7 +311,7 @@ mod tests {
             speed: 0.0,
             s: 0.0,
         };
-        let s = pure_pursuit(&t, &v, &c, 0.2);
+        let s = pure_pursuit(&t, &v, &c, 0.2, 10.0);
         assert!((s.kappa - 1.0).abs() < 1e-12);
         // Radius 1 m < regulated_min_radius 3 m: speed scaled by 1/3.
         assert!((s.speed - 0.2 / 3.0).abs() < 1e-12);

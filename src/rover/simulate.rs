@@ -497,15 +497,17 @@ pub fn run(
             s: proj.s,
         };
         let steer: Steer = match c.algorithm {
-            ControllerAlgorithm::PurePursuit => control::pure_pursuit(&track, &view, c, speed),
+            ControllerAlgorithm::PurePursuit => {
+                control::pure_pursuit(&track, &view, c, speed, kappa_max)
+            }
             ControllerAlgorithm::Stanley => {
                 let front = [st.x + cs * p.d3, st.y + sn * p.d3];
                 let fp = track.project(front, s_front, back, ahead);
                 s_front = fp.s;
-                control::stanley(&track, &view, &fp, c, speed, p.d3)
+                control::stanley(&track, &view, &fp, c, speed, p.d3, kappa_max)
             }
         };
-        let kappa_cmd = steer.kappa.clamp(-kappa_max, kappa_max);
+        let kappa_cmd = steer.kappa;
         let wants_rotate = point_turn_ok
             && !reached
             && steer.heading_error.abs() > c.rotate_in_place_deg.to_radians();
