@@ -401,13 +401,26 @@ fn large_heading_error_turns_in_place_first() {
     let last = r.samples.last().unwrap();
     assert!(last.heading_deg.abs() < 5.0, "{}", last.heading_deg);
     // A rover whose corners cannot reach the point-turn angles loops round instead.
-    let r = simulate(
-        &t,
-        &path,
-        &settings(json!({"initial_heading_deg": 180, "rover": {"max_steer_deg": 40}})),
-    )
-    .unwrap();
-    assert_eq!(r.metrics.point_turns, 0);
+    for algorithm in ["pure-pursuit", "stanley"] {
+        let r = simulate(
+            &t,
+            &path,
+            &settings(json!({
+                "initial_heading_deg": 180,
+                "rover": {"max_steer_deg": 40},
+                "controller": {"algorithm": algorithm}
+            })),
+        )
+        .unwrap();
+        assert_eq!(r.metrics.point_turns, 0);
+        assert!(r.metrics.reached_goal, "{algorithm}: {:?}", r.metrics);
+        // It swings out by about a turning circle (1.5 m radius) to come round.
+        assert!(
+            r.metrics.cross_track_max_m > 1.0,
+            "{algorithm}: {:?}",
+            r.metrics
+        );
+    }
 }
 
 #[test]
@@ -433,6 +446,46 @@ fn sharp_corners_are_turned_in_place_by_both_controllers() {
             assert!(r.verdict.feasible, "{preset} {algorithm}: {:?}", r.verdict);
         }
     }
+}
+
+#[test]
+fn steering_rate_and_acceleration_limits_hold_at_every_step() {
+    // A 60 degree corner taken without turning in place, with slow steering
+    // (5 deg/s) and gentle acceleration (0.05 m/s^2): the limits must bind and hold.
+    let t = flat(60, 0.5);
+    let path = [[3.0, 10.0, 0.0], [12.0, 10.0, 0.0], [17.0, 18.66, 0.0]];
+    let s = settings(json!({
+        "rover": {"max_steer_rate_deg_s": 5, "max_accel_m_s2": 0.05},
+        "controller": {"rotate_in_place_deg": 180, "rotate_exit_deg": 180},
+        "max_samples": 100000
+    }));
+    let r = simulate(&t, &path, &s).unwrap();
+    assert!(r.metrics.reached_goal, "{:?}", r.metrics);
+    assert_eq!(r.steps as usize + 1, r.samples.len(), "every step kept");
+    let dt = r.dt_s;
+    let (mut fastest_steer, mut fastest_accel) = (0.0f64, 0.0f64);
+    for w in r.samples.windows(2) {
+        for i in [0, 1, 4, 5] {
+            let rate = (w[1].steer_deg[i] - w[0].steer_deg[i]).abs() / dt;
+            assert!(
+                rate <= 5.0 * 1.02,
+                "corner {i} at t={}: {rate} deg/s",
+                w[0].t
+            );
+            fastest_steer = fastest_steer.max(rate);
+        }
+        let accel = (w[1].speed_m_s - w[0].speed_m_s) / dt;
+        assert!(accel <= 0.05 + 1e-9, "t={}: {accel}", w[0].t);
+        fastest_accel = fastest_accel.max(accel);
+    }
+    assert!(
+        fastest_steer > 4.5,
+        "the steering limit never bound: {fastest_steer}"
+    );
+    assert!(
+        fastest_accel > 0.049,
+        "the acceleration limit never bound: {fastest_accel}"
+    );
 }
 
 #[test]

@@ -179,8 +179,13 @@ fn to_goal(track: &Track, view: &View) -> f64 {
 }
 
 /// Pure pursuit: carrot at `s + L` with `L = clamp(v t, L_min, L_max)`, curvature
-/// `2 y_c / (x_c^2 + y_c^2)` in the rover frame, clamped to `kappa_max`; heading
-/// error = bearing of the carrot.
+/// `2 y_c / (x_c^2 + y_c^2)` in the rover frame; heading error = bearing of the carrot.
+///
+/// Two departures from the textbook law keep a rover with a minimum turning radius
+/// from orbiting its carrot: a carrot behind the rover means "turn as hard as
+/// possible towards it", and a carrot ahead that needs more than `kappa_max` is
+/// replaced by the first one farther along the path (up to two turning circles
+/// on) that the rover can steer to.
 pub fn pure_pursuit(
     track: &Track,
     view: &View,
@@ -188,13 +193,36 @@ pub fn pure_pursuit(
     target: f64,
     kappa_max: f64,
 ) -> Steer {
-    let l = (view.speed * c.lookahead_time_s).clamp(c.min_lookahead_m, c.max_lookahead_m);
-    let carrot = track.point_at(view.s + l);
-    let (dx, dy) = (carrot[0] - view.x, carrot[1] - view.y);
     let (sn, cs) = view.heading.sin_cos();
-    let (xc, yc) = (cs * dx + sn * dy, -sn * dx + cs * dy);
-    let d2 = xc * xc + yc * yc;
-    let kappa = if d2 > 1e-18 { 2.0 * yc / d2 } else { 0.0 };
+    // Carrot `l` ahead of the projection, in the rover frame.
+    let carrot = |l: f64| -> (f64, f64) {
+        let p = track.point_at(view.s + l);
+        let (dx, dy) = (p[0] - view.x, p[1] - view.y);
+        (cs * dx + sn * dy, -sn * dx + cs * dy)
+    };
+    let curvature = |(xc, yc): (f64, f64)| {
+        let d2 = xc * xc + yc * yc;
+        if d2 > 1e-18 { 2.0 * yc / d2 } else { 0.0 }
+    };
+    let l = (view.speed * c.lookahead_time_s).clamp(c.min_lookahead_m, c.max_lookahead_m);
+    let (xc, yc) = carrot(l);
+    let mut kappa = curvature((xc, yc));
+    if xc <= 0.0 {
+        kappa = if yc < 0.0 { -kappa_max } else { kappa_max };
+    } else if kappa.abs() > kappa_max {
+        let limit = l + 4.0 / kappa_max;
+        let step = (0.25 * l).max(0.05);
+        let mut extra = l + step;
+        while extra <= limit {
+            let (x, y) = carrot(extra);
+            let k = curvature((x, y));
+            if x > 0.0 && k.abs() <= kappa_max {
+                kappa = k;
+                break;
+            }
+            extra += step;
+        }
+    }
     // Regulate on the curvature the rover can drive: an unreachable demand would
     // otherwise slow it to a crawl without turning it any tighter.
     let kappa = kappa.clamp(-kappa_max, kappa_max);
