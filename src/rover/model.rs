@@ -24,16 +24,21 @@ pub const WHEEL_NAMES: [&str; 6] = ["FL", "FR", "ML", "MR", "RL", "RR"];
 pub enum RoverPreset {
     /// The thesis's simplified Perseverance-like rover, sized after the MathWorks
     /// Mars Rover model the thesis adapted (chassis 2 m x 1.761 m, wheel radius
-    /// 0.215 m) and driven faster than the real rover so that a 50 m scene takes
-    /// minutes, not hours.
+    /// 0.215 m): axles at the chassis ends, d2 = d3 = 1.0 m, wheels at its sides,
+    /// d1 = d4 = 0.88 m; 600 kg with the centre of gravity 0.6 m up; 0.2 m/s (five
+    /// times Perseverance, so a 50 m scene takes minutes, not hours) with wheels
+    /// good for 1.2 rad/s; corners +/-70 deg at 30 deg/s, turns down to 1.5 m; the
+    /// thesis's 30 deg slope limit as the tilt limit.
     #[default]
     ThesisSixWheel,
     /// NASA Perseverance: 1025 kg, wheels 0.525 m in diameter, top speed about
-    /// 4.2 cm/s, software tilt limit 30 degrees; axle positions estimated from the
-    /// overall 3 m x 2.7 m size and Curiosity's 2.2 m wheelbase.
+    /// 4.2 cm/s, software tilt limit 30 deg. Axles estimated from the overall
+    /// 3 m x 2.7 m size and Curiosity's 2.2 m wheelbase: d2 = d3 = 1.1 m,
+    /// d1 = d4 = 1.15 m; centre of gravity 1.0 m up.
     Perseverance,
     /// The JPL Open Source Rover: d1 = 0.184, d2 = d3 = 0.267, d4 = 0.2556,
-    /// r = 0.075 m (osr-rover-code); mass, speeds and power are estimates.
+    /// r = 0.075 m (osr-rover-code); 12 kg, 0.3 m/s and the power figures are
+    /// estimates.
     OpenSourceRover,
 }
 
