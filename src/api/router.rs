@@ -3,7 +3,7 @@
 use super::AppState;
 use super::auth::authenticate;
 use super::error::ApiError;
-use super::routes::{health, jobs, metrics, terrains};
+use super::routes::{health, jobs, metrics, simulate, terrains};
 use crate::jobs::Problem;
 use axum::Router;
 use axum::http::Request;
@@ -30,6 +30,7 @@ use utoipa_swagger_ui::{Config, SwaggerUi};
     tags(
         (name = "jobs", description = "Planning jobs"),
         (name = "terrains", description = "Stored terrains"),
+        (name = "simulate", description = "Driving a supplied path with the rover model"),
         (name = "health", description = "Liveness, readiness and metrics")
     ),
     modifiers(&BearerAuth)
@@ -66,6 +67,7 @@ fn v1_router() -> OpenApiRouter<AppState> {
         .routes(routes!(jobs::plan_sync))
         .routes(routes!(terrains::create_terrain))
         .routes(routes!(terrains::get_terrain))
+        .routes(routes!(simulate::simulate_path))
 }
 
 /// Open routes: health, metrics.

@@ -2,6 +2,7 @@
 
 use super::problem::Problem;
 use crate::plan::PlanOutput;
+use crate::rover::SimulationResult;
 use serde::{Deserialize, Serialize};
 use serde_json::value::RawValue;
 use utoipa::ToSchema;
@@ -33,6 +34,16 @@ pub struct JobProgress {
     pub expanded: u64,
 }
 
+/// A finished job's result: the plan, and the rover simulation when it was asked for.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct JobResult {
+    #[serde(flatten)]
+    pub plan: PlanOutput,
+    /// Present when the request set `simulate`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub simulation: Option<SimulationResult>,
+}
+
 /// A job as `GET /v1/jobs/{id}` shows it.
 #[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
 pub struct JobView {
@@ -56,7 +67,7 @@ pub struct JobView {
     pub deadline_at: Option<String>,
     /// Present when `status` is `succeeded` (stored as written, returned verbatim).
     #[serde(skip_serializing_if = "Option::is_none")]
-    #[schema(value_type = Option<PlanOutput>)]
+    #[schema(value_type = Option<JobResult>)]
     pub result: Option<Box<RawValue>>,
     /// Present when `status` is `failed` or `cancelled`.
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -7,10 +7,11 @@ pub mod problem;
 pub mod queue;
 pub mod request;
 pub mod service;
+pub mod simulate;
 pub mod store;
 pub mod terrains;
 
-pub use job::{JobStatus, JobView};
+pub use job::{JobResult, JobStatus, JobView};
 pub use problem::Problem;
 pub use request::{DecodeError, JobRequest};
 pub use service::{ANONYMOUS, Service, ServiceConfig, Submitted, run_once};

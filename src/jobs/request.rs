@@ -3,6 +3,7 @@
 use super::job::Priority;
 use crate::field::{self, FieldError};
 use crate::plan::{Constraints, CostSpec, Location, PlanRequest, PlannerSpec};
+use crate::rover::SimulationSettings;
 use crate::terrain::TerrainSpec;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -35,9 +36,11 @@ pub struct JobRequest {
     /// Number of waypoints in the resampled table (default 30).
     #[serde(default = "default_waypoints")]
     pub waypoints: usize,
-    /// Drive the path with the rover simulation (not available in this build: must be false).
-    #[serde(default)]
-    pub simulate: bool,
+    /// Drive the path with the rover simulation: `true` (defaults) or a settings
+    /// object; absent or `false` for none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<crate::rover::settings::SimulateField>)]
+    pub simulate: Option<SimulationSettings>,
     /// Queue priority (default `normal`).
     #[serde(default)]
     pub priority: Priority,
@@ -67,7 +70,7 @@ struct Wire {
     #[serde(default = "default_waypoints")]
     waypoints: usize,
     #[serde(default)]
-    simulate: bool,
+    simulate: serde_json::Value,
     #[serde(default)]
     priority: Priority,
     #[serde(default)]
@@ -90,6 +93,8 @@ impl JobRequest {
         let w: Wire = field::from_value(value).map_err(|e| DecodeError::Invalid(vec![e]))?;
         let terrain = TerrainSpec::from_value(w.terrain)
             .map_err(|e| DecodeError::Invalid(vec![e.within("terrain")]))?;
+        let simulate = SimulationSettings::from_request_value(w.simulate)
+            .map_err(|e| DecodeError::Invalid(vec![e.within("simulate")]))?;
         let req = JobRequest {
             terrain,
             start: w.start,
@@ -99,19 +104,13 @@ impl JobRequest {
             constraints: w.constraints,
             cost: w.cost,
             waypoints: w.waypoints,
-            simulate: w.simulate,
+            simulate,
             priority: w.priority,
             deadline_ms: w.deadline_ms,
         };
         let mut errs = crate::plan::validate_params(&req.plan_request());
         if req.deadline_ms == Some(0) {
             errs.push(FieldError::new("deadline_ms", "must be at least 1"));
-        }
-        if req.simulate {
-            errs.push(FieldError::new(
-                "simulate",
-                "the rover simulation is not available in this build yet; send false or leave it out",
-            ));
         }
         if errs.is_empty() {
             Ok(req)
@@ -163,5 +162,24 @@ mod tests {
         ));
         let ok = JobRequest::from_json(br#"{"terrain":{"generator":"thesis"}}"#).unwrap();
         assert_eq!(ok.waypoints, 30);
+        assert_eq!(ok.simulate, None);
+    }
+
+    #[test]
+    fn simulate_is_a_flag_or_settings_with_named_errors() {
+        let on = JobRequest::from_json(br#"{"terrain":{"generator":"thesis"},"simulate":true}"#)
+            .unwrap();
+        assert_eq!(on.simulate, Some(SimulationSettings::default()));
+        let off = JobRequest::from_json(br#"{"terrain":{"generator":"thesis"},"simulate":false}"#)
+            .unwrap();
+        assert_eq!(off.simulate, None);
+        let e = JobRequest::from_json(
+            br#"{"terrain":{"generator":"thesis"},"simulate":{"rover":{"mass_kg":-1}}}"#,
+        )
+        .unwrap_err();
+        let DecodeError::Invalid(errs) = e else {
+            panic!("{e:?}")
+        };
+        assert_eq!(errs[0].field, "simulate.rover.mass_kg");
     }
 }

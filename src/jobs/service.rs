@@ -2,7 +2,7 @@
 //! durable store before they are acknowledged), queues them fairly, runs them on a
 //! rayon pool, and recovers unfinished ones after a restart.
 
-use super::job::{JobPage, JobProgress, JobStatus, JobView, Priority};
+use super::job::{JobPage, JobProgress, JobResult, JobStatus, JobView, Priority};
 use super::metrics::{AlgorithmLabel, Metrics, StatusLabel};
 use super::problem::Problem;
 use super::queue::FairQueue;
@@ -11,7 +11,8 @@ use super::store::{Store, StoredJob};
 use super::terrains::{TerrainInfo, TerrainRegistry};
 use crate::field::FieldError;
 use crate::plan::grid::GridProblem;
-use crate::plan::{self, Budget, PlanError, PlanOutput, StopReason};
+use crate::plan::{self, Budget, PlanError, StopReason};
+use crate::rover::{self, SimulationSettings};
 use crate::terrain::{Terrain, TerrainError, TerrainSpec};
 use parking_lot::Mutex;
 use serde_json::value::RawValue;
@@ -64,6 +65,7 @@ struct Prepared {
     waypoints: usize,
     max_iterations: Option<u64>,
     time_limit: Duration,
+    simulate: Option<SimulationSettings>,
 }
 
 /// A job that is queued or running; finished jobs live only in the store.
@@ -131,6 +133,12 @@ fn prepare(
 ) -> Result<Prepared, Problem> {
     let plan_req = req.plan_request();
     let problem = plan::prepare(&terrain, &plan_req).map_err(plan_problem)?;
+    if req.simulate.is_some() && problem.start == problem.goal {
+        return Err(Problem::invalid(vec![FieldError::new(
+            "simulate",
+            "start and goal are the same cell: there is no path to drive",
+        )]));
+    }
     let time_limit = req.planner.time_limit_ms.map_or(max_plan_time, |ms| {
         Duration::from_millis(ms).min(max_plan_time)
     });
@@ -140,6 +148,7 @@ fn prepare(
         waypoints: req.waypoints,
         max_iterations: req.planner.max_iterations,
         time_limit,
+        simulate: req.simulate.clone(),
     })
 }
 
@@ -190,19 +199,27 @@ fn run_prepared(
     p: &Prepared,
     budget: &Budget,
     deadline: Option<Instant>,
-) -> Result<PlanOutput, Problem> {
+) -> Result<JobResult, Problem> {
     let by_limit = Instant::now() + p.time_limit;
     let budget = Budget {
         max_expansions: p.max_iterations,
         deadline: Some(deadline.map_or(by_limit, |d| d.min(by_limit))),
         ..budget.clone()
     };
-    plan::solve(&p.terrain, &p.problem, p.waypoints, &budget).map_err(plan_problem)
+    let plan = plan::solve(&p.terrain, &p.problem, p.waypoints, &budget).map_err(plan_problem)?;
+    let simulation = match &p.simulate {
+        Some(s) => Some(
+            rover::simulate(&p.terrain, &plan.path.points, s)
+                .map_err(|e| Problem::invalid(vec![e.within("simulate")]))?,
+        ),
+        None => None,
+    };
+    Ok(JobResult { plan, simulation })
 }
 
 /// Runs one request to completion without a server (`rover-planner plan`). Stored
 /// terrains are not reachable from here.
-pub fn run_once(req: &JobRequest, config: &ServiceConfig) -> Result<PlanOutput, Problem> {
+pub fn run_once(req: &JobRequest, config: &ServiceConfig) -> Result<JobResult, Problem> {
     let grid = req.terrain.build(config.max_cells).map_err(|e| match e {
         TerrainError::Stored(id) => Problem::invalid(vec![FieldError::new(
             "terrain.id",
@@ -332,7 +349,7 @@ impl Service {
         self.inner.terrains.get(id).map(|t| TerrainInfo::of(&t))
     }
 
-    fn resolve(&self, spec: &TerrainSpec) -> Result<Arc<Terrain>, Problem> {
+    pub(crate) fn resolve(&self, spec: &TerrainSpec) -> Result<Arc<Terrain>, Problem> {
         match spec {
             TerrainSpec::Stored(r) => self
                 .inner
@@ -572,7 +589,7 @@ impl Service {
         if let Ok(out) = &outcome {
             m.expansions
                 .get_or_create(&label)
-                .observe(out.stats.expanded as f64);
+                .observe(out.plan.stats.expanded as f64);
         }
         let (status, result, error) = match outcome {
             Ok(out) => (JobStatus::Succeeded, serde_json::to_string(&out).ok(), None),

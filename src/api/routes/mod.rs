@@ -3,6 +3,7 @@
 pub mod health;
 pub mod jobs;
 pub mod metrics;
+pub mod simulate;
 pub mod terrains;
 
 use crate::api::error::{ApiError, ApiResult};
