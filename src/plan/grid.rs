@@ -59,6 +59,8 @@ pub struct GridProblem {
     pub normal_weight: f64,
     /// Thesis heuristic weights (alpha, beta, gamma).
     pub thesis_weights: [f64; 3],
+    /// Resolved RRT-family parameters; `Some` exactly for sampling algorithms.
+    pub sampling: Option<super::sampling::SamplingParams>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -176,6 +178,11 @@ impl<'a> GridSpace<'a> {
                 beta: p.thesis_weights[1],
                 gamma: p.thesis_weights[2],
             },
+            // Sampling planners never search the grid (`plan::solve` routes them).
+            Algorithm::Rrt
+            | Algorithm::RrtStar
+            | Algorithm::InformedRrtStar
+            | Algorithm::ThetaRrt => Heuristic::Kind(p.heuristic, s),
         };
         let goal = grid.index(p.goal.0, p.goal.1);
         Self {
@@ -284,6 +291,9 @@ fn admissible(p: &GridProblem) -> bool {
         Algorithm::ThesisAstar => {
             let [a, b, g] = p.thesis_weights;
             a <= 1.0 && b == 0.0 && g == 0.0
+        }
+        Algorithm::Rrt | Algorithm::RrtStar | Algorithm::InformedRrtStar | Algorithm::ThetaRrt => {
+            false
         }
     }
 }

@@ -3,6 +3,7 @@
 
 pub mod grid;
 pub mod request;
+pub mod sampling;
 pub mod search;
 pub mod trajectory;
 
@@ -94,6 +95,9 @@ pub struct PlanOutput {
     pub start: Endpoint,
     pub goal: Endpoint,
     pub stats: PlanStats,
+    /// Sampling planners only: iterations, tree, cost history, smoothing.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sampling: Option<sampling::SamplingStats>,
 }
 
 /// Checks parameters that do not depend on the terrain.
@@ -147,6 +151,7 @@ pub fn validate_params(req: &PlanRequest) -> Vec<FieldError> {
             format!("must be a finite number >= 0 or null (got {m})"),
         ));
     }
+    errs.extend(sampling::validate(req));
     let k = req.cost.normal_weight;
     if !(k.is_finite() && k >= 0.0) {
         errs.push(FieldError::new(
@@ -265,10 +270,11 @@ pub fn prepare(terrain: &Terrain, req: &PlanRequest) -> Result<GridProblem, Plan
         constraints: req.constraints.clone(),
         normal_weight: req.cost.normal_weight,
         thesis_weights: [p.alpha, p.beta, p.gamma],
+        sampling: sampling::SamplingParams::resolve(req),
     })
 }
 
-fn endpoint_out(terrain: &Terrain, (row, col): (usize, usize)) -> Endpoint {
+pub(crate) fn endpoint_out(terrain: &Terrain, (row, col): (usize, usize)) -> Endpoint {
     let g = &terrain.grid;
     let (x, y) = g.xy(row, col);
     Endpoint {
@@ -287,6 +293,9 @@ pub fn solve(
     waypoints: usize,
     budget: &Budget,
 ) -> Result<PlanOutput, PlanError> {
+    if let Some(params) = &problem.sampling {
+        return sampling::solve(terrain, problem, params, waypoints, budget);
+    }
     let t0 = Instant::now();
     let plan = grid::plan(terrain, problem, budget).map_err(|f| match f {
         GridFailure::NoPath { expanded, reachable_cells } => PlanError::NoPath {
@@ -333,5 +342,6 @@ pub fn solve(
                 Connectivity::Eight => 8,
             },
         },
+        sampling: None,
     })
 }

@@ -16,6 +16,27 @@ pub enum Algorithm {
     /// The thesis's terrain-aware A*: eq. 3.9 heuristic
     /// `alpha*h_dist + beta*h_normal + gamma*|z - z_goal|` on the eq. 4.0 cost.
     ThesisAstar,
+    // --- Sampling planners (`plan::sampling`); they share the RRT-family parameters.
+    /// RRT as the thesis ran it (LaValle 1998): goal bias, fixed step, turn/height limits.
+    Rrt,
+    /// RRT* (Karaman & Frazzoli 2011): choose-parent and rewiring; anytime.
+    RrtStar,
+    /// Informed RRT* (Gammell et al. 2014): RRT* that samples the ellipse of states
+    /// that can still improve the best path once one exists.
+    InformedRrtStar,
+    /// Theta*-RRT (Palmieri et al. 2016): an any-angle Theta* path biases the samples;
+    /// SE(2) steering with a minimum turning radius.
+    ThetaRrt,
+}
+
+impl Algorithm {
+    /// True for the RRT family, which `plan::solve` routes to `plan::sampling`.
+    pub fn is_sampling(self) -> bool {
+        matches!(
+            self,
+            Algorithm::Rrt | Algorithm::RrtStar | Algorithm::InformedRrtStar | Algorithm::ThetaRrt
+        )
+    }
 }
 
 /// Grid heuristics, in metres.
@@ -47,7 +68,8 @@ pub struct PlannerSpec {
     pub weight: f64,
     /// Seed for randomised planners; grid planners are deterministic and ignore it.
     pub seed: Option<u64>,
-    /// Largest number of node expansions (default: the server's cap).
+    /// Largest number of node expansions (default: the server's cap). RRT family:
+    /// iterations (samples drawn), default 10,000 (the thesis's `max_iter`).
     pub max_iterations: Option<u64>,
     /// Planning time limit in milliseconds (default: the server's cap).
     pub time_limit_ms: Option<u64>,
@@ -57,6 +79,28 @@ pub struct PlannerSpec {
     pub beta: f64,
     /// `thesis-astar`: weight of the height-difference term, metres (default 1).
     pub gamma: f64,
+    // --- RRT family (`rrt`, `rrt-star`, `informed-rrt-star`, `theta-rrt`); grid
+    // planners ignore these. Defaults are the thesis's RRT inputs.
+    /// Length of one extension, metres (default 1, the thesis's `step_size`).
+    pub step_size_m: Option<f64>,
+    /// Probability of sampling the goal, in [0, 1] (default 0.3 as in the thesis;
+    /// 0.05 for `rrt-star` and `informed-rrt-star`, which use it only until a first path).
+    pub goal_bias: Option<f64>,
+    /// Largest angle between a new edge and its parent's edge, degrees, in [0, 180]
+    /// (default 40; 180 disables). `theta-rrt` bounds curvature instead.
+    pub max_turn_deg: Option<f64>,
+    /// Largest height change between points one step apart along an edge, metres
+    /// (default 1.5, the thesis's `max_height`).
+    pub max_height_step_m: Option<f64>,
+    /// Smallest turning radius, metres, >= 0: `theta-rrt` steers with it (default 1) and
+    /// smoothing rounds corners with it (default: none for the other RRT planners).
+    pub min_turning_radius_m: Option<f64>,
+    /// A node this close to the goal (metres) tries to connect to it (default: the step).
+    pub goal_tolerance_m: Option<f64>,
+    /// Shortcut smoothing and the curvature bound after planning (default true).
+    pub smooth: Option<bool>,
+    /// Return the search tree in `result.sampling.tree`, for plotting (default false).
+    pub return_tree: Option<bool>,
 }
 
 impl Default for PlannerSpec {
@@ -72,6 +116,14 @@ impl Default for PlannerSpec {
             alpha: 1.0,
             beta: 1.0,
             gamma: 1.0,
+            step_size_m: None,
+            goal_bias: None,
+            max_turn_deg: None,
+            max_height_step_m: None,
+            min_turning_radius_m: None,
+            goal_tolerance_m: None,
+            smooth: None,
+            return_tree: None,
         }
     }
 }

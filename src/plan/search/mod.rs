@@ -56,7 +56,7 @@ impl Progress {
     pub fn get(&self) -> u64 {
         self.0.load(AtomicOrdering::Relaxed)
     }
-    fn set(&self, n: u64) {
+    pub(crate) fn set(&self, n: u64) {
         self.0.store(n, AtomicOrdering::Relaxed);
     }
 }
