@@ -87,7 +87,8 @@ pub struct PlannerSpec {
     /// 0.05 for `rrt-star` and `informed-rrt-star`, which use it only until a first path).
     pub goal_bias: Option<f64>,
     /// Largest angle between a new edge and its parent's edge, degrees, in [0, 180]
-    /// (default 40; 180 disables). `theta-rrt` bounds curvature instead.
+    /// (default 40 as in the thesis; 180, i.e. none, for `rrt-star` and
+    /// `informed-rrt-star`). `theta-rrt` bounds curvature instead.
     pub max_turn_deg: Option<f64>,
     /// Largest height change between points one step apart along an edge, metres
     /// (default 1.5, the thesis's `max_height`).

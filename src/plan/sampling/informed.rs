@@ -40,3 +40,60 @@ pub fn sample(run: &mut Run, c_best: f64) -> [f64; 2] {
 pub fn in_ellipse(start: [f64; 2], goal: [f64; 2], c_best: f64, p: [f64; 2]) -> bool {
     dist(start, p) + dist(p, goal) <= c_best * (1.0 + 1e-12)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::sampling::validity::{Field, Limits};
+    use crate::plan::sampling::{SamplingParams, THESIS_SEED};
+    use crate::plan::{Algorithm, Budget};
+    use crate::terrain::{Grid, Terrain};
+    use rand::SeedableRng;
+
+    #[test]
+    fn samples_fill_the_ellipse_and_nothing_else() {
+        let t = Terrain::new(Grid::from_fn(41, 41, 1.0, [0.0, 0.0], |_, _| 0.0).unwrap());
+        let params = SamplingParams {
+            algorithm: Algorithm::InformedRrtStar,
+            seed: THESIS_SEED,
+            max_iterations: 1,
+            step: 1.0,
+            goal_bias: 0.0,
+            max_turn_deg: 180.0,
+            max_height_step: 1.0,
+            min_turning_radius: None,
+            goal_tolerance: 1.0,
+            smooth: false,
+            return_tree: false,
+        };
+        let budget = Budget::default();
+        let mut run = Run {
+            field: Field::new(
+                &t,
+                Limits {
+                    max_slope_deg: 30.0,
+                    normal_weight: 1.0,
+                    height_step: None,
+                    max_step_m: None,
+                },
+            ),
+            params: &params,
+            start: [10.0, 20.0],
+            goal: [30.0, 20.0],
+            rng: rand_chacha::ChaCha8Rng::seed_from_u64(1),
+            budget: &budget,
+            t0: std::time::Instant::now(),
+            max_iterations: 1,
+        };
+        let (mut far, mut left, mut right) = (0.0f64, 0, 0);
+        for _ in 0..4000 {
+            let p = sample(&mut run, 24.0);
+            assert!(in_ellipse(run.start, run.goal, 24.0, p), "{p:?}");
+            far = far.max(dist(p, [20.0, 20.0]));
+            if p[0] < 20.0 { left += 1 } else { right += 1 }
+        }
+        // It reaches out toward the vertices (a = 12) and is balanced.
+        assert!(far > 11.0, "{far}");
+        assert!((left as i32 - right as i32).abs() < 300, "{left} {right}");
+    }
+}

@@ -41,6 +41,10 @@ pub const THESIS_MAX_TURN_DEG: f64 = 40.0;
 pub const THESIS_MAX_HEIGHT_STEP_M: f64 = 1.5;
 /// Goal bias of the optimising planners: they sample the goal only until a first path.
 pub const OPTIMISING_GOAL_BIAS: f64 = 0.05;
+/// Turn limit of the optimising planners unless asked for: a limit on the angle between
+/// edges of arbitrary length bounds no curvature, and it starves rewiring; their
+/// curvature bound is smoothing's `min_turning_radius_m`.
+pub const NO_TURN_LIMIT_DEG: f64 = 180.0;
 /// `theta-rrt`'s default minimum turning radius, metres.
 pub const THETA_RRT_TURNING_RADIUS_M: f64 = 1.0;
 /// Most iterations a request may ask for: the tree's memory grows with them.
@@ -94,7 +98,11 @@ impl SamplingParams {
             } else {
                 THESIS_GOAL_BIAS
             }),
-            max_turn_deg: p.max_turn_deg.unwrap_or(THESIS_MAX_TURN_DEG),
+            max_turn_deg: p.max_turn_deg.unwrap_or(if optimising {
+                NO_TURN_LIMIT_DEG
+            } else {
+                THESIS_MAX_TURN_DEG
+            }),
             max_height_step: p.max_height_step_m.unwrap_or(THESIS_MAX_HEIGHT_STEP_M),
             min_turning_radius: p
                 .min_turning_radius_m
@@ -112,14 +120,12 @@ impl SamplingParams {
     }
 }
 
-/// Range checks of the RRT-family fields (only for sampling algorithms, so grid
-/// requests are judged as before).
+/// Range checks of the RRT-family fields. A value out of range is refused whatever the
+/// algorithm (grid planners ignore these fields but should not be sent nonsense); the
+/// iteration cap applies to sampling algorithms only.
 pub fn validate(req: &PlanRequest) -> Vec<FieldError> {
     let p = &req.planner;
     let mut errs = Vec::new();
-    if !p.algorithm.is_sampling() {
-        return errs;
-    }
     let mut check = |name: &str, v: Option<f64>, ok: fn(f64) -> bool, what: &str| {
         if let Some(v) = v
             && !(v.is_finite() && ok(v))
@@ -167,6 +173,7 @@ pub fn validate(req: &PlanRequest) -> Vec<FieldError> {
         "a finite number in (0, 1e6] metres",
     );
     if let Some(n) = p.max_iterations
+        && p.algorithm.is_sampling()
         && n > MAX_SAMPLING_ITERATIONS
     {
         errs.push(FieldError::new(

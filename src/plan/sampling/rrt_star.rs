@@ -113,49 +113,52 @@ pub fn run(run: &mut Run, informed: bool) -> LoopResult {
                 xn[1] + p.step * (sample[1] - xn[1]) / d,
             ]
         };
-        if !turn_ok(tree.incoming(near), sub(new, xn), cos_turn) {
-            rej.count(Reject::Turn);
-            continue;
-        }
-        let first = match run.field.segment(xn, new) {
-            Ok(e) => e,
-            Err(r) => {
-                rej.count(r);
-                continue;
-            }
-        };
         if tree.nearest(&new).1 == 0.0 {
             continue;
         }
-        // Choose the parent: cheapest valid edge among the near nodes.
+        // Choose the parent: the cheapest valid edge among the near nodes and the
+        // nearest one, screened by the lower bound cost + horizontal distance. The
+        // extension is refused only if none works (counted under the nearest's reason).
         let n = (tree.len() + 1) as f64;
         let radius = p.step.min(gamma * (n.ln() / n).sqrt());
         let near_set = tree.within(&new, radius);
         scratch.clear();
+        scratch.push((near, tree.cost[near as usize] + dist(xn, new), None));
         for &(d2, c) in &near_set {
             if c != near {
                 scratch.push((c, tree.cost[c as usize] + d2.sqrt(), None));
             }
         }
         scratch.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-        let (mut parent, mut parent_edge) = (near, first.cost);
-        let mut best_cost = tree.cost[near as usize] + first.cost;
+        let mut chosen: Option<(u32, f64, f64)> = None;
+        let mut near_reason = None;
         for s in scratch.iter_mut() {
-            if s.1 >= best_cost {
+            if chosen.is_some_and(|c| s.1 >= c.2) {
                 break;
             }
             let pc = tree.pos[s.0 as usize];
             if !turn_ok(tree.incoming(s.0), sub(new, pc), cos_turn) {
+                if s.0 == near {
+                    near_reason = Some(Reject::Turn);
+                }
                 continue;
             }
-            if let Ok(e) = run.field.segment(pc, new) {
-                s.2 = Some(e);
-                let c = tree.cost[s.0 as usize] + e.cost;
-                if c < best_cost {
-                    (parent, parent_edge, best_cost) = (s.0, e.cost, c);
+            match run.field.segment(pc, new) {
+                Ok(e) => {
+                    s.2 = Some(e);
+                    let c = tree.cost[s.0 as usize] + e.cost;
+                    if chosen.is_none_or(|b| c < b.2) {
+                        chosen = Some((s.0, e.cost, c));
+                    }
                 }
+                Err(r) if s.0 == near => near_reason = Some(r),
+                Err(_) => {}
             }
         }
+        let Some((parent, parent_edge, _)) = chosen else {
+            rej.count(near_reason.unwrap_or(Reject::Turn));
+            continue;
+        };
         let i = tree.add(new, new, parent, parent_edge);
         children[parent as usize].push(i);
         children.push(Vec::new());
@@ -181,7 +184,6 @@ pub fn run(run: &mut Run, informed: bool) -> LoopResult {
             let traced = scratch.iter().find(|s| s.0 == m).and_then(|s| s.2);
             let e = match traced {
                 Some(e) => e,
-                None if m == near => first,
                 None => match run.field.segment(new, pm) {
                     Ok(e) => e,
                     Err(_) => continue,

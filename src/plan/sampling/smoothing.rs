@@ -207,7 +207,13 @@ fn round_corners(
     for k in 1..n {
         let (pin, pout) = (&pieces[k - 1], &pieces[k]);
         let phi = angle(pin.end_dir, pout.start_dir);
-        if phi < STRAIGHT {
+        let (p0, p1, p2) = (
+            pin.pts[pin.pts.len() - 2],
+            pin.pts[pin.pts.len() - 1],
+            pout.pts[1],
+        );
+        // Straight, or already as gentle as the bound (an arc's own chords).
+        if phi < STRAIGHT || circumradius(p0, p1, p2) >= r * (1.0 - 1e-9) {
             continue;
         }
         if !(pin.is_straight() && pout.is_straight()) {
@@ -247,6 +253,17 @@ fn round_corners(
         v.extend_from_slice(&pieces[k].pts[1..]);
     }
     v
+}
+
+/// Radius of the circle through three points (infinite when they are collinear).
+pub fn circumradius(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
+    let (ab, bc, ca) = (super::dist(a, b), super::dist(b, c), super::dist(c, a));
+    let cross = ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])).abs();
+    if cross == 0.0 {
+        f64::INFINITY
+    } else {
+        ab * bc * ca / (2.0 * cross)
+    }
 }
 
 /// The fillet of radius `r` at corner `b` (from `a`, to `c`), turning `phi` with

@@ -9,9 +9,12 @@
 //! the blended slope can never exceed the limit (the cone of normals within
 //! `max_slope_deg` of vertical is convex).
 //!
-//! **Edges** are polylines (straight edges are one chord, arcs and fillets many). Each
-//! chord is sampled at spacing <= `cell_size / SAMPLES_PER_CELL` and every sample must be
-//! valid. Height limits compare samples one window apart along the edge (the endpoints
+//! **Edges** are polylines (straight edges are one chord, arcs and fillets many). The
+//! cell check is exact, not sampled: a chord is cut where it crosses grid lines
+//! (between cell centres), the set of weighted cells is constant on each piece, and
+//! one point of each piece is checked. Heights and normals are then sampled at
+//! spacing <= `cell_size / SAMPLES_PER_CELL` for the height limits and the cost.
+//! Height limits compare samples one window apart along the edge (the endpoints
 //! when the edge is shorter than the window): `max_height_step_m` over a window of
 //! `step_size_m` (the thesis's "height step between tree nodes") and the grid's
 //! `constraints.max_step_m` over a window of one cell.
@@ -302,6 +305,7 @@ impl<'a> Field<'a> {
             if !self.inside(b) {
                 return Err(Reject::Outside);
             }
+            self.cells_ok(a, b)?;
             let n = (len / self.spacing).ceil().max(1.0) as usize;
             for i in 1..=n {
                 let t = i as f64 / n as f64;
@@ -339,6 +343,57 @@ impl<'a> Field<'a> {
             cost,
             length_2d: along,
         })
+    }
+
+    /// Exact cell check of a chord: between consecutive grid-line crossings the chord
+    /// stays inside one square between four cell centres (or on one line), so the
+    /// cells carrying weight are the same along that piece; its midpoint stands for it.
+    fn cells_ok(&self, a: [f64; 2], b: [f64; 2]) -> Result<(), Reject> {
+        let (u0, v0) = ((a[0] - self.x0) / self.s, (a[1] - self.y0) / self.s);
+        let (u1, v1) = ((b[0] - self.x0) / self.s, (b[1] - self.y0) / self.s);
+        let crossings = |p: f64, q: f64| {
+            let (lo, hi) = (p.min(q), p.max(q));
+            let first = lo.floor() + 1.0;
+            let d = q - p;
+            let mut t = Vec::new();
+            let mut k = first;
+            while k < hi {
+                t.push((k - p) / d);
+                k += 1.0;
+            }
+            if d < 0.0 {
+                t.reverse();
+            }
+            t
+        };
+        let (tu, tv) = (crossings(u0, u1), crossings(v0, v1));
+        let (mut i, mut j) = (0, 0);
+        let mut prev = 0.0;
+        loop {
+            let next = match (tu.get(i), tv.get(j)) {
+                (Some(&x), Some(&y)) if x <= y => {
+                    i += 1;
+                    x
+                }
+                (_, Some(&y)) => {
+                    j += 1;
+                    y
+                }
+                (Some(&x), None) => {
+                    i += 1;
+                    x
+                }
+                (None, None) => 1.0,
+            };
+            if next > prev {
+                let m = 0.5 * (prev + next);
+                self.ground(a[0] + m * (b[0] - a[0]), a[1] + m * (b[1] - a[1]))?;
+            }
+            if next >= 1.0 {
+                return Ok(());
+            }
+            prev = next;
+        }
     }
 
     /// Traces a straight edge. The endpoints are put in a canonical order first, so
@@ -471,6 +526,22 @@ mod tests {
         l.max_step_m = Some(0.8);
         let f = Field::new(&t, l);
         assert_eq!(f.segment([1.0, 1.0], [5.0, 1.0]), Err(Reject::MaxStep));
+    }
+
+    #[test]
+    fn cell_check_is_exact_where_sampling_would_miss() {
+        // One steep cell; an edge clipping the corner of its support square for far
+        // less than a sample spacing must still be refused.
+        let mut z = vec![0.0; 100];
+        z[5 * 10 + 5] = f64::NAN;
+        let t = Terrain::new(Grid::new(10, 10, 1.0, [0.0, 0.0], z).unwrap());
+        let f = Field::new(&t, limits());
+        // The missing cell weighs on the open square (4, 6) x (4, 6). The line
+        // x + y = 8.03 cuts its corner for 0.04 m, between two samples.
+        assert_eq!(f.segment([3.0, 5.03], [5.0, 3.03]), Err(Reject::Missing));
+        assert!(f.segment([3.0, 4.99], [4.99, 3.0]).is_ok());
+        // Along the grid line x = 4 the cell carries no weight.
+        assert!(f.segment([4.0, 0.0], [4.0, 9.0]).is_ok());
     }
 
     #[test]
