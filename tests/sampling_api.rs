@@ -31,7 +31,7 @@ fn every_sampling_algorithm_name_runs_from_json() {
         assert_eq!(s["seed"], seed);
         assert!(s["iterations"].as_u64().unwrap() <= 10000);
         assert!(s["tree_size"].as_u64().unwrap() >= 2);
-        assert!(s["cost_history"].as_array().unwrap().len() >= 1);
+        assert!(!s["cost_history"].as_array().unwrap().is_empty());
         assert!(s["time_to_first_solution_ms"].is_number());
         assert!(s["rejections"]["slope"].is_u64());
         assert!(s.get("tree").is_none(), "{name}: tree only on request");

@@ -184,13 +184,13 @@ impl Check {
             for &(c, w) in &cells {
                 let z = t.grid.heights()[c];
                 let slope = t.layers.slope_deg[c];
-                if z.is_nan() || !(slope <= self.max_slope_deg) {
+                if z.is_nan() || slope.is_nan() || slope > self.max_slope_deg {
                     return Err(format!(
                         "edge {a:?}->{b:?} touches cell {c} (z {z}, slope {slope})"
                     ));
                 }
-                for k in 0..3 {
-                    nrm[k] += w * t.layers.normals[c][k];
+                for (acc, nk) in nrm.iter_mut().zip(t.layers.normals[c]) {
+                    *acc += w * nk;
                 }
             }
             let l = (nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]).sqrt();

@@ -85,7 +85,7 @@ mod tests {
             t0: std::time::Instant::now(),
             max_iterations: 1,
         };
-        let (mut far, mut left, mut right) = (0.0f64, 0, 0);
+        let (mut far, mut left, mut right) = (0.0f64, 0i32, 0i32);
         for _ in 0..4000 {
             let p = sample(&mut run, 24.0);
             assert!(in_ellipse(run.start, run.goal, 24.0, p), "{p:?}");
@@ -94,6 +94,6 @@ mod tests {
         }
         // It reaches out toward the vertices (a = 12) and is balanced.
         assert!(far > 11.0, "{far}");
-        assert!((left as i32 - right as i32).abs() < 300, "{left} {right}");
+        assert!((left - right).abs() < 300, "{left} {right}");
     }
 }

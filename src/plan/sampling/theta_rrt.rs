@@ -29,6 +29,10 @@ const GUIDE_SHARE: f64 = 0.8;
 /// Largest angle one chord of an edge's arc turns, radians (5 degrees).
 const ARC_CHORD: f64 = 5.0 * std::f64::consts::PI / 180.0;
 
+/// The last node, the arc (curvature, length) from it to the goal (none when it is at
+/// the goal) and that arc's cost.
+type Reached = (u32, Option<(f64, f64)>, f64);
+
 /// A pose in the plane.
 #[derive(Debug, Clone, Copy)]
 struct Pose {
@@ -276,8 +280,7 @@ pub fn run(run: &mut Run) -> LoopResult {
     let mut rej = Rejections::default();
     let mut iterations = 0;
     let mut stop = Ok(SamplingStop::IterationLimit);
-    // (last node, the arc from it to the goal and that arc's cost).
-    let mut reached: Option<(u32, Option<(f64, f64)>, f64)> = None;
+    let mut reached: Option<Reached> = None;
     if dist(start, goal) == 0.0 {
         reached = Some((0, None, 0.0));
         stop = Ok(SamplingStop::GoalReached);
@@ -292,7 +295,8 @@ pub fn run(run: &mut Run) -> LoopResult {
             });
         }
     }
-    while guide.is_some() && reached.is_none() && iterations < run.max_iterations {
+    let guide_pts: &[[f64; 2]] = guide.as_deref().unwrap_or(&[]);
+    while !guide_pts.is_empty() && reached.is_none() && iterations < run.max_iterations {
         if let Err(e) = run.poll(iterations) {
             stop = Err(e);
             break;
@@ -306,7 +310,7 @@ pub fn run(run: &mut Run) -> LoopResult {
                 th: th_goal,
             }
         } else if u < p.goal_bias + (1.0 - p.goal_bias) * GUIDE_SHARE {
-            let (q, th) = along(guide.as_ref().unwrap(), run.unit() * guide_len);
+            let (q, th) = along(guide_pts, run.unit() * guide_len);
             let (rho, phi) = (band * run.unit().sqrt(), TAU * run.unit());
             Pose {
                 x: q[0] + rho * phi.cos(),
