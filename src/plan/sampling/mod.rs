@@ -48,7 +48,7 @@ pub const NO_TURN_LIMIT_DEG: f64 = 180.0;
 /// `theta-rrt`'s default minimum turning radius, metres.
 pub const THETA_RRT_TURNING_RADIUS_M: f64 = 1.0;
 /// Most iterations a request may ask for: the tree's memory grows with them.
-pub const MAX_SAMPLING_ITERATIONS: u64 = 5_000_000;
+pub const MAX_SAMPLING_ITERATIONS: u64 = 2_000_000;
 /// Iteration cap of an optimising planner given only a time limit: time decides.
 const TIME_BOUND_ITERATIONS: u64 = MAX_SAMPLING_ITERATIONS;
 
@@ -345,8 +345,11 @@ pub struct LoopResult {
     pub found: Option<Found>,
     pub iterations: u64,
     pub stop: Result<SamplingStop, StopReason>,
-    pub tree: TreeOut,
+    /// The tree itself, only when asked for (`return_tree`).
+    pub tree: Option<TreeOut>,
     pub rejections: Rejections,
+    /// Nodes in the tree.
+    pub tree_size: u64,
     pub first_solution: Option<(u64, f64)>,
     pub history: Vec<CostSample>,
     pub guide: Option<Vec<[f64; 2]>>,
@@ -414,7 +417,7 @@ pub fn solve(
     let stats = SamplingStats {
         seed: params.seed,
         iterations: res.iterations,
-        tree_size: res.tree.points.len() as u64,
+        tree_size: res.tree_size,
         stop: res.stop.unwrap_or(SamplingStop::TimeLimit),
         first_solution_iteration: res.first_solution.map(|f| f.0),
         time_to_first_solution_ms: res.first_solution.map(|f| f.1),
@@ -426,7 +429,7 @@ pub fn solve(
         guide: res
             .guide
             .map(|g| g.iter().map(|&p| [p[0], p[1], z(p)]).collect()),
-        tree: params.return_tree.then_some(res.tree),
+        tree: res.tree,
     };
     let plan_ms = t0.elapsed().as_secs_f64() * 1e3;
     Ok(PlanOutput {
@@ -464,8 +467,11 @@ fn at_goal(run: &Run) -> LoopResult {
         }),
         iterations: 0,
         stop: Ok(SamplingStop::GoalReached),
-        tree: tree::Tree::<2>::new(run.start, run.start)
-            .export(|q| run.field.height(q).unwrap_or(f64::NAN)),
+        tree_size: 1,
+        tree: run.params.return_tree.then(|| {
+            tree::Tree::<2>::new(run.start, run.start)
+                .export(|q| run.field.height(q).unwrap_or(f64::NAN))
+        }),
         rejections: Rejections::default(),
         first_solution: Some((0, 0.0)),
         history: Vec::new(),
@@ -537,7 +543,7 @@ fn failure(problem: &GridProblem, params: &SamplingParams, res: &LoopResult) -> 
                     problem.goal.1,
                     res.iterations,
                     params.seed,
-                    res.tree.points.len(),
+                    res.tree_size,
                 ),
                 expanded: res.iterations,
                 reachable_cells: res.cells_reached,

@@ -14,8 +14,9 @@
 //! turns into all of its children (and to the goal, if it is the goal's parent) stay
 //! within it. So the best cost never increases and every branch is a valid path.
 //!
-//! Candidate parents and rewires are screened by a lower bound (cost at the node plus
-//! horizontal distance, which no edge undercuts) before any edge is traced.
+//! Candidate parents and rewires are screened by a lower bound before any edge is
+//! traced: the cost at the node plus the straight 3-D distance between the endpoints
+//! (no edge along the ground is shorter, and the normal term is never negative).
 
 use super::informed;
 use super::tree::{ROOT, Tree};
@@ -35,6 +36,9 @@ pub fn run(run: &mut Run, informed: bool) -> LoopResult {
     let (start, goal) = (run.start, run.goal);
     let mut tree: Tree<2> = Tree::new(start, start);
     let mut children: Vec<Vec<u32>> = vec![Vec::new()];
+    // Heights of the nodes, for the lower bound.
+    let mut zs: Vec<f64> = vec![run.field.height(start).unwrap_or(0.0)];
+    let lb = |d2: f64, za: f64, zb: f64| (d2 + (zb - za) * (zb - za)).sqrt();
     let mut rej = Rejections::default();
     let mut links: Vec<GoalLink> = Vec::new();
     // (goal parent, its goal edge cost, total cost).
@@ -122,11 +126,21 @@ pub fn run(run: &mut Run, informed: bool) -> LoopResult {
         let n = (tree.len() + 1) as f64;
         let radius = p.step.min(gamma * (n.ln() / n).sqrt());
         let near_set = tree.within(&new, radius);
+        let z_new = run.field.height(new).unwrap_or(0.0);
         scratch.clear();
-        scratch.push((near, tree.cost[near as usize] + dist(xn, new), None));
+        let d2n = dist(xn, new).powi(2);
+        scratch.push((
+            near,
+            tree.cost[near as usize] + lb(d2n, zs[near as usize], z_new),
+            None,
+        ));
         for &(d2, c) in &near_set {
             if c != near {
-                scratch.push((c, tree.cost[c as usize] + d2.sqrt(), None));
+                scratch.push((
+                    c,
+                    tree.cost[c as usize] + lb(d2, zs[c as usize], z_new),
+                    None,
+                ));
             }
         }
         scratch.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
@@ -160,13 +174,17 @@ pub fn run(run: &mut Run, informed: bool) -> LoopResult {
             continue;
         };
         let i = tree.add(new, new, parent, parent_edge);
+        zs.push(z_new);
         children[parent as usize].push(i);
         children.push(Vec::new());
         // Rewire the neighbours through the new node where that is cheaper.
         let in_dir = sub(new, tree.pos[parent as usize]);
         let mut stack: Vec<u32> = Vec::new();
         for &(d2, m) in &near_set {
-            if m == parent || m == 0 || tree.cost[i as usize] + d2.sqrt() >= tree.cost[m as usize] {
+            if m == parent
+                || m == 0
+                || tree.cost[i as usize] + lb(d2, z_new, zs[m as usize]) >= tree.cost[m as usize]
+            {
                 continue;
             }
             let pm = tree.pos[m as usize];
@@ -234,7 +252,10 @@ pub fn run(run: &mut Run, informed: bool) -> LoopResult {
         stop,
         cells_reached: tree
             .cells_reached(|q| grid.nearest_cell(q[0], q[1]).map(|(r, c)| grid.index(r, c))),
-        tree: tree.export(|q| run.field.height(q).unwrap_or(f64::NAN)),
+        tree_size: tree.len() as u64,
+        tree: p
+            .return_tree
+            .then(|| tree.export(|q| run.field.height(q).unwrap_or(f64::NAN))),
         rejections: rej,
         first_solution,
         history,

@@ -416,7 +416,10 @@ pub fn run(run: &mut Run) -> LoopResult {
         stop,
         cells_reached: tree
             .cells_reached(|q| grid.nearest_cell(q[0], q[1]).map(|(r, c)| grid.index(r, c))),
-        tree: tree.export(|q| run.field.height(q).unwrap_or(f64::NAN)),
+        tree_size: tree.len() as u64,
+        tree: p
+            .return_tree
+            .then(|| tree.export(|q| run.field.height(q).unwrap_or(f64::NAN))),
         rejections: rej,
         first_solution,
         history,

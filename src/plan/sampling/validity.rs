@@ -236,6 +236,42 @@ impl<'a> Field<'a> {
         Some((i, v - i as f64))
     }
 
+    /// Whether every cell weighing at a point is traversable (no heights or normals:
+    /// the cheap half of [`Field::ground`], for the exact chord check).
+    #[inline]
+    fn cells_clear(&self, x: f64, y: f64) -> Result<(), Reject> {
+        let (Some((r0, tr)), Some((c0, tc))) = (
+            Self::axis((y - self.y0) / self.s, self.rows),
+            Self::axis((x - self.x0) / self.s, self.cols),
+        ) else {
+            return Err(Reject::Outside);
+        };
+        let rows: &[usize] = if tr == 0.0 {
+            &[0]
+        } else if tr == 1.0 {
+            &[1]
+        } else {
+            &[0, 1]
+        };
+        let cols: &[usize] = if tc == 0.0 {
+            &[0]
+        } else if tc == 1.0 {
+            &[1]
+        } else {
+            &[0, 1]
+        };
+        for &dr in rows {
+            for &dc in cols {
+                match self.code[(r0 + dr) * self.cols + c0 + dc] {
+                    0 => {}
+                    1 => return Err(Reject::Missing),
+                    _ => return Err(Reject::Slope),
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// The ground at a point, or why it is not valid.
     #[inline]
     fn ground(&self, x: f64, y: f64) -> Result<Ground, Reject> {
@@ -387,7 +423,7 @@ impl<'a> Field<'a> {
             };
             if next > prev {
                 let m = 0.5 * (prev + next);
-                self.ground(a[0] + m * (b[0] - a[0]), a[1] + m * (b[1] - a[1]))?;
+                self.cells_clear(a[0] + m * (b[0] - a[0]), a[1] + m * (b[1] - a[1]))?;
             }
             if next >= 1.0 {
                 return Ok(());
