@@ -6,7 +6,7 @@ NOT YET RUN: this session had no network beyond crates.io, so `pip install ompl`
 
     SQ_EXPORT=/tmp/validity.txt cargo bench --bench sampling_quality
     pip install ompl
-    python3 benches/ompl_rrtstar.py /tmp/validity.txt --range 10 --budgets 1,5 --seeds 10
+    python3 benches/ompl_rrtstar.py /tmp/validity.txt --range 20 --budgets 1,5 --seeds 10
 
 The map file is `rows cols cell_size` on the first line, then one line of 0/1 per grid
 row (row 0 = south, 1 = traversable at 30 deg). Validity is the planner's rule: a point
@@ -37,7 +37,7 @@ def load(path):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("map")
-    ap.add_argument("--range", type=float, default=10.0, help="RRT* range, metres")
+    ap.add_argument("--range", type=float, default=20.0, help="RRT* range, metres")
     ap.add_argument("--budgets", default="1,5", help="seconds, comma separated")
     ap.add_argument("--seeds", type=int, default=10)
     args = ap.parse_args()

@@ -4,12 +4,13 @@
 //! horizontal length. Run: `cargo bench --bench sampling_quality`.
 //!
 //! Settings (environment): `SQ_SIZE` (1024), `SQ_SEEDS` (10), `SQ_BUDGETS_MS`
-//! ("1000,5000"), `SQ_ALGORITHMS` ("informed-rrt-star,rrt-star"), `SQ_STEP_M` (10),
-//! `SQ_EXPORT` (a path: writes the terrain and its cell validity for
+//! ("1000,5000"), `SQ_ALGORITHMS` ("informed-rrt-star,rrt-star"), `SQ_STEP_M` (20),
+//! `SQ_ITERATIONS` (e.g. "15000,35000": iteration budgets instead of time budgets,
+//! reproducible on any machine), `SQ_EXPORT` (a path: writes the terrain and its cell validity for
 //! `benches/ompl_rrtstar.py`, which runs OMPL's RRT* on the same validity map).
 //!
-//! The thesis's height-step limit is measured over one step, so with a 10 m step it
-//! would become a grade limit (1.5 m per 10 m); it is lifted here, as A* has none.
+//! The thesis's height-step limit is measured over one step, so with a 20 m step it
+//! would become a grade limit (1.5 m per 20 m); it is lifted here, as A* has none.
 
 #[path = "../tests/sampling_support/mod.rs"]
 mod support;
@@ -40,11 +41,16 @@ fn main() {
     // `cargo bench` passes `--bench`; nothing else to parse.
     let n: usize = env("SQ_SIZE", 1024);
     let seeds: u64 = env("SQ_SEEDS", 10);
-    let step: f64 = env("SQ_STEP_M", 10.0);
-    let budgets: Vec<u64> = env("SQ_BUDGETS_MS", "1000,5000".to_string())
-        .split(',')
-        .filter_map(|s| s.trim().parse().ok())
-        .collect();
+    let step: f64 = env("SQ_STEP_M", 20.0);
+    let by_iterations = std::env::var("SQ_ITERATIONS").is_ok();
+    let budgets: Vec<u64> = if by_iterations {
+        env("SQ_ITERATIONS", String::new())
+    } else {
+        env("SQ_BUDGETS_MS", "1000,5000".to_string())
+    }
+    .split(',')
+    .filter_map(|s| s.trim().parse().ok())
+    .collect();
     let algs: Vec<Algorithm> = env("SQ_ALGORITHMS", "informed-rrt-star,rrt-star".to_string())
         .split(',')
         .filter_map(|s| serde_json::from_value(serde_json::Value::String(s.trim().into())).ok())
@@ -94,12 +100,17 @@ fn main() {
                 r.planner.seed = Some(seed);
                 r.planner.step_size_m = Some(step);
                 r.planner.max_height_step_m = Some(1e6);
-                r.planner.time_limit_ms = Some(ms);
-                let problem = rover_planner::plan::prepare(&t, &r).unwrap();
-                let budget = rover_planner::plan::Budget {
-                    deadline: Some(Instant::now() + std::time::Duration::from_millis(ms)),
-                    ..Default::default()
+                let budget = if by_iterations {
+                    r.planner.max_iterations = Some(ms);
+                    rover_planner::plan::Budget::default()
+                } else {
+                    r.planner.time_limit_ms = Some(ms);
+                    rover_planner::plan::Budget {
+                        deadline: Some(Instant::now() + std::time::Duration::from_millis(ms)),
+                        ..Default::default()
+                    }
                 };
+                let problem = rover_planner::plan::prepare(&t, &r).unwrap();
                 match rover_planner::plan::solve(&t, &problem, 30, &budget) {
                     Ok(o) => {
                         costs.push(o.path.cost);
@@ -110,11 +121,12 @@ fn main() {
                 }
             }
             if costs.is_empty() {
-                println!("{alg:?} {ms} ms: no path in {seeds} seeds");
+                println!("{alg:?} budget {ms}: no path in {seeds} seeds");
                 continue;
             }
+            let unit = if by_iterations { "iterations" } else { "ms" };
             println!(
-                "{:?} {} ms, {} seeds: median cost {:.2} ({:+.2} % vs A*), median length {:.2} m ({:+.2} % vs A*), median iterations {:.0}, failures {}",
+                "{:?} {} {unit}, {} seeds: median cost {:.2} ({:+.2} % vs A*), median length {:.2} m ({:+.2} % vs A*), median iterations {:.0}, failures {}",
                 alg,
                 ms,
                 seeds,

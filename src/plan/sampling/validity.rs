@@ -219,21 +219,32 @@ impl<'a> Field<'a> {
         self.code[row * self.cols + col] == 0
     }
 
-    /// Fractional coordinate on one axis, snapped to a grid line when within rounding.
+    /// Fractional coordinate on one axis as (lower cell, weight of the upper one),
+    /// snapped to a grid line when within rounding. Written without `floor`/`round`,
+    /// which are library calls on baseline x86-64 and showed in profiles.
+    #[inline]
     fn axis(v: f64, n: usize) -> Option<(usize, f64)> {
         let max = (n - 1) as f64;
         if !(v >= -SNAP && v <= max + SNAP) {
             return None;
         }
-        let mut v = v.clamp(0.0, max);
-        if (v - v.round()).abs() < SNAP {
-            v = v.round();
-        }
         if n == 1 {
             return Some((0, 0.0));
         }
-        let i = (v.floor() as usize).min(n - 2);
-        Some((i, v - i as f64))
+        let v = v.clamp(0.0, max);
+        let mut i = v as usize; // floor, as v >= 0
+        let mut t = v - i as f64;
+        if t < SNAP {
+            t = 0.0;
+        } else if t > 1.0 - SNAP {
+            i += 1;
+            t = 0.0;
+        }
+        if i > n - 2 {
+            // On the last line: the last square, full weight on its upper side.
+            return Some((n - 2, 1.0));
+        }
+        Some((i, t))
     }
 
     /// Whether every cell weighing at a point is traversable (no heights or normals:
