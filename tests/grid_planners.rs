@@ -35,6 +35,7 @@ fn an_unreachable_goal_is_explained() {
     let PlanError::NoPath { report, detail, .. } = err else {
         panic!("{err:?}")
     };
+    let report = report.expect("grid searches explain themselves");
     // Columns 3 and 4 have the 10 m jump in their central differences: steep.
     // Reachable: columns 0..=2, all 9 rows.
     assert_eq!(report.reachable_cells, 27);
@@ -70,6 +71,7 @@ fn step_limits_and_missing_cells_are_counted_separately() {
     else {
         panic!()
     };
+    let report = report.unwrap();
     assert!(report.blocked_by.step > 0, "{report:?}");
     assert!(report.blocked_by.nodata > 0, "{report:?}");
 }

@@ -190,7 +190,7 @@ fn library_with(c: &Case, planner: PlannerSpec) -> Result<(f64, bool), bool> {
                     + (end[1] as f64 - c.goal.1 as f64).powi(2))
                 .sqrt();
             assert!(
-                d <= planner.goal_tolerance_m + 1e-12,
+                d <= planner.goal_tolerance_m.unwrap_or(0.0) + 1e-12,
                 "ended {d} m from the goal"
             );
             assert_eq!(out.waypoints.len(), 30);
@@ -335,7 +335,7 @@ proptest! {
     fn goal_tolerance_matches_a_multi_goal_oracle(c in case(), tol_cells in 0.0f64..3.0) {
         let tol = tol_cells * c.s;
         let want = oracle_tol(&c, tol);
-        let got = library_with(&c, PlannerSpec { goal_tolerance_m: tol, ..PlannerSpec::default() });
+        let got = library_with(&c, PlannerSpec { goal_tolerance_m: Some(tol), ..PlannerSpec::default() });
         match (want, got) {
             (Some(w), Ok((g, optimal))) => prop_assert!((w - g).abs() <= 1e-9 * w.max(1e-12) && optimal, "{w} vs {g}"),
             (None, Err(_)) => {}

@@ -177,7 +177,7 @@ pub fn plan_problem(e: PlanError) -> Problem {
     match e {
         PlanError::Invalid(errs) => Problem::invalid(errs),
         PlanError::NoPath { detail, report, .. } => Problem {
-            no_path: Some(report),
+            no_path: report,
             ..Problem::new("no-path", "No path exists", 422, detail)
         },
         PlanError::Stopped { reason, expanded } => match reason {

@@ -78,6 +78,8 @@ pub struct GridProblem {
     pub via: Vec<(usize, usize)>,
     /// Any-angle smoothing of the result.
     pub smoothing: Smoothing,
+    /// Resolved RRT-family parameters; `Some` exactly for sampling algorithms.
+    pub sampling: Option<super::sampling::SamplingParams>,
 }
 
 /// Post-processing of a grid path.
@@ -212,6 +214,11 @@ impl<'a> GridSpace<'a> {
                 beta: p.thesis_weights[1],
                 gamma: p.thesis_weights[2],
             },
+            // Sampling planners never search the grid (`plan::solve` routes them).
+            Algorithm::Rrt
+            | Algorithm::RrtStar
+            | Algorithm::InformedRrtStar
+            | Algorithm::ThetaRrt => Heuristic::Kind(p.heuristic, s),
         };
         let goal = grid.index(p.goal.0, p.goal.1);
         let tol_cells = p.goal_tolerance_m / s;
@@ -357,6 +364,9 @@ fn consistent(p: &GridProblem) -> bool {
         Algorithm::ThesisAstar => {
             let [a, b, g] = p.thesis_weights;
             a <= 1.0 && b == 0.0 && g == 0.0
+        }
+        Algorithm::Rrt | Algorithm::RrtStar | Algorithm::InformedRrtStar | Algorithm::ThetaRrt => {
+            false
         }
     }
 }

@@ -3,6 +3,7 @@
 
 pub mod grid;
 pub mod request;
+pub mod sampling;
 pub mod search;
 pub mod smooth;
 pub mod trajectory;
@@ -47,7 +48,9 @@ pub enum PlanError {
     NoPath {
         detail: String,
         expanded: u64,
-        report: Box<NoPathReport>,
+        /// What the grid search saw at the edge of the reachable region (grid
+        /// planners; sampling planners explain themselves in `detail`).
+        report: Option<Box<NoPathReport>>,
     },
     /// The search stopped before it finished.
     Stopped { reason: StopReason, expanded: u64 },
@@ -123,6 +126,9 @@ pub struct PlanOutput {
     /// What any-angle smoothing did (present when it was asked for).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub smoothing: Option<SmoothingReport>,
+    /// Sampling planners only: iterations, tree, cost history, smoothing.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sampling: Option<sampling::SamplingStats>,
 }
 
 /// Checks parameters that do not depend on the terrain.
@@ -149,10 +155,12 @@ pub fn validate_params(req: &PlanRequest) -> Vec<FieldError> {
             ));
         }
     }
-    if !(p.goal_tolerance_m.is_finite() && p.goal_tolerance_m >= 0.0) {
+    if let Some(t) = p.goal_tolerance_m
+        && !(t.is_finite() && t >= 0.0)
+    {
         errs.push(FieldError::new(
             "planner.goal_tolerance_m",
-            format!("must be a finite number >= 0 (got {})", p.goal_tolerance_m),
+            format!("must be a finite number >= 0 (got {t})"),
         ));
     }
     if req.via.len() > MAX_VIA {
@@ -188,6 +196,7 @@ pub fn validate_params(req: &PlanRequest) -> Vec<FieldError> {
             format!("must be a finite number >= 0 or null (got {m})"),
         ));
     }
+    errs.extend(sampling::validate(req));
     let k = req.cost.normal_weight;
     if !(k.is_finite() && k >= 0.0) {
         errs.push(FieldError::new(
@@ -313,13 +322,18 @@ pub fn prepare(terrain: &Terrain, req: &PlanRequest) -> Result<GridProblem, Plan
         constraints: req.constraints.clone(),
         normal_weight: req.cost.normal_weight,
         thesis_weights: [p.alpha, p.beta, p.gamma],
-        goal_tolerance_m: p.goal_tolerance_m,
+        goal_tolerance_m: if p.algorithm.is_sampling() {
+            0.0
+        } else {
+            p.goal_tolerance_m.unwrap_or(0.0)
+        },
         via,
         smoothing: p.smoothing,
+        sampling: sampling::SamplingParams::resolve(req),
     })
 }
 
-fn endpoint_out(terrain: &Terrain, (row, col): (usize, usize)) -> Endpoint {
+pub(crate) fn endpoint_out(terrain: &Terrain, (row, col): (usize, usize)) -> Endpoint {
     let g = &terrain.grid;
     let (x, y) = g.xy(row, col);
     Endpoint {
@@ -366,7 +380,7 @@ fn no_path(
             b.corner
         ),
         expanded,
-        report: Box::new(report),
+        report: Some(Box::new(report)),
     }
 }
 
@@ -399,6 +413,9 @@ pub fn solve(
     waypoints: usize,
     budget: &Budget,
 ) -> Result<PlanOutput, PlanError> {
+    if let Some(params) = &problem.sampling {
+        return sampling::solve(terrain, problem, params, waypoints, budget);
+    }
     let t0 = Instant::now();
     let mut stops = vec![problem.start];
     stops.extend(problem.via.iter().copied());
@@ -511,5 +528,6 @@ pub fn solve(
         },
         legs,
         smoothing,
+        sampling: None,
     })
 }
