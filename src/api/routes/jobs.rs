@@ -8,6 +8,7 @@ use crate::jobs::job::JobPage;
 use crate::jobs::{DecodeError, JobRequest, JobStatus, JobView, Problem, Submitted};
 use axum::Json;
 use axum::body::Body;
+use axum::extract::rejection::QueryRejection;
 use axum::extract::{Extension, Path, Query, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::sse::{Event, KeepAlive, Sse};
@@ -28,6 +29,18 @@ pub fn decode(headers: &HeaderMap, body: &[u8]) -> ApiResult<JobRequest> {
             DecodeError::Invalid(errs) => Problem::invalid(errs),
         })
     })
+}
+
+/// A query string that does not decode is a 422 naming the parameter.
+fn query_problem(e: QueryRejection) -> ApiError {
+    let text = e.body_text();
+    let field = text
+        .split('`')
+        .nth(1)
+        .filter(|_| text.contains("field"))
+        .unwrap_or("query")
+        .to_string();
+    ApiError(Problem::invalid(vec![crate::field::FieldError::new(field, text)]))
 }
 
 fn parse_id(id: &str) -> ApiResult<Uuid> {
@@ -97,6 +110,7 @@ async fn submit(
         (status = 401, description = "Missing or wrong API key", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "Unknown terrain id", body = Problem, content_type = "application/problem+json"),
         (status = 409, description = "Same Idempotency-Key still in progress", body = Problem, content_type = "application/problem+json"),
+        (status = 408, description = "Body too slow", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid request", body = Problem, content_type = "application/problem+json"),
@@ -131,16 +145,23 @@ pub struct PlanQuery {
         (status = 202, description = "Still running after wait_ms", body = JobView),
         (status = 400, body = Problem, content_type = "application/problem+json"),
         (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "Unknown terrain id", body = Problem, content_type = "application/problem+json"),
+        (status = 408, description = "Body too slow", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Same Idempotency-Key still in progress", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
         (status = 422, body = Problem, content_type = "application/problem+json"),
-        (status = 429, body = Problem, content_type = "application/problem+json")),
+        (status = 429, body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Draining", body = Problem, content_type = "application/problem+json")),
     security(("bearer" = [])))]
 pub async fn plan_sync(
     State(state): State<AppState>,
     Extension(owner): Extension<Owner>,
-    Query(q): Query<PlanQuery>,
+    q: Result<Query<PlanQuery>, QueryRejection>,
     headers: HeaderMap,
     body: Body,
 ) -> ApiResult<Response> {
+    let Query(q) = q.map_err(query_problem)?;
     let wait = Duration::from_millis(q.wait_ms.unwrap_or(10_000).min(60_000));
     let s = submit(&state, &owner, &headers, body).await?;
     let id = parse_id(&s.view.id)?;
@@ -205,8 +226,9 @@ pub struct ListQuery {
 pub async fn list_jobs(
     State(state): State<AppState>,
     Extension(owner): Extension<Owner>,
-    Query(q): Query<ListQuery>,
+    q: Result<Query<ListQuery>, QueryRejection>,
 ) -> ApiResult<Json<JobPage>> {
+    let Query(q) = q.map_err(query_problem)?;
     let size = q.page_size.unwrap_or(50).clamp(1, 500);
     let svc = state.service.clone();
     blocking(move || svc.list(&owner.0, q.status, size, q.page_token.as_deref()))

@@ -8,7 +8,7 @@ use axum::response::{IntoResponse, Response};
 /// Prometheus metrics: queue depth, jobs by state, latency and expansion histograms
 /// by algorithm, rejections by reason.
 #[utoipa::path(get, path = "/metrics", tag = "health",
-    responses((status = 200, description = "Prometheus text format", content_type = "text/plain", body = String)))]
+    responses((status = 200, description = "Prometheus text format", content_type = "application/openmetrics-text", body = String)))]
 pub async fn metrics(State(state): State<AppState>) -> Response {
     let m = state.service.metrics();
     m.queue_depth.set(state.service.queue_depth() as i64);

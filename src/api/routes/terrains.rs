@@ -23,6 +23,9 @@ use axum::response::{IntoResponse, Response};
         (status = 201, body = TerrainInfo, headers(("Location" = String))),
         (status = 200, description = "Already stored", body = TerrainInfo),
         (status = 400, body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "Missing or wrong API key", body = Problem, content_type = "application/problem+json"),
+        (status = 408, description = "Body too slow", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
         (status = 415, body = Problem, content_type = "application/problem+json"),
         (status = 422, body = Problem, content_type = "application/problem+json")))]
 pub async fn create_terrain(
