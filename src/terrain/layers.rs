@@ -3,17 +3,69 @@
 //! Normals and slope follow `cost-model.md` exactly: central differences where both
 //! neighbours exist, the one-sided difference on the side that exists otherwise, and
 //! no normal at all (the cell is not traversable) where neither does.
+//!
+//! Step height and roughness describe what a wheel meets rather than what the cost
+//! model charges: the largest height jump to any 8-neighbour, and the RMS residual
+//! of a least-squares plane fitted over a window around the cell (a tilted but even
+//! surface has roughness 0, rocks and rubble do not). They are stored as f32: at
+//! 4096 x 4096 that saves 128 MiB per terrain, and millimetre-scale values do not
+//! need 16 digits.
+//!
+//! All four layers come out of one pass over the 3 x 3 neighbourhoods, row-parallel,
+//! so a large terrain is read from memory once.
 
 use super::Grid;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
 
-/// Layers derived from a [`Grid`]. A cell without a defined normal has NaN entries.
+/// The default roughness window: the 3 x 3 neighbourhood the other layers use.
+pub const DEFAULT_ROUGHNESS_WINDOW: usize = 3;
+/// Largest roughness window: beyond it a "local" plane is no longer local, and the
+/// cost (window squared per cell) stops being reasonable for a large terrain.
+pub const MAX_ROUGHNESS_WINDOW: usize = 31;
+
+/// Layers derived from a [`Grid`]. A cell without a defined value has NaN entries.
 #[derive(Debug, Clone)]
 pub struct Layers {
     /// Unit surface normals `normalize(-dz/dx, -dz/dy, 1)`, one per cell.
     pub normals: Vec<[f64; 3]>,
     /// Slope angle `acos(n.z)` in degrees, NaN where the normal is undefined.
     pub slope_deg: Vec<f64>,
+    /// Largest `|dz|` to an 8-neighbour with a height, metres; NaN where the cell
+    /// is missing or has no neighbour with a height.
+    pub step_m: Vec<f32>,
+    /// RMS residual of the least-squares plane through the cells with heights in the
+    /// `roughness_window` x `roughness_window` window, metres; NaN where missing.
+    pub roughness_m: Vec<f32>,
+    /// Side of the roughness window in cells (odd).
+    pub roughness_window: usize,
+}
+
+/// How layers are computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LayerConfig {
+    /// Side of the roughness window in cells: odd, 3 ..= 31.
+    pub roughness_window: usize,
+}
+
+impl Default for LayerConfig {
+    fn default() -> Self {
+        Self {
+            roughness_window: DEFAULT_ROUGHNESS_WINDOW,
+        }
+    }
+}
+
+/// Checks a roughness window size, saying what is allowed.
+pub fn check_window(window: usize) -> Result<usize, String> {
+    if window % 2 == 1 && (3..=MAX_ROUGHNESS_WINDOW).contains(&window) {
+        Ok(window)
+    } else {
+        Err(format!(
+            "the roughness window must be odd and between 3 and {MAX_ROUGHNESS_WINDOW} cells (got {window})"
+        ))
+    }
 }
 
 /// One axis' derivative at a cell from the heights before and after it.
@@ -27,40 +79,351 @@ fn derivative(prev: Option<f64>, here: f64, next: Option<f64>, s: f64) -> Option
     }
 }
 
-impl Layers {
-    pub fn compute(grid: &Grid) -> Self {
-        let (rows, cols, s) = (grid.rows(), grid.cols(), grid.cell_size());
-        let z = grid.heights();
-        let at = |r: isize, c: isize| -> Option<f64> {
-            if r < 0 || c < 0 || r as usize >= rows || c as usize >= cols {
-                return None;
-            }
-            let h = z[r as usize * cols + c as usize];
-            (!h.is_nan()).then_some(h)
-        };
-        let mut normals = vec![[f64::NAN; 3]; rows * cols];
-        normals
-            .par_chunks_mut(cols)
-            .enumerate()
-            .for_each(|(r, row_out)| {
-                let r = r as isize;
-                for (c, out) in row_out.iter_mut().enumerate() {
-                    let c = c as isize;
-                    let Some(here) = at(r, c) else { continue };
-                    let dx = derivative(at(r, c - 1), here, at(r, c + 1), s);
-                    let dy = derivative(at(r - 1, c), here, at(r + 1, c), s);
-                    if let (Some(dx), Some(dy)) = (dx, dy) {
-                        let norm = (dx * dx + dy * dy + 1.0).sqrt();
-                        *out = [-dx / norm, -dy / norm, 1.0 / norm];
+#[inline]
+fn some(h: f64) -> Option<f64> {
+    (!h.is_nan()).then_some(h)
+}
+
+/// Least-squares plane `z = a + b x + c y` through points given relative to the
+/// window centre; returns the RMS residual. Falls back to a line, then to the mean,
+/// where the points do not span a plane (a one-row grid, holes), because fewer
+/// unknowns still give the honest residual of the best such surface.
+fn plane_residual(pts: &[(f64, f64, f64)]) -> f64 {
+    let n = pts.len() as f64;
+    if pts.len() <= 1 {
+        return 0.0;
+    }
+    let (mut sx, mut sy, mut sz, mut sxx, mut sxy, mut syy, mut sxz, mut syz) =
+        (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for &(x, y, z) in pts {
+        sx += x;
+        sy += y;
+        sz += z;
+        sxx += x * x;
+        sxy += x * y;
+        syy += y * y;
+        sxz += x * z;
+        syz += y * z;
+    }
+    // Centre the sums: the system decouples into the mean and a 2 x 2 for (b, c).
+    let (mx, my, mz) = (sx / n, sy / n, sz / n);
+    let cxx = sxx - n * mx * mx;
+    let cyy = syy - n * my * my;
+    let cxy = sxy - n * mx * my;
+    let cxz = sxz - n * mx * mz;
+    let cyz = syz - n * my * mz;
+    let scale = cxx.max(cyy).max(f64::MIN_POSITIVE);
+    let det = cxx * cyy - cxy * cxy;
+    let (b, c) = if det > 1e-9 * scale * scale {
+        ((cxz * cyy - cyz * cxy) / det, (cyz * cxx - cxz * cxy) / det)
+    } else if cxx > 1e-9 * scale {
+        (cxz / cxx, 0.0)
+    } else if cyy > 1e-9 * scale {
+        (0.0, cyz / cyy)
+    } else {
+        (0.0, 0.0)
+    };
+    let ss: f64 = pts
+        .iter()
+        .map(|&(x, y, z)| {
+            let e = z - (mz + b * (x - mx) + c * (y - my));
+            e * e
+        })
+        .sum();
+    (ss / n).sqrt()
+}
+
+/// Roughness of every cell over a `window` x `window` neighbourhood (odd, checked by
+/// the caller with [`check_window`]).
+pub fn roughness(grid: &Grid, window: usize) -> Vec<f32> {
+    let (rows, cols, s) = (grid.rows(), grid.cols(), grid.cell_size());
+    let z = grid.heights();
+    let k = (window / 2) as isize;
+    let mut out = vec![f32::NAN; rows * cols];
+    out.par_chunks_mut(cols).enumerate().for_each_init(
+        || Vec::with_capacity(window * window),
+        |pts, (r, row)| {
+            for (c, o) in row.iter_mut().enumerate() {
+                let here = z[r * cols + c];
+                if here.is_nan() {
+                    continue;
+                }
+                pts.clear();
+                for dr in -k..=k {
+                    let rr = r as isize + dr;
+                    if rr < 0 || rr as usize >= rows {
+                        continue;
+                    }
+                    for dc in -k..=k {
+                        let cc = c as isize + dc;
+                        if cc < 0 || cc as usize >= cols {
+                            continue;
+                        }
+                        let h = z[rr as usize * cols + cc as usize];
+                        if !h.is_nan() {
+                            pts.push((dc as f64 * s, dr as f64 * s, h - here));
+                        }
                     }
                 }
-            });
-        let slope_deg = normals
-            .par_iter()
-            .map(|n| n[2].acos().to_degrees())
-            .collect();
-        Self { normals, slope_deg }
+                *o = plane_residual(pts) as f32;
+            }
+        },
+    );
+    out
+}
+
+impl Layers {
+    /// Computes every layer with the default configuration.
+    pub fn compute(grid: &Grid) -> Self {
+        Self::compute_with(grid, &LayerConfig::default())
     }
+
+    /// Computes every layer; a roughness window other than 3 x 3 takes a second pass.
+    pub fn compute_with(grid: &Grid, config: &LayerConfig) -> Self {
+        let (rows, cols, s) = (grid.rows(), grid.cols(), grid.cell_size());
+        let z = grid.heights();
+        let n = rows * cols;
+        let mut normals = vec![[f64::NAN; 3]; n];
+        let mut slope_deg = vec![f64::NAN; n];
+        let mut step_m = vec![f32::NAN; n];
+        let mut roughness_m = vec![f32::NAN; n];
+        let fused_roughness = config.roughness_window == 3;
+        normals
+            .par_chunks_mut(cols)
+            .zip(slope_deg.par_chunks_mut(cols))
+            .zip(step_m.par_chunks_mut(cols))
+            .zip(roughness_m.par_chunks_mut(cols))
+            .enumerate()
+            .for_each(|(r, (((n_row, s_row), st_row), ro_row))| {
+                // The three rows around r, NaN beyond the edges.
+                let row_at = |rr: isize| -> Option<&[f64]> {
+                    (rr >= 0 && (rr as usize) < rows)
+                        .then(|| &z[rr as usize * cols..(rr as usize + 1) * cols])
+                };
+                let (below, here_row, above) = (
+                    row_at(r as isize - 1),
+                    row_at(r as isize).unwrap(),
+                    row_at(r as isize + 1),
+                );
+                let get = |row: Option<&[f64]>, c: isize| -> f64 {
+                    match row {
+                        Some(row) if c >= 0 && (c as usize) < cols => row[c as usize],
+                        _ => f64::NAN,
+                    }
+                };
+                let mut pts = Vec::with_capacity(9);
+                for c in 0..cols {
+                    let here = here_row[c];
+                    if here.is_nan() {
+                        continue;
+                    }
+                    let ci = c as isize;
+                    // w[dr + 1][dc + 1] = height at (r + dr, c + dc), NaN if none.
+                    let w = [
+                        [get(below, ci - 1), get(below, ci), get(below, ci + 1)],
+                        [
+                            get(Some(here_row), ci - 1),
+                            here,
+                            get(Some(here_row), ci + 1),
+                        ],
+                        [get(above, ci - 1), get(above, ci), get(above, ci + 1)],
+                    ];
+                    let dx = derivative(some(w[1][0]), here, some(w[1][2]), s);
+                    let dy = derivative(some(w[0][1]), here, some(w[2][1]), s);
+                    if let (Some(dx), Some(dy)) = (dx, dy) {
+                        let norm = (dx * dx + dy * dy + 1.0).sqrt();
+                        let nz = 1.0 / norm;
+                        n_row[c] = [-dx / norm, -dy / norm, nz];
+                        s_row[c] = nz.acos().to_degrees();
+                    }
+                    let mut step = f64::NAN;
+                    let mut full = true;
+                    for (dr, wr) in w.iter().enumerate() {
+                        for (dc, &h) in wr.iter().enumerate() {
+                            if dr == 1 && dc == 1 {
+                                continue;
+                            }
+                            if h.is_nan() {
+                                full = false;
+                            } else {
+                                let d = (h - here).abs();
+                                // `max` skips the NaN that `step` starts as.
+                                step = step.max(d);
+                            }
+                        }
+                    }
+                    st_row[c] = step as f32;
+                    if !fused_roughness {
+                        continue;
+                    }
+                    ro_row[c] = if full {
+                        // Symmetric full window: the fit decouples, with sum x^2 =
+                        // sum y^2 = 6 s^2, and heights relative to the centre keep
+                        // the subtraction below free of cancellation.
+                        let (mut sz, mut szz, mut sxz, mut syz) = (0.0, 0.0, 0.0, 0.0);
+                        for (dr, wr) in w.iter().enumerate() {
+                            for (dc, &h) in wr.iter().enumerate() {
+                                let d = h - here;
+                                sz += d;
+                                szz += d * d;
+                                sxz += (dc as f64 - 1.0) * d;
+                                syz += (dr as f64 - 1.0) * d;
+                            }
+                        }
+                        // In cell units: b = sxz / 6, residual sum of squares
+                        // = szz - sz^2 / 9 - 6 b^2 - 6 c^2.
+                        let ss = szz - sz * sz / 9.0 - (sxz * sxz + syz * syz) / 6.0;
+                        (ss.max(0.0) / 9.0).sqrt() as f32
+                    } else {
+                        pts.clear();
+                        for (dr, wr) in w.iter().enumerate() {
+                            for (dc, &h) in wr.iter().enumerate() {
+                                if !h.is_nan() {
+                                    pts.push((
+                                        (dc as f64 - 1.0) * s,
+                                        (dr as f64 - 1.0) * s,
+                                        h - here,
+                                    ));
+                                }
+                            }
+                        }
+                        plane_residual(&pts) as f32
+                    };
+                }
+            });
+        if !fused_roughness {
+            roughness_m = roughness(grid, config.roughness_window);
+        }
+        Self {
+            normals,
+            slope_deg,
+            step_m,
+            roughness_m,
+            roughness_window: config.roughness_window,
+        }
+    }
+
+    /// Why a cell is or is not traversable under `limits`: the first reason that
+    /// applies, in the order missing, no normal, slope, step, roughness.
+    pub fn verdict(&self, grid: &Grid, index: usize, limits: &Limits) -> Verdict {
+        if grid.heights()[index].is_nan() {
+            return Verdict::Missing;
+        }
+        let slope = self.slope_deg[index];
+        if slope.is_nan() {
+            return Verdict::NoNormal;
+        }
+        if slope > limits.max_slope_deg {
+            return Verdict::TooSteep;
+        }
+        if let Some(max) = limits.max_step_m
+            && (self.step_m[index].is_nan() || f64::from(self.step_m[index]) > max)
+        {
+            return Verdict::StepTooHigh;
+        }
+        if let Some(max) = limits.max_roughness_m
+            && (self.roughness_m[index].is_nan() || f64::from(self.roughness_m[index]) > max)
+        {
+            return Verdict::TooRough;
+        }
+        Verdict::Ok
+    }
+
+    /// Counts the cells a rover may enter under `limits`.
+    pub fn traversability(&self, grid: &Grid, limits: &Limits) -> Traversability {
+        let counts = (0..grid.len())
+            .into_par_iter()
+            .fold(
+                || [0usize; 6],
+                |mut acc, i| {
+                    acc[self.verdict(grid, i, limits) as usize] += 1;
+                    acc
+                },
+            )
+            .reduce(
+                || [0usize; 6],
+                |mut a, b| {
+                    for (x, y) in a.iter_mut().zip(b) {
+                        *x += y;
+                    }
+                    a
+                },
+            );
+        let cells = grid.len();
+        Traversability {
+            limits: *limits,
+            cells,
+            traversable: counts[Verdict::Ok as usize],
+            share: counts[Verdict::Ok as usize] as f64 / cells as f64,
+            missing: counts[Verdict::Missing as usize],
+            no_normal: counts[Verdict::NoNormal as usize],
+            too_steep: counts[Verdict::TooSteep as usize],
+            step_too_high: counts[Verdict::StepTooHigh as usize],
+            too_rough: counts[Verdict::TooRough as usize],
+        }
+    }
+
+    /// Heap bytes held by the layers, for the registry's memory budget.
+    pub fn heap_bytes(&self) -> usize {
+        self.normals.len() * std::mem::size_of::<[f64; 3]>()
+            + self.slope_deg.len() * 8
+            + self.step_m.len() * 4
+            + self.roughness_m.len() * 4
+    }
+}
+
+/// Limits a cell is judged by. The slope limit is the cost model's; a step or
+/// roughness limit here is per cell (the largest step to any neighbour), so a cell
+/// refused for its step may still be entered by a planner from its lower side; the
+/// summary is deliberately conservative.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Limits {
+    /// Largest slope, degrees (default 30, as `cost-model.md`).
+    pub max_slope_deg: f64,
+    /// Largest step to a neighbour, metres (default: no limit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_step_m: Option<f64>,
+    /// Largest roughness, metres (default: no limit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_roughness_m: Option<f64>,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self {
+            max_slope_deg: 30.0,
+            max_step_m: None,
+            max_roughness_m: None,
+        }
+    }
+}
+
+/// The first reason a cell fails, or `Ok`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    Ok = 0,
+    Missing = 1,
+    NoNormal = 2,
+    TooSteep = 3,
+    StepTooHigh = 4,
+    TooRough = 5,
+}
+
+/// How much of a terrain a rover may enter under some limits; every cell is counted
+/// once, under the first reason it fails.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Traversability {
+    pub limits: Limits,
+    pub cells: usize,
+    pub traversable: usize,
+    /// `traversable / cells`.
+    pub share: f64,
+    pub missing: usize,
+    /// Cells with a height but no neighbour along x or y, so no slope.
+    pub no_normal: usize,
+    pub too_steep: usize,
+    pub step_too_high: usize,
+    pub too_rough: usize,
 }
 
 #[cfg(test)]
@@ -82,6 +445,86 @@ mod tests {
     }
 
     #[test]
+    fn tilted_in_both_axes_plane_has_exact_slope_step_and_zero_roughness() {
+        // z = 0.3 x - 0.4 y on 0.5 m cells: gradient magnitude 0.5, slope atan(0.5);
+        // the largest neighbour step is the diagonal against both: 0.5 (0.3 + 0.4).
+        let g = Grid::from_fn(7, 9, 0.5, [2.0, -1.0], |x, y| 0.3 * x - 0.4 * y).unwrap();
+        for window in [3, 5] {
+            let l = Layers::compute_with(
+                &g,
+                &LayerConfig {
+                    roughness_window: window,
+                },
+            );
+            for i in 0..g.len() {
+                let (r, c) = g.cell_of(i);
+                assert!((l.slope_deg[i] - 0.5f64.atan().to_degrees()).abs() < 1e-9);
+                assert!(
+                    l.roughness_m[i].abs() < 1e-6,
+                    "window {window}: {}",
+                    l.roughness_m[i]
+                );
+                // Interior cells have the (+x, -y) diagonal; the south-west corner
+                // only has (0, +y) at 0.5 * 0.4 = 0.2 m.
+                if r > 0 && r < 6 && c > 0 && c < 8 {
+                    assert!(
+                        (f64::from(l.step_m[i]) - 0.35).abs() < 1e-6,
+                        "{}",
+                        l.step_m[i]
+                    );
+                }
+            }
+            assert!((f64::from(l.step_m[0]) - 0.2).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn a_step_has_its_exact_height_on_both_sides_only() {
+        // Columns 0..3 at 0 m, columns 3..6 at 0.25 m.
+        let g = Grid::from_fn(
+            4,
+            6,
+            1.0,
+            [0.0, 0.0],
+            |x, _| if x >= 3.0 { 0.25 } else { 0.0 },
+        )
+        .unwrap();
+        let l = Layers::compute(&g);
+        for r in 0..4 {
+            for c in 0..6 {
+                let expected = if c == 2 || c == 3 { 0.25 } else { 0.0 };
+                assert_eq!(l.step_m[g.index(r, c)], expected, "({r}, {c})");
+            }
+        }
+    }
+
+    #[test]
+    fn a_spike_has_the_hand_computed_roughness() {
+        // A 3 x 3 grid, centre raised by h: the best plane is z = h/9 (symmetry), so
+        // the residuals are 8h/9 once and -h/9 eight times: RMS = h sqrt(8) / 9.
+        let h = 0.9;
+        let mut z = vec![0.0; 9];
+        z[4] = h;
+        let g = Grid::new(3, 3, 0.5, [0.0, 0.0], z).unwrap();
+        let l = Layers::compute(&g);
+        let expected = h * 8f64.sqrt() / 9.0;
+        assert!(
+            (f64::from(l.roughness_m[4]) - expected).abs() < 1e-6,
+            "{}",
+            l.roughness_m[4]
+        );
+        // The generic window code agrees with the fused 3 x 3 pass everywhere,
+        // including the corners where the window is clipped.
+        let generic = roughness(&g, 3);
+        for i in 0..9 {
+            assert!((generic[i] - l.roughness_m[i]).abs() < 1e-6, "cell {i}");
+        }
+        // Corner (0,0): points (0,0,0) (1,0,0) (0,1,0) (1,1,h) relative; the best
+        // plane through a 2 x 2 square leaves residuals +-h/4: RMS h/4.
+        assert!((f64::from(l.roughness_m[0]) - h / 4.0).abs() < 1e-6);
+    }
+
+    #[test]
     fn missing_neighbours_fall_back_to_one_side_or_none() {
         let nan = f64::NAN;
         // Row 0: 0 1 NaN ; cell (0,1) has left neighbour only in x.
@@ -94,5 +537,38 @@ mod tests {
         // (0,0): dx = (1-0)/1 = 1, dy = (0-0)/1 = 0 -> 45 deg.
         assert!((l.slope_deg[0] - 45.0).abs() < 1e-9);
         assert!(l.slope_deg[2].is_nan());
+        assert!(l.step_m[2].is_nan() && l.roughness_m[2].is_nan());
+        // (1,2) = 5 has one neighbour with a height, (0,1) = 1: step 4.
+        assert_eq!(l.step_m[5], 4.0);
+    }
+
+    #[test]
+    fn traversability_counts_each_cell_under_its_first_reason() {
+        // A ramp: columns 0-1 flat, then 45 degrees; one hole.
+        let mut g = Grid::from_fn(3, 6, 1.0, [0.0, 0.0], |x, _| (x - 1.0).max(0.0)).unwrap();
+        g.set_missing(0);
+        let l = Layers::compute(&g);
+        let t = l.traversability(&g, &Limits::default());
+        assert_eq!(t.cells, 18);
+        assert_eq!(t.missing, 1);
+        // Column 1 has dz/dx = (1 - 0)/2 = 0.5 (26.6 deg): passes; columns 2-5 are 45.
+        // Cell (0, 1) lost its west neighbour to the hole, so its one-sided
+        // difference eastwards is 1: 45 degrees too.
+        assert_eq!(t.too_steep, 13);
+        assert_eq!(t.traversable, 4);
+        let strict = Limits {
+            max_step_m: Some(0.5),
+            ..Limits::default()
+        };
+        let t = l.traversability(&g, &strict);
+        // Column 1 steps 1 m up to column 2.
+        assert_eq!((t.traversable, t.step_too_high), (2, 2));
+        assert!((t.share - 2.0 / 18.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn window_sizes_are_checked() {
+        assert!(check_window(3).is_ok() && check_window(31).is_ok());
+        assert!(check_window(4).is_err() && check_window(1).is_err() && check_window(33).is_err());
     }
 }

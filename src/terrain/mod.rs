@@ -3,13 +3,16 @@
 
 pub mod generate;
 pub mod grid;
+pub mod io;
 pub mod layers;
 pub mod source;
+pub mod stats;
 
 pub use generate::GeneratorSpec;
 pub use grid::{Grid, GridError};
 pub use layers::Layers;
 pub use source::{GridJson, TerrainError, TerrainSpec};
+pub use stats::TerrainStats;
 
 use sha2::{Digest, Sha256};
 
@@ -32,6 +35,11 @@ impl Terrain {
         let layers = Layers::compute(&grid);
         Self { id, grid, layers }
     }
+
+    /// Heap bytes held (heights and layers), for memory budgets.
+    pub fn heap_bytes(&self) -> usize {
+        self.grid.len() * std::mem::size_of::<f64>() + self.layers.heap_bytes()
+    }
 }
 
 /// A stable id from the grid's content: the same heights give the same id.
@@ -43,11 +51,53 @@ pub fn content_id(grid: &Grid) -> String {
     h.update(grid.cell_size().to_le_bytes());
     h.update(grid.origin()[0].to_le_bytes());
     h.update(grid.origin()[1].to_le_bytes());
-    for z in grid.heights() {
-        // All NaNs hash alike: a missing cell is missing whatever its bit pattern.
-        let bits = if z.is_nan() { u64::MAX } else { z.to_bits() };
-        h.update(bits.to_le_bytes());
+    // Hash in blocks: one `update` per height costs more than the hashing itself.
+    let mut block = Vec::with_capacity(8 * 4096);
+    for chunk in grid.heights().chunks(4096) {
+        block.clear();
+        for z in chunk {
+            // All NaNs hash alike: a missing cell is missing whatever its bit pattern.
+            let bits = if z.is_nan() { u64::MAX } else { z.to_bits() };
+            block.extend_from_slice(&bits.to_le_bytes());
+        }
+        h.update(&block);
     }
     let digest = h.finalize();
     format!("t-{}", hex::encode(&digest[..12]))
+}
+
+/// Whether `id` has the shape [`content_id`] gives (`t-` and 24 hex digits), so
+/// that an id from a URL can be used as a file name without further checks.
+pub fn is_content_id(id: &str) -> bool {
+    id.len() == 26
+        && id.starts_with("t-")
+        && id[2..]
+            .bytes()
+            .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn content_ids_are_stable_and_well_formed() {
+        let g = Grid::new(1, 2, 1.0, [0.0, 0.0], vec![1.0, f64::NAN]).unwrap();
+        let id = content_id(&g);
+        assert!(is_content_id(&id), "{id}");
+        // Another NaN bit pattern is the same missing cell.
+        let g2 = Grid::new(1, 2, 1.0, [0.0, 0.0], vec![1.0, -f64::NAN]).unwrap();
+        assert_eq!(id, content_id(&g2));
+        let g3 = Grid::new(1, 2, 1.0, [0.0, 0.0], vec![1.0, 2.0]).unwrap();
+        assert_ne!(id, content_id(&g3));
+        for bad in [
+            "",
+            "t-",
+            "../../etc/passwd",
+            "t-ABCDEF0123456789abcdef01",
+            "x-0123456789abcdef01234567",
+        ] {
+            assert!(!is_content_id(bad), "{bad}");
+        }
+    }
 }

@@ -1,6 +1,6 @@
 //! Where a job's terrain comes from: a stored id, an inline grid, or a generator.
 
-use super::generate::{GenerateError, GeneratorSpec};
+use super::generate::{GenerateError, GeneratorSpec, Obstacle, apply_obstacles};
 use super::grid::{Grid, GridError, check_shape};
 use crate::field::{self, FieldError};
 use serde::{Deserialize, Serialize};
@@ -26,6 +26,10 @@ pub struct GridJson {
     /// A height value that means "missing".
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub nodata: Option<f64>,
+    /// Areas that are not traversable (circles, polygons, a mask): their cells
+    /// become missing.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub obstacles: Option<Vec<Obstacle>>,
 }
 
 /// A stored terrain, referenced by the id `POST /v1/terrains` returned.
@@ -124,14 +128,16 @@ impl GridJson {
                 None => f64::NAN,
             })
             .collect();
-        Grid::new(
+        let mut grid = Grid::new(
             self.rows,
             self.cols,
             self.cell_size,
             self.origin.unwrap_or([0.0, 0.0]),
             heights,
         )
-        .map_err(grid_error)
+        .map_err(grid_error)?;
+        apply_obstacles(&mut grid, self.obstacles.as_deref().unwrap_or(&[]))?;
+        Ok(grid)
     }
 }
 
@@ -176,6 +182,7 @@ mod tests {
             heights: vec![Some(1.0), None, Some(-9999.0)],
             origin: None,
             nodata: Some(-9999.0),
+            obstacles: None,
         };
         let grid = g.build(100).unwrap();
         assert_eq!(grid.missing_count(), 2);
@@ -184,5 +191,26 @@ mod tests {
             ..g
         };
         assert_eq!(bad.build(100).unwrap_err().field, "heights");
+    }
+
+    #[test]
+    fn obstacles_apply_to_grids_too() {
+        let spec = TerrainSpec::from_value(json!({
+            "rows": 2, "cols": 2, "cell_size": 1.0, "heights": [0, 0, 0, 0],
+            "obstacles": [{"circle": {"x": 1.0, "y": 1.0, "r": 0.5}}]
+        }))
+        .unwrap();
+        let g = spec.build(100).unwrap();
+        assert_eq!(g.height(1, 1), None);
+        assert_eq!(g.missing_count(), 1);
+        let spec = TerrainSpec::from_value(json!({
+            "rows": 2, "cols": 2, "cell_size": 1.0, "heights": [0, 0, 0, 0],
+            "obstacles": [{"mask": {"cells": [[2, 0]]}}]
+        }))
+        .unwrap();
+        let TerrainError::Invalid(e) = spec.build(100).unwrap_err() else {
+            panic!()
+        };
+        assert_eq!(e.field, "obstacles[0].mask.cells[0]");
     }
 }

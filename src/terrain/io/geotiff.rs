@@ -1,0 +1,487 @@
+//! GeoTIFF through the pure-Rust `tiff` crate: one band of f32, f64, i16, u16, i32
+//! (and the other 8- and 32-bit integer types), in strips or tiles, with whatever
+//! compression and predictor the crate decodes (none, PackBits, LZW, DEFLATE;
+//! horizontal and floating-point predictors).
+//!
+//! Geometry comes from ModelPixelScale (33550) + ModelTiepoint (33922), or from
+//! ModelTransformation (34264) when it has no rotation, with the raster type
+//! (PixelIsArea or PixelIsPoint) from the GeoKey directory. The usual north-up file
+//! has its top row north, so rows are flipped into our row 0 = south. GDAL_NODATA
+//! (42113) marks missing cells. A file without georeferencing needs `cell_size`.
+//!
+//! What cannot be a square-celled terrain is refused with a message that says why:
+//! several bands (415), rotated or sheared transforms and non-square pixels (422).
+
+use super::{ImportError, ImportErrorKind, ImportOptions, grid, positive_cell_size, shape};
+use crate::terrain::Grid;
+use std::io::Cursor;
+use tiff::decoder::{Decoder, DecodingResult, Limits};
+use tiff::tags::Tag;
+use tiff::{TiffError, TiffFormatError};
+
+/// GDAL's private tag holding the nodata value as ASCII text.
+const GDAL_NODATA: u16 = 42113;
+/// GeoKey `GTRasterTypeGeoKey`: 1 = PixelIsArea (default), 2 = PixelIsPoint.
+const GT_RASTER_TYPE: u16 = 1025;
+
+/// Relative tolerance for "square" pixels: GDAL writes scales that went through
+/// decimal text, so exact equality would refuse ordinary files.
+const SQUARE_TOLERANCE: f64 = 1e-6;
+
+fn tiff_error(e: TiffError) -> ImportError {
+    match e {
+        TiffError::UnsupportedError(u) => ImportError::unsupported(
+            "body",
+            format!("the TIFF uses what this reader does not support: {u}"),
+        ),
+        TiffError::LimitsExceeded => ImportError::new(
+            ImportErrorKind::TooLarge,
+            "body",
+            "decoding the TIFF needs more memory than the cell limit allows",
+        ),
+        TiffError::IoError(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
+            ImportError::malformed("body", "the TIFF ends early (truncated file)")
+        }
+        TiffError::FormatError(TiffFormatError::TiffSignatureNotFound)
+        | TiffError::FormatError(TiffFormatError::TiffSignatureInvalid) => {
+            ImportError::malformed("body", "not a TIFF file (no II*/MM* signature)")
+        }
+        e => ImportError::malformed("body", format!("damaged TIFF: {e}")),
+    }
+}
+
+/// The affine geometry of a file, reduced to what a terrain can use.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Affine {
+    /// x of pixel corner (0, 0) and metres per column.
+    x_corner: f64,
+    dx: f64,
+    /// y of pixel corner (0, 0) and signed metres per file row (negative: north-up).
+    y_corner: f64,
+    dy: f64,
+}
+
+fn tag_f64s(dec: &mut Decoder<Cursor<&[u8]>>, tag: Tag) -> Result<Option<Vec<f64>>, ImportError> {
+    match dec.find_tag(tag).map_err(tiff_error)? {
+        None => Ok(None),
+        Some(v) => v
+            .into_f64_vec()
+            .map(Some)
+            .map_err(|_| ImportError::malformed(format!("{tag:?}"), "expected a list of doubles")),
+    }
+}
+
+fn finite(field: &str, values: &[f64]) -> Result<(), ImportError> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(ImportError::invalid(
+            field,
+            format!("has non-finite values {values:?}"),
+        ))
+    }
+}
+
+/// Reads the georeferencing tags, if any.
+fn affine(dec: &mut Decoder<Cursor<&[u8]>>) -> Result<Option<Affine>, ImportError> {
+    if let Some(m) = tag_f64s(dec, Tag::ModelTransformationTag)? {
+        let f = "ModelTransformationTag";
+        if m.len() != 16 {
+            return Err(ImportError::malformed(
+                f,
+                format!("has {} values, expected 16", m.len()),
+            ));
+        }
+        finite(f, &m)?;
+        // Row-major 4 x 4: x = m0 i + m1 j + m3, y = m4 i + m5 j + m7.
+        if m[1] != 0.0 || m[4] != 0.0 {
+            return Err(ImportError::invalid(
+                f,
+                format!(
+                    "the raster is rotated or sheared (x += {} per row, y += {} per column); only north-up or south-up grids can be read",
+                    m[1], m[4]
+                ),
+            ));
+        }
+        return Ok(Some(Affine {
+            x_corner: m[3],
+            dx: m[0],
+            y_corner: m[7],
+            dy: m[5],
+        }));
+    }
+    let scale = tag_f64s(dec, Tag::ModelPixelScaleTag)?;
+    let tie = tag_f64s(dec, Tag::ModelTiepointTag)?;
+    match (scale, tie) {
+        (None, None) => Ok(None),
+        (Some(_), None) => Err(ImportError::malformed(
+            "ModelTiepointTag",
+            "ModelPixelScaleTag is given without a tie point, so the grid has no position",
+        )),
+        (None, Some(_)) => Err(ImportError::unsupported(
+            "ModelTiepointTag",
+            "tie points without ModelPixelScaleTag (control-point georeferencing) are not supported",
+        )),
+        (Some(s), Some(t)) => {
+            if s.len() < 2 {
+                return Err(ImportError::malformed(
+                    "ModelPixelScaleTag",
+                    format!("has {} values, expected 3", s.len()),
+                ));
+            }
+            if t.len() < 6 {
+                return Err(ImportError::malformed(
+                    "ModelTiepointTag",
+                    format!("has {} values, expected 6 per tie point", t.len()),
+                ));
+            }
+            finite("ModelPixelScaleTag", &s)?;
+            finite("ModelTiepointTag", &t)?;
+            // Tie point (I, J, K) -> (X, Y, Z); scale (Sx, Sy) with y falling as
+            // the row grows when Sy > 0 (the usual north-up case).
+            let (i, j, x, y) = (t[0], t[1], t[3], t[4]);
+            let (sx, sy) = (s[0], s[1]);
+            Ok(Some(Affine {
+                x_corner: x - i * sx,
+                dx: sx,
+                y_corner: y + j * sy,
+                dy: -sy,
+            }))
+        }
+    }
+}
+
+/// Whether GeoKeys say PixelIsPoint (the transform then locates pixel centres).
+fn pixel_is_point(dec: &mut Decoder<Cursor<&[u8]>>) -> Result<bool, ImportError> {
+    let Some(v) = dec.find_tag(Tag::GeoKeyDirectoryTag).map_err(tiff_error)? else {
+        return Ok(false);
+    };
+    let keys = v
+        .into_u16_vec()
+        .map_err(|_| ImportError::malformed("GeoKeyDirectoryTag", "expected a list of shorts"))?;
+    // Header [version, revision, minor, count], then [id, location, count, value].
+    let Some(&count) = keys.get(3) else {
+        return Ok(false);
+    };
+    for k in keys[4..].chunks_exact(4).take(count as usize) {
+        if k[0] == GT_RASTER_TYPE && k[1] == 0 {
+            return Ok(k[3] == 2);
+        }
+    }
+    Ok(false)
+}
+
+fn nodata(dec: &mut Decoder<Cursor<&[u8]>>) -> Result<Option<f64>, ImportError> {
+    let Some(v) = dec
+        .find_tag(Tag::Unknown(GDAL_NODATA))
+        .map_err(tiff_error)?
+    else {
+        return Ok(None);
+    };
+    let text = v
+        .into_string()
+        .map_err(|_| ImportError::malformed("GDAL_NODATA", "expected ASCII text"))?;
+    let t = text.trim_matches(|c: char| c == '\0' || c.is_whitespace());
+    t.parse::<f64>()
+        .map(Some)
+        .map_err(|_| ImportError::invalid("GDAL_NODATA", format!("`{t}` is not a number")))
+}
+
+/// Converts decoded samples to heights, flipping rows when the file is north-up.
+fn heights<T: Copy>(
+    samples: &[T],
+    width: usize,
+    height: usize,
+    flip: bool,
+    to_f64: impl Fn(T) -> f64,
+    is_nodata: impl Fn(T) -> bool,
+) -> Result<Vec<f64>, ImportError> {
+    let mut out = Vec::with_capacity(width * height);
+    for r in 0..height {
+        let file_row = if flip { height - 1 - r } else { r };
+        let row = &samples[file_row * width..(file_row + 1) * width];
+        for (c, &s) in row.iter().enumerate() {
+            if is_nodata(s) {
+                out.push(f64::NAN);
+                continue;
+            }
+            let v = to_f64(s);
+            if !v.is_finite() {
+                return Err(ImportError::invalid(
+                    "body",
+                    format!(
+                        "pixel row {file_row} (from the top of the file), column {c} is {v}: heights must be finite or the GDAL_NODATA value"
+                    ),
+                ));
+            }
+            out.push(v);
+        }
+    }
+    Ok(out)
+}
+
+/// Decodes a single-band GeoTIFF.
+pub fn read(bytes: &[u8], o: &ImportOptions, max_cells: usize) -> Result<Grid, ImportError> {
+    let limits = {
+        let mut l = Limits::default();
+        // The whole image is decoded at once; f64 samples are the widest we take.
+        l.decoding_buffer_size = max_cells.saturating_mul(8);
+        l
+    };
+    let mut dec = Decoder::new(Cursor::new(bytes))
+        .map_err(tiff_error)?
+        .with_limits(limits);
+    let (w, h) = dec.dimensions().map_err(tiff_error)?;
+    let (width, height) = (w as usize, h as usize);
+    shape("ImageLength", height, width, max_cells)?;
+    let samples = dec
+        .find_tag_unsigned::<u16>(Tag::SamplesPerPixel)
+        .map_err(tiff_error)?
+        .unwrap_or(1);
+    if samples != 1 {
+        return Err(ImportError::unsupported(
+            "SamplesPerPixel",
+            format!("the TIFF has {samples} bands; a terrain is one band of heights"),
+        ));
+    }
+    let nodata = nodata(&mut dec)?;
+    let geo = affine(&mut dec)?;
+    let point = pixel_is_point(&mut dec)?;
+    let (cell, flip, origin) = match geo {
+        Some(a) => {
+            if a.dx.is_nan() || a.dx <= 0.0 {
+                return Err(ImportError::invalid(
+                    "ModelPixelScaleTag",
+                    format!("the pixel width is {}: columns must run west to east", a.dx),
+                ));
+            }
+            if a.dy == 0.0 {
+                return Err(ImportError::invalid(
+                    "ModelPixelScaleTag",
+                    "the pixel height is 0",
+                ));
+            }
+            if (a.dx - a.dy.abs()).abs() > SQUARE_TOLERANCE * a.dx {
+                return Err(ImportError::invalid(
+                    "ModelPixelScaleTag",
+                    format!(
+                        "pixels are {} x {} (non-square); terrain cells must be square",
+                        a.dx,
+                        a.dy.abs()
+                    ),
+                ));
+            }
+            let s = a.dx;
+            if let Some(q) = o.cell_size
+                && (q - s).abs() > SQUARE_TOLERANCE * s
+            {
+                return Err(ImportError::invalid(
+                    "cell_size",
+                    format!("the file's georeferencing says {s}, the request {q}"),
+                ));
+            }
+            if o.x0.is_some() || o.y0.is_some() {
+                return Err(ImportError::invalid(
+                    if o.x0.is_some() { "x0" } else { "y0" },
+                    "the file is georeferenced; its own origin is used",
+                ));
+            }
+            // Centre of pixel (col 0, file row j): PixelIsArea transforms locate
+            // corners, so the centre is half a pixel in.
+            let half = if point { 0.0 } else { 0.5 };
+            let north_up = a.dy < 0.0;
+            let south_row = if north_up { height as f64 - 1.0 } else { 0.0 };
+            let origin = [
+                a.x_corner + a.dx * half,
+                a.y_corner + a.dy * (south_row + half),
+            ];
+            (s, north_up, origin)
+        }
+        None => {
+            let s = o.required_cell_size(
+                "the TIFF has no ModelPixelScale/ModelTiepoint or ModelTransformation tags",
+            )?;
+            (s, true, o.origin())
+        }
+    };
+    let cell = positive_cell_size("cell_size", cell)?;
+    let image = dec.read_image().map_err(tiff_error)?;
+    let n = width * height;
+    let short = |len: usize| {
+        ImportError::malformed(
+            "body",
+            format!("the image data has {len} samples, expected {width} x {height} = {n}"),
+        )
+    };
+    macro_rules! convert {
+        ($v:expr, $to:expr, $nd:expr) => {{
+            let v = $v;
+            if v.len() < n {
+                return Err(short(v.len()));
+            }
+            heights(&v[..n], width, height, flip, $to, $nd)?
+        }};
+    }
+    // An integer sample is missing when it equals a nodata value it can hold.
+    let int_nd = |x: f64| nodata.is_some_and(|nd| nd == x);
+    let z = match image {
+        DecodingResult::F32(v) => {
+            let nd = nodata.map(|x| x as f32);
+            convert!(v, f64::from, |s: f32| match nd {
+                Some(nd) if nd.is_nan() => s.is_nan(),
+                Some(nd) => s == nd,
+                None => false,
+            })
+        }
+        DecodingResult::F64(v) => convert!(v, |s| s, |s: f64| match nodata {
+            Some(nd) if nd.is_nan() => s.is_nan(),
+            Some(nd) => s == nd,
+            None => false,
+        }),
+        DecodingResult::I16(v) => convert!(v, f64::from, |s| int_nd(f64::from(s))),
+        DecodingResult::U16(v) => convert!(v, f64::from, |s| int_nd(f64::from(s))),
+        DecodingResult::I32(v) => convert!(v, f64::from, |s| int_nd(f64::from(s))),
+        DecodingResult::U32(v) => convert!(v, f64::from, |s| int_nd(f64::from(s))),
+        DecodingResult::U8(v) => convert!(v, f64::from, |s| int_nd(f64::from(s))),
+        DecodingResult::I8(v) => convert!(v, f64::from, |s| int_nd(f64::from(s))),
+        other => {
+            let kind = match other {
+                DecodingResult::F16(_) => "16-bit float",
+                DecodingResult::U64(_) | DecodingResult::I64(_) => "64-bit integer",
+                _ => "this",
+            };
+            return Err(ImportError::unsupported(
+                "SampleFormat",
+                format!(
+                    "{kind} samples are not supported (f32, f64, i16, u16, i32, u32, i8, u8 are)"
+                ),
+            ));
+        }
+    };
+    grid(height, width, cell, origin, z)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tiff::encoder::{TiffEncoder, colortype};
+
+    fn encode(
+        width: u32,
+        height: u32,
+        data: &[f32],
+        tags: impl FnOnce(
+            &mut tiff::encoder::DirectoryEncoder<
+                '_,
+                Cursor<&mut Vec<u8>>,
+                tiff::encoder::TiffKindStandard,
+            >,
+        ),
+    ) -> Vec<u8> {
+        let mut buf = Vec::new();
+        {
+            let mut enc = TiffEncoder::new(Cursor::new(&mut buf)).unwrap();
+            let mut img = enc
+                .new_image::<colortype::Gray32Float>(width, height)
+                .unwrap();
+            tags(img.encoder());
+            img.write_data(data).unwrap();
+        }
+        buf
+    }
+
+    #[test]
+    fn north_up_pixel_is_area_flips_and_centres() {
+        // 3 wide, 2 high, top-left corner (100, 50), 2 m pixels.
+        let bytes = encode(3, 2, &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0], |d| {
+            d.write_tag(Tag::ModelPixelScaleTag, &[2.0f64, 2.0, 0.0][..])
+                .unwrap();
+            d.write_tag(
+                Tag::ModelTiepointTag,
+                &[0.0f64, 0.0, 0.0, 100.0, 50.0, 0.0][..],
+            )
+            .unwrap();
+            d.write_tag(Tag::Unknown(GDAL_NODATA), "5").unwrap();
+        });
+        let g = read(&bytes, &ImportOptions::default(), 100).unwrap();
+        assert_eq!((g.rows(), g.cols(), g.cell_size()), (2, 3, 2.0));
+        // South-west cell centre: x = 100 + 1, y = 50 - 2*2 + 1.
+        assert_eq!(g.origin(), [101.0, 47.0]);
+        assert_eq!(g.height(0, 0), Some(4.0));
+        assert_eq!(g.height(0, 1), None);
+        assert_eq!(g.height(1, 2), Some(3.0));
+    }
+
+    #[test]
+    fn refuses_rotation_non_square_and_missing_geometry() {
+        let rotated = encode(2, 2, &[0.0; 4], |d| {
+            let m = [
+                1.0f64, 0.2, 0.0, 0.0, 0.1, -1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+            ];
+            d.write_tag(Tag::ModelTransformationTag, &m[..]).unwrap();
+        });
+        let e = read(&rotated, &ImportOptions::default(), 100).unwrap_err();
+        assert_eq!(e.kind, ImportErrorKind::Invalid);
+        assert!(e.error.message.contains("rotated"), "{e}");
+        let skewed = encode(2, 2, &[0.0; 4], |d| {
+            d.write_tag(Tag::ModelPixelScaleTag, &[1.0f64, 2.0, 0.0][..])
+                .unwrap();
+            d.write_tag(Tag::ModelTiepointTag, &[0.0f64; 6][..])
+                .unwrap();
+        });
+        let e = read(&skewed, &ImportOptions::default(), 100).unwrap_err();
+        assert!(e.error.message.contains("non-square"), "{e}");
+        let plain = encode(2, 2, &[0.0, 1.0, 2.0, 3.0], |_| {});
+        let e = read(&plain, &ImportOptions::default(), 100).unwrap_err();
+        assert_eq!(e.error.field, "cell_size");
+        let o = ImportOptions {
+            cell_size: Some(0.5),
+            ..ImportOptions::default()
+        };
+        let g = read(&plain, &o, 100).unwrap();
+        assert_eq!(g.height(0, 0), Some(2.0));
+        let e = read(&plain, &o, 3).unwrap_err();
+        assert_eq!(e.kind, ImportErrorKind::TooLarge);
+        let inf = encode(2, 1, &[0.0, f32::INFINITY], |_| {});
+        let e = read(&inf, &o, 100).unwrap_err();
+        assert!(e.error.message.contains("column 1"), "{e}");
+    }
+
+    #[test]
+    fn transformation_south_up_and_pixel_is_point() {
+        // South-up: y grows with the file row; PixelIsPoint: the transform gives centres.
+        let bytes = encode(2, 2, &[1.0, 2.0, 3.0, 4.0], |d| {
+            let m = [
+                0.5f64, 0.0, 0.0, 10.0, 0.0, 0.5, 0.0, 20.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+            ];
+            d.write_tag(Tag::ModelTransformationTag, &m[..]).unwrap();
+            // GeoKey directory: version 1.1.0, one key: GTRasterTypeGeoKey = 2.
+            d.write_tag(
+                Tag::GeoKeyDirectoryTag,
+                &[1u16, 1, 0, 1, GT_RASTER_TYPE, 0, 1, 2][..],
+            )
+            .unwrap();
+        });
+        let g = read(&bytes, &ImportOptions::default(), 100).unwrap();
+        assert_eq!(g.origin(), [10.0, 20.0]);
+        assert_eq!(g.heights(), &[1.0, 2.0, 3.0, 4.0]);
+    }
+
+    #[test]
+    fn garbage_and_truncation_are_malformed() {
+        let e = read(b"hello", &ImportOptions::default(), 100).unwrap_err();
+        assert_eq!(e.kind, ImportErrorKind::Malformed);
+        let bytes = encode(8, 8, &[1.0; 64], |d| {
+            d.write_tag(Tag::ModelPixelScaleTag, &[1.0f64, 1.0, 0.0][..])
+                .unwrap();
+            d.write_tag(Tag::ModelTiepointTag, &[0.0f64; 6][..])
+                .unwrap();
+        });
+        for cut in [4, 9, 20, bytes.len() / 2, bytes.len() - 1] {
+            assert!(
+                read(&bytes[..cut], &ImportOptions::default(), 100).is_err(),
+                "cut {cut}"
+            );
+        }
+    }
+}
