@@ -516,8 +516,8 @@ mod tests {
         // The generic window code agrees with the fused 3 x 3 pass everywhere,
         // including the corners where the window is clipped.
         let generic = roughness(&g, 3);
-        for i in 0..9 {
-            assert!((generic[i] - l.roughness_m[i]).abs() < 1e-6, "cell {i}");
+        for (i, (a, b)) in generic.iter().zip(&l.roughness_m).enumerate() {
+            assert!((a - b).abs() < 1e-6, "cell {i}");
         }
         // Corner (0,0): points (0,0,0) (1,0,0) (0,1,0) (1,1,h) relative; the best
         // plane through a 2 x 2 square leaves residuals +-h/4: RMS h/4.

@@ -472,8 +472,16 @@ mod tests {
         assert!((at(20, 36) - 0.5 * (0.125 - t) / (1.0 - t)).abs() < 1e-12);
         // Beyond three radii: untouched.
         assert_eq!(at(0, 0), 0.0);
-        // Listed craters alone: no random ones.
-        assert_eq!(z.iter().filter(|v| **v != 0.0).count() < 41 * 41, true);
+        // Listed craters alone: no random ones. Exactly the cells closer than three
+        // radii (24 m) to the centre are touched.
+        let near = (0..41 * 41)
+            .filter(|i| {
+                let (dr, dc) = (i / 41, i % 41);
+                let (dy, dx) = (dr as f64 - 20.0, dc as f64 - 20.0);
+                dx * dx + dy * dy < 24.0 * 24.0
+            })
+            .count();
+        assert_eq!(z.iter().filter(|v| **v != 0.0).count(), near);
     }
 
     #[test]
