@@ -1,7 +1,7 @@
 //! The command line: `serve`, `plan`, `openapi`.
 
 use crate::api::{Application, openapi_json};
-use crate::config::{DEFAULT_MAX_BODY_BYTES, Settings};
+use crate::config::{DEFAULT_MAX_BODY_BYTES, DEFAULT_MAX_TERRAIN_BODY_BYTES, Settings};
 use crate::jobs::{DecodeError, JobRequest, Problem, ServiceConfig, run_once};
 use clap::{Args, Parser, Subcommand};
 use std::io::Read;
@@ -57,6 +57,13 @@ struct ServeArgs {
     /// Largest request body in bytes.
     #[arg(long, env = "ROVER_PLANNER_MAX_BODY_BYTES", default_value_t = DEFAULT_MAX_BODY_BYTES)]
     max_body_bytes: usize,
+    /// Largest terrain upload in bytes (text formats of a 4096 x 4096 grid need ~300 MiB).
+    #[arg(long, env = "ROVER_PLANNER_MAX_TERRAIN_BODY_BYTES", default_value_t = DEFAULT_MAX_TERRAIN_BODY_BYTES)]
+    max_terrain_body_bytes: usize,
+    /// Memory budget of the terrain cache in bytes (heights plus layers); least
+    /// recently used terrains are evicted beyond it and reloaded from the data dir.
+    #[arg(long, env = "ROVER_PLANNER_MAX_TERRAIN_CACHE_BYTES", default_value_t = crate::jobs::terrains::DEFAULT_CACHE_BYTES)]
+    max_terrain_cache_bytes: usize,
     #[command(flatten)]
     limits: Limits,
 }
@@ -78,6 +85,7 @@ impl Limits {
             queue_capacity,
             max_cells: self.max_cells,
             max_plan_time: Duration::from_millis(self.max_plan_time_ms),
+            ..d
         }
     }
 }
@@ -107,7 +115,12 @@ fn serve(args: ServeArgs) -> ExitCode {
         addr: args.addr.clone(),
         data_dir: args.data_dir.clone(),
         max_body_bytes: args.max_body_bytes,
-        service: args.limits.service(args.workers, args.queue_capacity),
+        max_terrain_body_bytes: args.max_terrain_body_bytes,
+        service: crate::jobs::ServiceConfig {
+            terrain_cache_bytes: args.max_terrain_cache_bytes,
+            data_dir: Some(args.data_dir.clone()),
+            ..args.limits.service(args.workers, args.queue_capacity)
+        },
     };
     let rt = tokio::runtime::Builder::new_multi_thread()
         .enable_all()

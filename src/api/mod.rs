@@ -14,6 +14,8 @@ pub struct AppState {
     pub service: Service,
     /// Largest request body accepted, bytes.
     pub max_body_bytes: usize,
+    /// Largest terrain upload accepted, bytes.
+    pub max_terrain_body_bytes: usize,
 }
 
 pub use router::{openapi_json, router};

@@ -37,7 +37,8 @@ fn api_router() -> OpenApiRouter<AppState> {
         .routes(routes!(jobs::create_job))
         .routes(routes!(jobs::get_job, jobs::cancel_job))
         .routes(routes!(terrains::create_terrain))
-        .routes(routes!(terrains::get_terrain))
+        .routes(routes!(terrains::get_terrain, terrains::delete_terrain))
+        .routes(routes!(terrains::get_layer))
 }
 
 /// The OpenAPI document as served at `/openapi.json` and committed in `openapi/`.

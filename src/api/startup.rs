@@ -16,12 +16,18 @@ impl Application {
     /// Binds the listener; the server accepts once [`Application::run`] is awaited.
     pub async fn build(settings: &Settings) -> std::io::Result<Self> {
         let listener = TcpListener::bind(&settings.addr).await?;
-        let service = Service::new(settings.service.clone());
+        let mut config = settings.service.clone();
+        // Terrains persist in the data directory unless the caller chose another.
+        config
+            .data_dir
+            .get_or_insert_with(|| settings.data_dir.clone());
+        let service = Service::new(config);
         Ok(Self {
             listener,
             state: AppState {
                 service,
                 max_body_bytes: settings.max_body_bytes,
+                max_terrain_body_bytes: settings.max_terrain_body_bytes,
             },
         })
     }

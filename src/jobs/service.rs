@@ -4,13 +4,17 @@
 use super::job::{JobProgress, JobStatus, JobView};
 use super::problem::Problem;
 use super::request::JobRequest;
-use super::terrains::{TerrainInfo, TerrainRegistry};
+use super::terrains::{
+    DEFAULT_CACHE_BYTES, RegistryConfig, StoreError, TerrainInfo, TerrainRegistry,
+};
 use crate::field::FieldError;
 use crate::plan::grid::GridProblem;
 use crate::plan::{self, Budget, PlanError, PlanOutput, StopReason};
+use crate::terrain::io::{Format, ImportError, ImportErrorKind, ImportOptions};
 use crate::terrain::{Terrain, TerrainError, TerrainSpec};
 use parking_lot::Mutex;
 use std::collections::{HashMap, VecDeque};
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime};
 use uuid::Uuid;
@@ -26,6 +30,11 @@ pub struct ServiceConfig {
     pub max_cells: usize,
     /// Server cap on a job's planning time.
     pub max_plan_time: Duration,
+    /// Memory budget of the terrain cache, bytes (heights plus layers).
+    pub terrain_cache_bytes: usize,
+    /// Durable state; stored terrains persist under `<data_dir>/terrains`. `None`
+    /// keeps terrains in memory only.
+    pub data_dir: Option<PathBuf>,
 }
 
 impl Default for ServiceConfig {
@@ -35,6 +44,8 @@ impl Default for ServiceConfig {
             queue_capacity: 64,
             max_cells: 4096 * 4096,
             max_plan_time: Duration::from_secs(60),
+            terrain_cache_bytes: DEFAULT_CACHE_BYTES,
+            data_dir: None,
         }
     }
 }
@@ -96,6 +107,40 @@ fn prepare(
         max_iterations: req.planner.max_iterations,
         time_limit,
     })
+}
+
+/// Maps an import failure to its problem: 400 damaged, 415 a variant not read,
+/// 422 unusable values, 413 over the cell limit; each names the field.
+pub fn import_problem(e: ImportError) -> Problem {
+    let ImportError { kind, error } = e;
+    match kind {
+        ImportErrorKind::Malformed => Problem::malformed(error),
+        ImportErrorKind::Invalid => Problem::invalid(vec![error]),
+        ImportErrorKind::Unsupported => Problem {
+            errors: vec![error.clone()],
+            ..Problem::new(
+                "unsupported-terrain-format",
+                "The terrain file uses a variant this service does not read",
+                415,
+                error.to_string(),
+            )
+        },
+        ImportErrorKind::TooLarge => Problem {
+            errors: vec![error.clone()],
+            ..Problem::new(
+                "payload-too-large",
+                "The terrain is larger than the configured limits",
+                413,
+                error.to_string(),
+            )
+        },
+    }
+}
+
+/// A storage failure: logged in full, reported without server paths.
+fn store_problem(e: StoreError) -> Problem {
+    tracing::error!(error = %e, "terrain storage failed");
+    Problem::internal("terrain storage failed (the server log has the details)")
 }
 
 fn terrain_problem(e: TerrainError) -> Problem {
@@ -167,11 +212,14 @@ impl Service {
             .expect("the planner thread pool starts");
         Self {
             inner: Arc::new(Inner {
-                config,
                 jobs: Mutex::new(HashMap::new()),
                 queue: Mutex::new(VecDeque::new()),
                 pool,
-                terrains: TerrainRegistry::default(),
+                terrains: TerrainRegistry::new(RegistryConfig {
+                    cache_bytes: config.terrain_cache_bytes,
+                    dir: config.data_dir.as_ref().map(|d| d.join("terrains")),
+                }),
+                config,
             }),
         }
     }
@@ -181,25 +229,70 @@ impl Service {
     }
 
     /// Stores a terrain description (blocking: generators and layers take time).
+    /// Errors name fields relative to the description itself, which is the whole
+    /// body of `POST /v1/terrains`.
     pub fn add_terrain(&self, spec: &TerrainSpec) -> Result<(TerrainInfo, bool), Problem> {
         let grid = spec
             .build(self.inner.config.max_cells)
-            .map_err(terrain_problem)?;
-        let (t, created) = self.inner.terrains.insert(grid);
-        Ok((TerrainInfo::of(&t), created))
+            .map_err(|e| match e {
+                TerrainError::Invalid(f) => Problem::invalid(vec![f]),
+                TerrainError::Stored(id) => Problem::invalid(vec![FieldError::new(
+                    "id",
+                    format!("{id}: a terrain upload is a grid or a generator, not a reference"),
+                )]),
+            })?;
+        let (_, info, created) = self.inner.terrains.insert(grid).map_err(store_problem)?;
+        Ok(((*info).clone(), created))
     }
 
+    /// Stores an uploaded terrain file (blocking): decodes it, refusing anything over
+    /// `max_cells` from its header, then stores it as [`Service::add_terrain`] does.
+    pub fn add_terrain_file(
+        &self,
+        format: Format,
+        bytes: &[u8],
+        options: &ImportOptions,
+    ) -> Result<(TerrainInfo, bool), Problem> {
+        let grid = crate::terrain::io::import(format, bytes, options, self.inner.config.max_cells)
+            .map_err(import_problem)?;
+        let (_, info, created) = self.inner.terrains.insert(grid).map_err(store_problem)?;
+        Ok(((*info).clone(), created))
+    }
+
+    /// A stored terrain's description (blocking: it may be loaded from disk).
+    pub fn terrain_info(&self, id: &str) -> Result<TerrainInfo, Problem> {
+        match self.inner.terrains.info(id).map_err(store_problem)? {
+            Some(info) => Ok((*info).clone()),
+            None => Err(Problem::not_found("terrain", id)),
+        }
+    }
+
+    /// As [`Service::terrain_info`], `None` for an unknown or unreadable terrain.
     pub fn terrain(&self, id: &str) -> Option<TerrainInfo> {
-        self.inner.terrains.get(id).map(|t| TerrainInfo::of(&t))
+        self.terrain_info(id).ok()
+    }
+
+    /// A stored terrain with its layers (blocking: it may be loaded from disk).
+    pub fn stored_terrain(&self, id: &str) -> Result<Arc<Terrain>, Problem> {
+        self.inner
+            .terrains
+            .get(id)
+            .map_err(store_problem)?
+            .ok_or_else(|| Problem::not_found("terrain", id))
+    }
+
+    /// Forgets a stored terrain (404 if unknown); running jobs keep their copy.
+    pub fn delete_terrain(&self, id: &str) -> Result<(), Problem> {
+        if self.inner.terrains.delete(id).map_err(store_problem)? {
+            Ok(())
+        } else {
+            Err(Problem::not_found("terrain", id))
+        }
     }
 
     fn resolve(&self, spec: &TerrainSpec) -> Result<Arc<Terrain>, Problem> {
         match spec {
-            TerrainSpec::Stored(r) => self
-                .inner
-                .terrains
-                .get(&r.id)
-                .ok_or_else(|| Problem::not_found("terrain", &r.id)),
+            TerrainSpec::Stored(r) => self.stored_terrain(&r.id),
             inline => {
                 let grid = inline
                     .build(self.inner.config.max_cells)

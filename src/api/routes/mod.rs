@@ -47,13 +47,21 @@ pub async fn read_body(
     state: &crate::api::AppState,
     body: axum::body::Body,
 ) -> ApiResult<axum::body::Bytes> {
-    let limit = state.max_body_bytes;
+    read_body_limited(body, state.max_body_bytes, "max_body_bytes").await
+}
+
+/// Reads a whole body up to `limit` bytes (named `setting` in the 413 problem).
+pub async fn read_body_limited(
+    body: axum::body::Body,
+    limit: usize,
+    setting: &str,
+) -> ApiResult<axum::body::Bytes> {
     axum::body::to_bytes(body, limit).await.map_err(|e| {
         ApiError(Problem::new(
             "payload-too-large",
             "The request body is too large",
             413,
-            format!("the body exceeds max_body_bytes = {limit} bytes ({e})"),
+            format!("the body exceeds {setting} = {limit} bytes ({e})"),
         ))
     })
 }
