@@ -562,3 +562,67 @@ async fn a_real_dem_as_geotiff_and_as_ascii_grid_is_one_terrain() {
     let share = a["traversable_share"].as_f64().unwrap();
     assert!((share - 0.997).abs() < 5e-4, "{share}");
 }
+
+/// The default limits take a 4096 x 4096 grid in every format. The worst case for
+/// size is text: f32 heights printed in full (e.g. `1072.6416015625`, a separator
+/// included up to 19 bytes a cell).
+#[test]
+fn default_limits_fit_a_4096_grid_in_every_format_by_size() {
+    let s = Settings::default();
+    let cells = 4096 * 4096;
+    assert!(s.service.max_cells >= cells);
+    assert!(
+        s.max_terrain_body_bytes >= cells * 19 + 1024,
+        "text formats"
+    );
+    assert!(
+        s.max_terrain_body_bytes >= cells * 4 + 64 * 1024,
+        "f32, GeoTIFF"
+    );
+}
+
+/// Uploads a real 4096 x 4096 grid in every format against the default limits.
+/// Heavy (several GiB of memory, a minute in a debug build), so run on demand:
+/// `cargo test --test terrain_api -- --ignored`.
+#[tokio::test]
+#[ignore = "uploads 5 x 4096 x 4096 grids; run with --ignored"]
+async fn default_limits_accept_a_4096_grid_in_every_format() {
+    let app = spawn_app().await;
+    let n = 4096;
+    // Quarter metres within a PNG's 16 bits, so every format holds them exactly and
+    // all five uploads are one terrain.
+    let z: Vec<f64> = (0..n * n)
+        .map(|i| f64::from(((i % n) * 7 + (i / n) * 3) as u32 % 60_000) / 4.0)
+        .collect();
+    let g = rover_planner::terrain::Grid::new(n, n, 0.5, [0.0, 0.0], z).unwrap();
+    let q = format!("rows={n}&cols={n}&cell_size=0.5");
+    let uploads: Vec<(String, &str, Vec<u8>)> = vec![
+        (
+            format!("/v1/terrains?{q}"),
+            "application/octet-stream",
+            to_f32(&g),
+        ),
+        (
+            "/v1/terrains".into(),
+            "image/tiff",
+            to_tiff_f32(&g, Compression::Uncompressed, Predictor::None),
+        ),
+        (
+            "/v1/terrains?cell_size=0.5&z_scale=0.25&nodata=65535".into(),
+            "image/png",
+            to_png16(&g, 0.25, 0.0, 65535),
+        ),
+        ("/v1/terrains".into(), "text/plain", to_asc_corner(&g)),
+        ("/v1/terrains".into(), "application/json", to_json(&g)),
+    ];
+    let mut id = None;
+    for (path, ct, body) in uploads {
+        let len = body.len();
+        let res = post(&app, &path, ct, body).await;
+        let status = res.status().as_u16();
+        let info: Value = res.json().await.unwrap();
+        assert!(status == 200 || status == 201, "{ct} ({len} bytes): {info}");
+        let got = info["id"].as_str().unwrap().to_string();
+        assert_eq!(id.get_or_insert(got.clone()), &got, "{ct}");
+    }
+}

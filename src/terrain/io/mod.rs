@@ -14,6 +14,7 @@
 
 pub mod asc;
 pub mod f32;
+pub mod fuzzing;
 pub mod geotiff;
 pub mod json;
 pub mod png16;

@@ -1,0 +1,80 @@
+//! Entry points for the fuzz targets (`fuzz/`) and the stable-toolchain smoke test
+//! (`tests/terrain_fuzz_smoke.rs`), so both drive the parsers the same way. Each
+//! takes arbitrary bytes, may fail, and must never panic; whatever parses is also
+//! run through the layers and statistics, which then see odd shapes and holes.
+#![doc(hidden)]
+
+use super::{
+    ImportOptions, asc as asc_io, f32 as f32_io, geotiff as tiff_io, json as json_io,
+    png16 as png_io,
+};
+use crate::terrain::{Grid, Terrain, TerrainStats};
+
+/// Small enough that no input can make a fuzz run allocate more than a few MiB
+/// per grid, large enough for every corpus file.
+pub const MAX_CELLS: usize = 1 << 16;
+
+fn exercise(g: Result<Grid, super::ImportError>) {
+    if let Ok(g) = g {
+        let t = Terrain::new(g);
+        let _ = TerrainStats::compute(&t);
+    }
+}
+
+pub fn asc(data: &[u8]) {
+    exercise(asc_io::read(data, MAX_CELLS));
+}
+
+/// The last byte's low bit chooses whether a `cell_size` is given (the path for
+/// files without georeferencing); the file is the whole input either way. (The
+/// first byte is the byte-order mark, the same for nearly every input.)
+pub fn geotiff(data: &[u8]) {
+    let o = ImportOptions {
+        cell_size: data.last().is_some_and(|b| b & 1 == 1).then_some(0.5),
+        ..ImportOptions::default()
+    };
+    exercise(tiff_io::read(data, &o, MAX_CELLS));
+}
+
+pub fn png16(data: &[u8]) {
+    let o = ImportOptions {
+        cell_size: Some(1.0),
+        z_scale: Some(0.02),
+        z_offset: Some(200.0),
+        nodata: Some(0.0),
+        ..ImportOptions::default()
+    };
+    exercise(png_io::read(data, &o, MAX_CELLS));
+}
+
+/// Two leading bytes give rows and cols (0 included, to reach the size errors);
+/// the rest is the body.
+pub fn f32(data: &[u8]) {
+    let [r, c, body @ ..] = data else {
+        return;
+    };
+    let o = ImportOptions {
+        rows: Some(usize::from(*r % 64)),
+        cols: Some(usize::from(*c % 64)),
+        cell_size: Some(1.0),
+        nodata: Some(-9999.0),
+        ..ImportOptions::default()
+    };
+    exercise(f32_io::read(body, &o, MAX_CELLS));
+}
+
+pub fn json(data: &[u8]) {
+    exercise(json_io::read(data, MAX_CELLS));
+}
+
+/// A fuzz entry point.
+pub type Target = fn(&[u8]);
+
+/// Every target, by the name of its corpus directory.
+pub const TARGETS: [(&str, Target); 5] = [
+    ("asc", asc),
+    ("geotiff", geotiff),
+    ("png16", png16),
+    ("f32", f32),
+    ("json", json),
+];
