@@ -1,7 +1,7 @@
 //! The command line: `serve`, `plan`, `openapi`.
 
 use crate::api::{Application, openapi_json};
-use crate::config::{DEFAULT_MAX_BODY_BYTES, Settings};
+use crate::config::{DEFAULT_MAX_BODY_BYTES, DEFAULT_MAX_TERRAIN_BODY_BYTES, Settings};
 use crate::jobs::{DecodeError, JobRequest, Problem, ServiceConfig, run_once};
 use clap::{Args, Parser, Subcommand};
 use std::io::Read;
@@ -83,6 +83,13 @@ struct ServeArgs {
         default_value_t = 3_600_000
     )]
     max_deadline_ms: u64,
+    /// Largest terrain upload in bytes (text formats of a 4096 x 4096 grid need ~300 MiB).
+    #[arg(long, env = "ROVER_PLANNER_MAX_TERRAIN_BODY_BYTES", default_value_t = DEFAULT_MAX_TERRAIN_BODY_BYTES)]
+    max_terrain_body_bytes: usize,
+    /// Memory budget of the terrain cache in bytes (heights plus layers); least
+    /// recently used terrains are evicted beyond it and reloaded from the data dir.
+    #[arg(long, env = "ROVER_PLANNER_MAX_TERRAIN_CACHE_BYTES", default_value_t = crate::jobs::terrains::DEFAULT_CACHE_BYTES)]
+    max_terrain_cache_bytes: usize,
     #[command(flatten)]
     limits: Limits,
 }
@@ -153,10 +160,13 @@ fn serve(args: ServeArgs) -> ExitCode {
     let mut service = args.limits.service(args.workers, args.queue_capacity);
     service.result_ttl = Duration::from_secs(args.result_ttl_s);
     service.max_deadline = Duration::from_millis(args.max_deadline_ms);
+    service.terrain_cache_bytes = args.max_terrain_cache_bytes;
+    service.data_dir = Some(args.data_dir.clone());
     let settings = Settings {
         addr: args.addr.clone(),
         data_dir: args.data_dir.clone(),
         max_body_bytes: args.max_body_bytes,
+        max_terrain_body_bytes: args.max_terrain_body_bytes,
         api_keys,
         drain_timeout: Duration::from_millis(args.drain_timeout_ms),
         body_timeout: Duration::from_millis(args.body_timeout_ms),

@@ -18,11 +18,18 @@ pub struct Settings {
     pub drain_timeout: std::time::Duration,
     /// Longest time a request body may take to arrive.
     pub body_timeout: std::time::Duration,
+    /// Largest terrain upload (`POST /v1/terrains`), bytes.
+    pub max_terrain_body_bytes: usize,
     pub service: ServiceConfig,
 }
 
 /// Default body limit: a 4096 x 4096 f32 grid (64 MiB) plus headroom.
 pub const DEFAULT_MAX_BODY_BYTES: usize = 80 * 1024 * 1024;
+
+/// Default terrain upload limit: a 4096 x 4096 grid in any accepted format, text
+/// ones included (an ESRI ASCII or JSON grid of f32 values printed in full runs to
+/// about 19 bytes a cell, 300 MiB).
+pub const DEFAULT_MAX_TERRAIN_BODY_BYTES: usize = 384 * 1024 * 1024;
 
 impl Default for Settings {
     fn default() -> Self {
@@ -33,6 +40,7 @@ impl Default for Settings {
             api_keys: Default::default(),
             drain_timeout: std::time::Duration::from_secs(30),
             body_timeout: std::time::Duration::from_secs(30),
+            max_terrain_body_bytes: DEFAULT_MAX_TERRAIN_BODY_BYTES,
             service: ServiceConfig::default(),
         }
     }

@@ -7,7 +7,7 @@ use rover_planner::rover::{
     ControllerAlgorithm, ReasonCode, RoverPreset, SampleMode, SimulationResult, SimulationSettings,
     simulate,
 };
-use rover_planner::terrain::generate::ThesisParams;
+use rover_planner::terrain::generate::{Shape, ThesisParams};
 use rover_planner::terrain::{GeneratorSpec, Grid, Terrain};
 use serde_json::{Value, json};
 use std::f64::consts::PI;
@@ -39,7 +39,7 @@ fn settings(v: Value) -> SimulationSettings {
 }
 
 fn thesis_path() -> (Terrain, Vec<[f64; 3]>) {
-    let grid = GeneratorSpec::Thesis(ThesisParams::default())
+    let grid = GeneratorSpec::of(Shape::Thesis(ThesisParams::default()))
         .generate(1 << 20)
         .unwrap();
     let terrain = Terrain::new(grid);

@@ -19,6 +19,8 @@ pub struct AppState {
     pub api_keys: auth::ApiKeys,
     /// A body that takes longer than this to arrive is refused with 408.
     pub body_timeout: std::time::Duration,
+    /// Largest terrain upload accepted, bytes.
+    pub max_terrain_body_bytes: usize,
 }
 
 pub use router::{openapi_json, router};

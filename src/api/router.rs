@@ -66,7 +66,8 @@ fn v1_router() -> OpenApiRouter<AppState> {
         .routes(routes!(jobs::job_events))
         .routes(routes!(jobs::plan_sync))
         .routes(routes!(terrains::create_terrain))
-        .routes(routes!(terrains::get_terrain))
+        .routes(routes!(terrains::get_terrain, terrains::delete_terrain))
+        .routes(routes!(terrains::get_layer))
         .routes(routes!(simulate::simulate_path))
 }
 

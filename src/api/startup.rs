@@ -31,6 +31,7 @@ impl Application {
                 max_body_bytes: settings.max_body_bytes,
                 api_keys: settings.api_keys.clone(),
                 body_timeout: settings.body_timeout,
+                max_terrain_body_bytes: settings.max_terrain_body_bytes,
             },
             drain_timeout: settings.drain_timeout,
         })

@@ -10,12 +10,12 @@ use rover_planner::plan::{
     self, Algorithm, Budget, Constraints, CostSpec, Location, PlanError, PlanOutput, PlanRequest,
     PlannerSpec,
 };
-use rover_planner::terrain::generate::ThesisParams;
+use rover_planner::terrain::generate::{Shape, ThesisParams};
 use rover_planner::terrain::{GeneratorSpec, Grid, Terrain};
 
 pub fn thesis_terrain() -> Terrain {
     Terrain::new(
-        GeneratorSpec::Thesis(ThesisParams::default())
+        GeneratorSpec::of(Shape::Thesis(ThesisParams::default()))
             .generate(1 << 24)
             .unwrap(),
     )

@@ -40,7 +40,9 @@ fn query_problem(e: QueryRejection) -> ApiError {
         .filter(|_| text.contains("field"))
         .unwrap_or("query")
         .to_string();
-    ApiError(Problem::invalid(vec![crate::field::FieldError::new(field, text)]))
+    ApiError(Problem::invalid(vec![crate::field::FieldError::new(
+        field, text,
+    )]))
 }
 
 fn parse_id(id: &str) -> ApiResult<Uuid> {
