@@ -10,5 +10,6 @@ pub mod config;
 pub mod field;
 pub mod jobs;
 pub mod plan;
+pub mod render;
 pub mod rover;
 pub mod terrain;
