@@ -3,7 +3,7 @@
 use super::AppState;
 use super::auth::authenticate;
 use super::error::ApiError;
-use super::routes::{health, jobs, metrics, simulate, terrains};
+use super::routes::{health, jobs, metrics, results, simulate, terrains};
 use crate::jobs::Problem;
 use axum::Router;
 use axum::http::Request;
@@ -68,6 +68,8 @@ fn v1_router() -> OpenApiRouter<AppState> {
         .routes(routes!(terrains::create_terrain))
         .routes(routes!(terrains::get_terrain))
         .routes(routes!(simulate::simulate_path))
+        .routes(routes!(results::job_result))
+        .routes(routes!(results::render_terrain))
 }
 
 /// Open routes: health, metrics.

@@ -349,6 +349,20 @@ impl Service {
         self.inner.terrains.get(id).map(|t| TerrainInfo::of(&t))
     }
 
+    /// A terrain's grid and layers by id: stored ones, then recently used inline
+    /// ones (so a job's map can be drawn while its inline terrain is still cached).
+    pub fn terrain_grid(&self, id: &str) -> Option<Arc<Terrain>> {
+        let inline = || {
+            self.inner
+                .inline
+                .lock()
+                .iter()
+                .find(|(_, t)| t.id == id)
+                .map(|(_, t)| t.clone())
+        };
+        self.inner.terrains.get(id).or_else(inline)
+    }
+
     pub(crate) fn resolve(&self, spec: &TerrainSpec) -> Result<Arc<Terrain>, Problem> {
         match spec {
             TerrainSpec::Stored(r) => self

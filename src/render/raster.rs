@@ -63,7 +63,7 @@ impl Canvas {
         if x_lo >= x_hi || y_lo >= y_hi {
             return;
         }
-        let (ri2, ro2) = (r_in * r_in, r_out * r_out);
+        let (ri2, ro2) = (r_in.max(0.0).powi(2), r_out * r_out);
         for y in y_lo as usize..y_hi as usize {
             for x in x_lo as usize..x_hi as usize {
                 let (dx, dy) = (x as f64 + 0.5 - cx, y as f64 + 0.5 - cy);
@@ -76,7 +76,7 @@ impl Canvas {
     }
 
     pub fn disc(&mut self, cx: f64, cy: f64, r: f64, c: Rgb) {
-        self.ring(cx, cy, -1.0, r, c);
+        self.ring(cx, cy, 0.0, r, c);
     }
 
     /// A line of half-width `r` with round ends: every pixel whose centre lies

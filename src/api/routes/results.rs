@@ -1,0 +1,202 @@
+//! Result files: a finished job's plan as JSON, GeoJSON, CSV or a PNG map, and a
+//! stored terrain's map. The formats themselves live in `render` and `plan`.
+
+use super::blocking;
+use crate::api::AppState;
+use crate::api::auth::Owner;
+use crate::api::error::{ApiError, ApiResult};
+use crate::field::FieldError;
+use crate::jobs::job::JobResult;
+use crate::jobs::{JobStatus, Problem};
+use crate::plan::trajectory::waypoints_csv;
+use crate::render::{self, MapOptions, Overlay};
+use axum::extract::{Extension, Path, Query, State};
+use axum::http::{HeaderValue, header};
+use axum::response::{IntoResponse, Response};
+use serde::Deserialize;
+use utoipa::IntoParams;
+use uuid::Uuid;
+
+/// The forms a result can take.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Format {
+    Json,
+    GeoJson,
+    Csv,
+    Png,
+}
+
+impl Format {
+    fn parse(s: Option<&str>) -> ApiResult<Self> {
+        Ok(match s.unwrap_or("json") {
+            "json" => Format::Json,
+            "geojson" => Format::GeoJson,
+            "csv" => Format::Csv,
+            "png" => Format::Png,
+            other => {
+                return Err(ApiError(Problem::invalid(vec![FieldError::new(
+                    "format",
+                    format!("must be one of json, geojson, csv, png (got {other:?})"),
+                )])));
+            }
+        })
+    }
+}
+
+#[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct ResultQuery {
+    /// `json` (default, the result as in the job), `geojson` (FeatureCollection in
+    /// terrain x/y metres), `csv` (the waypoint table) or `png` (map and profile).
+    pub format: Option<String>,
+    /// For `png`: draw cells as traversable or not at this slope, degrees in [0, 90].
+    pub max_slope_deg: Option<String>,
+}
+
+#[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct RenderQuery {
+    /// Draw cells as traversable or not at this slope, degrees in [0, 90]; without
+    /// it, a continuous slope ramp (0 to 45 degrees).
+    pub max_slope_deg: Option<String>,
+}
+
+/// Parsed here rather than by the extractor so a bad value is a 422 naming the field.
+fn parse_limit(s: Option<&str>) -> ApiResult<Option<f64>> {
+    let Some(s) = s else { return Ok(None) };
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && (0.0..=90.0).contains(&v) => Ok(Some(v)),
+        _ => Err(ApiError(Problem::invalid(vec![FieldError::new(
+            "max_slope_deg",
+            format!("must be a number of degrees in [0, 90] (got {s:?})"),
+        )]))),
+    }
+}
+
+fn with_type(body: impl IntoResponse, content_type: &'static str) -> Response {
+    let mut res = body.into_response();
+    res.headers_mut()
+        .insert(header::CONTENT_TYPE, HeaderValue::from_static(content_type));
+    res
+}
+
+/// A finished job's result in one of several forms.
+///
+/// `png` is the terrain's map (hillshade with slope colouring and a colour bar)
+/// with the path in red, start green, goal blue, waypoints as white rings, and an
+/// elevation (black) and slope (orange) profile along the path beneath it.
+#[utoipa::path(get, path = "/v1/jobs/{id}/result", tag = "jobs",
+    params(("id" = String, Path, description = "Job id"), ResultQuery),
+    responses(
+        (status = 200, description = "The result: application/json, application/geo+json, text/csv or image/png"),
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such job for this caller, or (png) its terrain is no longer held", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The job is queued or running (`not-finished`), or failed or was cancelled (`no-result`)", body = Problem, content_type = "application/problem+json"),
+        (status = 422, body = Problem, content_type = "application/problem+json")),
+    security(("bearer" = [])))]
+pub async fn job_result(
+    State(state): State<AppState>,
+    Extension(owner): Extension<Owner>,
+    Path(id): Path<String>,
+    Query(q): Query<ResultQuery>,
+) -> ApiResult<Response> {
+    let uuid = Uuid::parse_str(&id).map_err(|_| ApiError(Problem::not_found("job", &id)))?;
+    let format = Format::parse(q.format.as_deref())?;
+    let limit = parse_limit(q.max_slope_deg.as_deref())?;
+    let view = state
+        .service
+        .get(&owner.0, &uuid)
+        .ok_or_else(|| ApiError(Problem::not_found("job", &id)))?;
+    let raw = match (view.status, view.result) {
+        (JobStatus::Succeeded, Some(raw)) => raw,
+        (JobStatus::Queued | JobStatus::Running, _) => {
+            let mut p = Problem::new(
+                "not-finished",
+                "The job has not finished",
+                409,
+                format!(
+                    "job {id} is {}; poll GET /v1/jobs/{id}",
+                    view.status.as_str()
+                ),
+            );
+            p.retry_after_s = Some(1);
+            return Err(ApiError(p));
+        }
+        (status, _) => {
+            return Err(ApiError(Problem::new(
+                "no-result",
+                "The job has no result",
+                409,
+                format!("job {id} is {}; see its error", status.as_str()),
+            )));
+        }
+    };
+    if format == Format::Json {
+        return Ok(with_type(raw.get().to_string(), "application/json"));
+    }
+    let result: JobResult = serde_json::from_str(raw.get())
+        .map_err(|e| ApiError(Problem::internal(format!("stored result unreadable: {e}"))))?;
+    match format {
+        Format::Json => unreachable!("answered above"),
+        Format::GeoJson => {
+            let fc = render::geojson::plan_feature_collection(&result.plan, Some(&view.terrain_id));
+            Ok(with_type(fc.to_string(), "application/geo+json"))
+        }
+        Format::Csv => Ok(with_type(
+            waypoints_csv(&result.plan.waypoints),
+            "text/csv; charset=utf-8",
+        )),
+        Format::Png => {
+            let terrain = state
+                .service
+                .terrain_grid(&view.terrain_id)
+                .ok_or_else(|| ApiError(Problem::not_found("terrain", &view.terrain_id)))?;
+            let png = blocking(move || {
+                let opts = MapOptions {
+                    max_slope_deg: limit,
+                };
+                Ok(render::map_png(
+                    &terrain,
+                    Some(&Overlay::of(&result.plan)),
+                    &opts,
+                ))
+            })
+            .await?;
+            Ok(with_type(png, "image/png"))
+        }
+    }
+}
+
+/// A stored terrain's map: hillshade with slope colouring and a colour bar, or
+/// traversable / not-traversable classes at `max_slope_deg`. Row 0 (south) is at
+/// the bottom.
+#[utoipa::path(get, path = "/v1/terrains/{id}/render.png", tag = "terrains",
+    params(("id" = String, Path, description = "Terrain id"), RenderQuery),
+    responses(
+        (status = 200, description = "PNG map", content_type = "image/png"),
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 422, body = Problem, content_type = "application/problem+json")),
+    security(("bearer" = [])))]
+pub async fn render_terrain(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    Query(q): Query<RenderQuery>,
+) -> ApiResult<Response> {
+    let limit = parse_limit(q.max_slope_deg.as_deref())?;
+    let terrain = state
+        .service
+        .terrain_grid(&id)
+        .ok_or_else(|| ApiError(Problem::not_found("terrain", &id)))?;
+    let png = blocking(move || {
+        Ok(render::map_png(
+            &terrain,
+            None,
+            &MapOptions {
+                max_slope_deg: limit,
+            },
+        ))
+    })
+    .await?;
+    Ok(with_type(png, "image/png"))
+}
