@@ -389,3 +389,34 @@ mod tests {
         assert!(decode(&png).0 > 0);
     }
 }
+
+#[cfg(test)]
+mod timing {
+    use super::*;
+    use crate::terrain::Grid;
+
+    /// Prints the time of a 1024 x 1024 map with a path; fails only when it is
+    /// grossly slow (shared CI machines, debug builds), not at the release target.
+    #[test]
+    fn a_1024_square_map_renders_quickly() {
+        let n = 1024;
+        let g = Grid::from_fn(n, n, 1.0, [0.0, 0.0], |x, y| {
+            (x * 0.02).sin() * 8.0 + (y * 0.013).cos() * 5.0
+        })
+        .unwrap();
+        let t = Terrain::new(g);
+        let points: Vec<[f64; 3]> = (0..n).map(|i| [i as f64, i as f64, 0.0]).collect();
+        let o = Overlay {
+            points: &points,
+            waypoints: &[],
+            start: [0.0, 0.0],
+            goal: [(n - 1) as f64, (n - 1) as f64],
+        };
+        let t0 = std::time::Instant::now();
+        let png = map_png(&t, Some(&o), &MapOptions::default());
+        let ms = t0.elapsed().as_secs_f64() * 1e3;
+        eprintln!("1024x1024 map with path: {ms:.1} ms, {} bytes", png.len());
+        assert_eq!(png, map_png(&t, Some(&o), &MapOptions::default()));
+        assert!(ms < 5000.0, "{ms} ms");
+    }
+}
