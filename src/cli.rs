@@ -1,4 +1,4 @@
-//! The command line: `serve`, `plan`, `openapi`.
+//! The command line: `serve`, `plan`, `terrain`, `openapi`.
 
 use crate::api::{Application, openapi_json};
 use crate::config::{DEFAULT_MAX_BODY_BYTES, Settings};
@@ -26,8 +26,49 @@ enum Command {
     Serve(ServeArgs),
     /// Run one job request without a server and print its result JSON.
     Plan(PlanArgs),
+    /// Inspect or render a terrain file offline.
+    #[command(subcommand)]
+    Terrain(TerrainCommand),
     /// Print the OpenAPI document.
     Openapi,
+}
+
+#[derive(Subcommand)]
+enum TerrainCommand {
+    /// Print the terrain's stats (as `GET /v1/terrains/{id}` shows them) as JSON.
+    Info(TerrainArgs),
+    /// Write a PNG map: hillshade with slope colouring, or classes at a limit.
+    Render(RenderArgs),
+}
+
+#[derive(Args)]
+struct TerrainArgs {
+    /// Terrain JSON file (a grid or a generator, as `POST /v1/terrains` takes), or `-`.
+    #[arg(long)]
+    terrain: String,
+    #[command(flatten)]
+    limits: Limits,
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    #[command(flatten)]
+    terrain: TerrainArgs,
+    /// Where to write the PNG.
+    #[arg(long)]
+    out: PathBuf,
+    /// Draw cells as traversable or not at this slope, degrees.
+    #[arg(long)]
+    max_slope_deg: Option<f64>,
+}
+
+/// What `plan` writes.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum OutFormat {
+    Json,
+    Geojson,
+    Csv,
+    Png,
 }
 
 #[derive(Args)]
@@ -92,6 +133,12 @@ struct PlanArgs {
     /// Job request JSON file, or `-` for standard input.
     #[arg(long)]
     request: String,
+    /// Output form: the result JSON, GeoJSON, the waypoint CSV or a PNG map.
+    #[arg(long, value_enum, default_value = "json")]
+    format: OutFormat,
+    /// Write the output to this file instead of standard output.
+    #[arg(long)]
+    out: Option<PathBuf>,
     #[command(flatten)]
     limits: Limits,
 }
@@ -115,6 +162,7 @@ pub fn main() -> ExitCode {
     match cli.command {
         Command::Serve(args) => serve(args),
         Command::Plan(args) => plan(args),
+        Command::Terrain(cmd) => terrain(cmd),
         Command::Openapi => {
             print!("{}", openapi_json());
             ExitCode::SUCCESS
@@ -213,22 +261,96 @@ fn problem_exit(p: &Problem, code: u8) -> ExitCode {
     ExitCode::from(code)
 }
 
-fn plan(args: PlanArgs) -> ExitCode {
+/// Reads a file, or standard input for `-`; a failure is a problem with exit code 2.
+fn read_input(path: &str) -> Result<Vec<u8>, ExitCode> {
     let mut body = Vec::new();
-    let read = if args.request == "-" {
+    let read = if path == "-" {
         std::io::stdin().read_to_end(&mut body).map(|_| ())
     } else {
-        std::fs::read(&args.request).map(|b| body = b)
+        std::fs::read(path).map(|b| body = b)
     };
-    if let Err(e) = read {
+    read.map(|_| body).map_err(|e| {
         let p = Problem::new(
             "unreadable-request",
-            "Cannot read the request",
+            "Cannot read the input",
             400,
-            format!("{}: {e}", args.request),
+            format!("{path}: {e}"),
         );
-        return problem_exit(&p, 2);
+        problem_exit(&p, 2)
+    })
+}
+
+/// Writes bytes to `--out` or standard output (binary-safe).
+fn write_output(out: Option<&std::path::Path>, bytes: &[u8]) -> ExitCode {
+    use std::io::Write;
+    let written = match out {
+        Some(path) => std::fs::write(path, bytes).map_err(|e| format!("{}: {e}", path.display())),
+        None => {
+            let mut so = std::io::stdout().lock();
+            so.write_all(bytes)
+                .and_then(|_| so.flush())
+                .map_err(|e| format!("stdout: {e}"))
+        }
+    };
+    match written {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("cannot write output: {e}");
+            ExitCode::from(1)
+        }
     }
+}
+
+fn terrain(cmd: TerrainCommand) -> ExitCode {
+    let args = match &cmd {
+        TerrainCommand::Info(a) => a,
+        TerrainCommand::Render(r) => &r.terrain,
+    };
+    let body = match read_input(&args.terrain) {
+        Ok(b) => b,
+        Err(code) => return code,
+    };
+    let value: serde_json::Value = match crate::field::from_slice(&body) {
+        Ok(v) => v,
+        Err(f) => return problem_exit(&Problem::malformed(f), 2),
+    };
+    let spec = match crate::terrain::TerrainSpec::from_value(value) {
+        Ok(s) => s,
+        Err(f) => return problem_exit(&Problem::invalid(vec![f]), 2),
+    };
+    let grid = match spec.build(args.limits.max_cells) {
+        Ok(g) => g,
+        Err(e) => {
+            let p = Problem::invalid(vec![crate::field::FieldError::new(
+                "terrain",
+                e.to_string(),
+            )]);
+            return problem_exit(&p, 2);
+        }
+    };
+    let t = crate::terrain::Terrain::new(grid);
+    match cmd {
+        TerrainCommand::Info(_) => {
+            let info = crate::jobs::terrains::TerrainInfo::of(&t);
+            let mut s = serde_json::to_string_pretty(&info).expect("stats serialize");
+            s.push('\n');
+            write_output(None, s.as_bytes())
+        }
+        TerrainCommand::Render(r) => {
+            let opts = crate::render::MapOptions {
+                max_slope_deg: r.max_slope_deg,
+            };
+            let png = crate::render::map_png(&t, None, &opts);
+            write_output(Some(&r.out), &png)
+        }
+    }
+}
+
+fn plan(args: PlanArgs) -> ExitCode {
+    let body = match read_input(&args.request) {
+        Ok(b) => b,
+        Err(code) => return code,
+    };
     let req = match JobRequest::from_json(&body) {
         Ok(r) => r,
         Err(DecodeError::Syntax(f)) => return problem_exit(&Problem::malformed(f), 2),
@@ -236,11 +358,37 @@ fn plan(args: PlanArgs) -> ExitCode {
     };
     match run_once(&req, &args.limits.service(Some(1), 1)) {
         Ok(out) => {
-            println!(
-                "{}",
-                serde_json::to_string_pretty(&out).expect("results serialize")
-            );
-            ExitCode::SUCCESS
+            let bytes = match args.format {
+                OutFormat::Json => {
+                    let mut s = serde_json::to_string_pretty(&out).expect("results serialize");
+                    s.push('\n');
+                    s.into_bytes()
+                }
+                OutFormat::Geojson => {
+                    let mut s = crate::render::geojson::plan_feature_collection(&out.plan, None)
+                        .to_string();
+                    s.push('\n');
+                    s.into_bytes()
+                }
+                OutFormat::Csv => {
+                    crate::plan::trajectory::waypoints_csv(&out.plan.waypoints).into_bytes()
+                }
+                OutFormat::Png => {
+                    // run_once owns its terrain; rebuilding it (it built once already) is
+                    // cheaper than widening the service API for one CLI path.
+                    let grid = match req.terrain.build(args.limits.max_cells) {
+                        Ok(g) => g,
+                        Err(e) => {
+                            eprintln!("cannot rebuild the terrain: {e}");
+                            return ExitCode::from(1);
+                        }
+                    };
+                    let t = crate::terrain::Terrain::new(grid);
+                    let overlay = crate::render::Overlay::of(&out.plan);
+                    crate::render::map_png(&t, Some(&overlay), &Default::default())
+                }
+            };
+            write_output(args.out.as_deref(), &bytes)
         }
         Err(p) if p.kind() == "no-path" => problem_exit(&p, 3),
         Err(p) if p.status >= 500 => problem_exit(&p, 1),

@@ -335,3 +335,76 @@ async fn unknown_formats_unfinished_and_foreign_jobs_get_problems() {
         .send()
         .await;
 }
+
+#[test]
+fn the_cli_writes_every_format_and_renders_terrain_files() {
+    let bin = env!("CARGO_BIN_EXE_rover-planner");
+    let dir = tempfile::tempdir().unwrap();
+    let req = dir.path().join("req.json");
+    std::fs::write(&req, job().to_string()).unwrap();
+    let run = |args: &[&str]| {
+        let out = std::process::Command::new(bin).args(args).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        out.stdout
+    };
+    let req_s = req.to_str().unwrap();
+    let json: Value = serde_json::from_slice(&run(&["plan", "--request", req_s])).unwrap();
+    let wps = json["waypoints"].as_array().unwrap().len();
+    let csv = run(&["plan", "--request", req_s, "--format", "csv"]);
+    assert_eq!(
+        csv::Reader::from_reader(csv.as_slice()).records().count(),
+        wps
+    );
+    let gj = run(&["plan", "--request", req_s, "--format", "geojson"]);
+    let gj: geojson::GeoJson = std::str::from_utf8(&gj).unwrap().parse().unwrap();
+    assert!(matches!(gj, geojson::GeoJson::FeatureCollection(_)));
+    // PNG to stdout as bytes and to --out give the same image.
+    let png_stdout = run(&["plan", "--request", req_s, "--format", "png"]);
+    let map = dir.path().join("map.png");
+    let map_s = map.to_str().unwrap();
+    assert!(
+        run(&[
+            "plan",
+            "--request",
+            req_s,
+            "--format",
+            "png",
+            "--out",
+            map_s
+        ])
+        .is_empty()
+    );
+    assert_eq!(std::fs::read(&map).unwrap(), png_stdout);
+    let l = Layout::new(N, N, true);
+    let img = decode_png(&png_stdout);
+    assert_eq!((img.0, img.1), (l.width, l.height));
+
+    let terrain = dir.path().join("terrain.json");
+    std::fs::write(&terrain, grid().to_string()).unwrap();
+    let t_s = terrain.to_str().unwrap();
+    let info: Value = serde_json::from_slice(&run(&["terrain", "info", "--terrain", t_s])).unwrap();
+    assert_eq!(
+        (info["rows"].as_u64(), info["cols"].as_u64()),
+        (Some(N as u64), Some(N as u64))
+    );
+    assert!(info["id"].as_str().unwrap().starts_with("t-"));
+    let tmap = dir.path().join("terrain.png");
+    let tmap_s = tmap.to_str().unwrap();
+    run(&[
+        "terrain",
+        "render",
+        "--terrain",
+        t_s,
+        "--out",
+        tmap_s,
+        "--max-slope-deg",
+        "20",
+    ]);
+    let img = decode_png(&std::fs::read(&tmap).unwrap());
+    let l = Layout::new(N, N, false);
+    assert_eq!((img.0, img.1), (l.width, l.height));
+}
