@@ -4,6 +4,10 @@ WORKDIR /src
 COPY Cargo.toml Cargo.lock ./
 COPY src ./src
 COPY openapi ./openapi
+# Cargo.toml names these targets; cargo refuses a manifest whose target files are missing.
+COPY benches ./benches
+COPY examples ./examples
+COPY loadtest ./loadtest
 RUN cargo build --release --locked --bin rover-planner
 
 FROM debian:bookworm-slim
