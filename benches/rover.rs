@@ -4,12 +4,12 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use rover_planner::plan::{self, Budget, PlanRequest};
 use rover_planner::rover::{RoverPreset, SimulationSettings, kinematics, simulate};
-use rover_planner::terrain::generate::ThesisParams;
+use rover_planner::terrain::generate::{Shape, ThesisParams};
 use rover_planner::terrain::{GeneratorSpec, Terrain};
 use std::hint::black_box;
 
 fn thesis() -> (Terrain, Vec<[f64; 3]>) {
-    let grid = GeneratorSpec::Thesis(ThesisParams::default())
+    let grid = GeneratorSpec::of(Shape::Thesis(ThesisParams::default()))
         .generate(1 << 20)
         .expect("the thesis preset generates");
     let terrain = Terrain::new(grid);

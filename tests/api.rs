@@ -32,7 +32,8 @@ async fn submit_poll_and_read_the_thesis_scenario() {
     assert_eq!(res.status().as_u16(), 202);
     let location = res.headers()["location"].to_str().unwrap().to_string();
     let body: Value = res.json().await.unwrap();
-    assert_eq!(body["status"], "queued");
+    // A fast worker may already have picked it up.
+    assert!(["queued", "running", "succeeded"].contains(&body["status"].as_str().unwrap()));
     assert_eq!(
         location,
         format!("/v1/jobs/{}", body["id"].as_str().unwrap())
