@@ -22,8 +22,26 @@ fn fractal(n: usize) -> Terrain {
     )
 }
 
+/// The traversable cells nearest the two corners along the diagonal (a fractal's
+/// corner cell itself may be steeper than 30 degrees).
+fn endpoints(t: &Terrain) -> ((i64, i64), (i64, i64)) {
+    let n = t.grid.rows().min(t.grid.cols());
+    let ok = |r: usize, c: usize| t.layers.slope_deg[t.grid.index(r, c)] <= 30.0;
+    let s = (0..n)
+        .find(|&i| ok(i, i))
+        .expect("a traversable cell on the diagonal");
+    let g = (0..n)
+        .rev()
+        .find(|&i| ok(i, i))
+        .expect("a traversable cell on the diagonal");
+    ((s as i64, s as i64), (g as i64, g as i64))
+}
+
 fn ours(t: &Terrain) -> f64 {
+    let (s, g) = endpoints(t);
     let req = PlanRequest {
+        start: Some(rover_planner::plan::Location::cell(s.0, s.1)),
+        goal: Some(rover_planner::plan::Location::cell(g.0, g.1)),
         waypoints: 30,
         ..PlanRequest::default()
     };
@@ -44,10 +62,10 @@ fn peer(t: &Terrain) -> f64 {
     let ok = |r: i64, c: i64| {
         r >= 0 && c >= 0 && r < rows && c < cols && slope[(r * cols + c) as usize] <= 30.0
     };
-    let goal = (rows - 1, cols - 1);
+    let (start, goal) = endpoints(t);
     let diag = s * std::f64::consts::SQRT_2;
     let (_, cost) = pathfinding::directed::astar::astar(
-        &(0i64, 0i64),
+        &start,
         |&(r, c)| {
             let i = (r * cols + c) as usize;
             let mut out = Vec::with_capacity(8);
