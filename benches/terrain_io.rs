@@ -4,6 +4,7 @@
 //!
 //! The GeoTIFF is generated in the setup (fractal ground, uncompressed strips,
 //! north-up with ModelPixelScale + ModelTiepoint), so the bench needs no files.
+//! Also timed: the decode alone, the layers alone, and the 4096^2 fractal.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use rover_planner::terrain::io::{ImportOptions, geotiff};
@@ -16,12 +17,15 @@ use tiff::tags::Tag;
 
 const N: usize = 4096;
 
-fn geotiff_4096() -> Vec<u8> {
-    let spec = GeneratorSpec::from_value(serde_json::json!({
+fn fractal() -> GeneratorSpec {
+    GeneratorSpec::from_value(serde_json::json!({
         "generator": "fractal", "rows": N, "cols": N, "cell_size": 0.5, "seed": 1
     }))
-    .expect("a valid generator");
-    let grid = spec.generate(N * N).expect("the fractal generates");
+    .expect("a valid generator")
+}
+
+fn geotiff_4096() -> Vec<u8> {
+    let grid = fractal().generate(N * N).expect("the fractal generates");
     // North row first, as GeoTIFFs are.
     let mut data = Vec::with_capacity(N * N);
     for r in (0..N).rev() {
@@ -54,17 +58,26 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10)
         .warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(10));
+    // `iter_with_large_drop`: freeing ~1.3 GB is not part of importing, and with
+    // `iter` its munmap and TLB shootdowns would be timed too.
     g.bench_function("geotiff_import", |b| {
-        b.iter(|| geotiff::read(black_box(&bytes), &opts, N * N).expect("imports"))
+        b.iter_with_large_drop(|| geotiff::read(black_box(&bytes), &opts, N * N).expect("imports"))
     });
     let grid = geotiff::read(&bytes, &opts, N * N).expect("imports");
-    g.bench_function("layers", |b| b.iter(|| Layers::compute(black_box(&grid))));
+    g.bench_function("layers", |b| {
+        b.iter_with_large_drop(|| Layers::compute(black_box(&grid)))
+    });
     // What a stored upload costs before it is usable: decode, content id, layers.
     g.bench_function("geotiff_import_and_layers", |b| {
-        b.iter(|| {
+        b.iter_with_large_drop(|| {
             let grid = geotiff::read(black_box(&bytes), &opts, N * N).expect("imports");
             Terrain::new(grid)
         })
+    });
+    // The generator other benchmarks build their terrain with.
+    let spec = fractal();
+    g.bench_function("fractal_generate", |b| {
+        b.iter_with_large_drop(|| spec.generate(black_box(N * N)).expect("generates"))
     });
     g.finish();
 }

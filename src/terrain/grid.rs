@@ -4,6 +4,7 @@
 //! metres, `origin` = centre of cell (0, 0), `x = x0 + c*s`, `y = y0 + r*s`, so the
 //! row index grows with y (row 0 is the south edge). A missing height is NaN.
 
+use rayon::prelude::*;
 use thiserror::Error;
 
 /// Largest grid accepted anywhere (cells). Callers impose their own, smaller limits;
@@ -67,12 +68,14 @@ impl Grid {
                 expected: rows * cols,
             });
         }
-        if let Some((index, &value)) = heights.iter().enumerate().find(|(_, h)| h.is_infinite()) {
+        // The first infinite height, in order; parallel, as this scan reads every
+        // height of every terrain built.
+        if let Some(index) = heights.par_iter().position_first(|h| h.is_infinite()) {
             return Err(GridError::NonFinite {
                 index,
                 row: index / cols,
                 col: index % cols,
-                value,
+                value: heights[index],
             });
         }
         Ok(Self {

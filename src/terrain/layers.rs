@@ -172,6 +172,26 @@ pub fn roughness(grid: &Grid, window: usize) -> Vec<f32> {
     out
 }
 
+/// RMS residual of the plane fit over a full 3 x 3 window. The symmetric window
+/// decouples the fit, with sum x^2 = sum y^2 = 6 in cell units, and heights taken
+/// relative to the centre keep the subtraction free of cancellation:
+/// residual sum of squares = szz - sz^2 / 9 - (sxz^2 + syz^2) / 6.
+#[inline]
+fn full_window_roughness(w: &[[f64; 3]; 3], here: f64) -> f32 {
+    let (mut sz, mut szz, mut sxz, mut syz) = (0.0, 0.0, 0.0, 0.0);
+    for (dr, wr) in w.iter().enumerate() {
+        for (dc, &h) in wr.iter().enumerate() {
+            let d = h - here;
+            sz += d;
+            szz += d * d;
+            sxz += (dc as f64 - 1.0) * d;
+            syz += (dr as f64 - 1.0) * d;
+        }
+    }
+    let ss = szz - sz * sz * (1.0 / 9.0) - (sxz * sxz + syz * syz) * (1.0 / 6.0);
+    (ss.max(0.0) * (1.0 / 9.0)).sqrt() as f32
+}
+
 impl Layers {
     /// Computes every layer with the default configuration.
     pub fn compute(grid: &Grid) -> Self {
@@ -183,10 +203,13 @@ impl Layers {
         let (rows, cols, s) = (grid.rows(), grid.cols(), grid.cell_size());
         let z = grid.heights();
         let n = rows * cols;
-        let mut normals = vec![[f64::NAN; 3]; n];
-        let mut slope_deg = vec![f64::NAN; n];
-        let mut step_m = vec![f32::NAN; n];
-        let mut roughness_m = vec![f32::NAN; n];
+        // Zeroed allocations come straight from the allocator's zero pages; every
+        // cell is written below, so no NaN pre-fill pass over ~700 MB is needed
+        // for a 4096 x 4096 terrain.
+        let mut normals = vec![[0.0f64; 3]; n];
+        let mut slope_deg = vec![0.0f64; n];
+        let mut step_m = vec![0.0f32; n];
+        let mut roughness_m = vec![0.0f32; n];
         let fused_roughness = config.roughness_window == 3;
         normals
             .par_chunks_mut(cols)
@@ -215,7 +238,47 @@ impl Layers {
                 for c in 0..cols {
                     let here = here_row[c];
                     if here.is_nan() {
+                        n_row[c] = [f64::NAN; 3];
+                        s_row[c] = f64::NAN;
+                        st_row[c] = f32::NAN;
+                        ro_row[c] = f32::NAN;
                         continue;
+                    }
+                    // Interior cell with all eight neighbours: the common case, with
+                    // no edge or hole logic. The arithmetic is the general path's
+                    // (same operations in the same order), so results are identical.
+                    if let (Some(b), Some(a)) = (below, above)
+                        && c > 0
+                        && c + 1 < cols
+                    {
+                        let (b, m, a) =
+                            (&b[c - 1..c + 2], &here_row[c - 1..c + 2], &a[c - 1..c + 2]);
+                        let any = b[0] + b[1] + b[2] + m[0] + m[2] + a[0] + a[1] + a[2];
+                        // A sum of finite values is NaN only if one of them is.
+                        if !any.is_nan() {
+                            let dx = (m[2] - m[0]) / (2.0 * s);
+                            let dy = (a[1] - b[1]) / (2.0 * s);
+                            let norm = (dx * dx + dy * dy + 1.0).sqrt();
+                            let nz = 1.0 / norm;
+                            n_row[c] = [-dx / norm, -dy / norm, nz];
+                            s_row[c] = nz.acos().to_degrees();
+                            let w = [[b[0], b[1], b[2]], [m[0], here, m[2]], [a[0], a[1], a[2]]];
+                            let mut step = 0.0f64;
+                            for (dr, wr) in w.iter().enumerate() {
+                                for (dc, &h) in wr.iter().enumerate() {
+                                    if dr != 1 || dc != 1 {
+                                        step = step.max((h - here).abs());
+                                    }
+                                }
+                            }
+                            st_row[c] = step as f32;
+                            ro_row[c] = if fused_roughness {
+                                full_window_roughness(&w, here)
+                            } else {
+                                0.0
+                            };
+                            continue;
+                        }
                     }
                     let ci = c as isize;
                     // w[dr + 1][dc + 1] = height at (r + dr, c + dc), NaN if none.
@@ -235,6 +298,9 @@ impl Layers {
                         let nz = 1.0 / norm;
                         n_row[c] = [-dx / norm, -dy / norm, nz];
                         s_row[c] = nz.acos().to_degrees();
+                    } else {
+                        n_row[c] = [f64::NAN; 3];
+                        s_row[c] = f64::NAN;
                     }
                     let mut step = f64::NAN;
                     let mut full = true;
@@ -246,34 +312,16 @@ impl Layers {
                             if h.is_nan() {
                                 full = false;
                             } else {
-                                let d = (h - here).abs();
                                 // `max` skips the NaN that `step` starts as.
-                                step = step.max(d);
+                                step = step.max((h - here).abs());
                             }
                         }
                     }
                     st_row[c] = step as f32;
-                    if !fused_roughness {
-                        continue;
-                    }
-                    ro_row[c] = if full {
-                        // Symmetric full window: the fit decouples, with sum x^2 =
-                        // sum y^2 = 6 s^2, and heights relative to the centre keep
-                        // the subtraction below free of cancellation.
-                        let (mut sz, mut szz, mut sxz, mut syz) = (0.0, 0.0, 0.0, 0.0);
-                        for (dr, wr) in w.iter().enumerate() {
-                            for (dc, &h) in wr.iter().enumerate() {
-                                let d = h - here;
-                                sz += d;
-                                szz += d * d;
-                                sxz += (dc as f64 - 1.0) * d;
-                                syz += (dr as f64 - 1.0) * d;
-                            }
-                        }
-                        // In cell units: b = sxz / 6, residual sum of squares
-                        // = szz - sz^2 / 9 - 6 b^2 - 6 c^2.
-                        let ss = szz - sz * sz / 9.0 - (sxz * sxz + syz * syz) / 6.0;
-                        (ss.max(0.0) / 9.0).sqrt() as f32
+                    ro_row[c] = if !fused_roughness {
+                        0.0
+                    } else if full {
+                        full_window_roughness(&w, here)
                     } else {
                         pts.clear();
                         for (dr, wr) in w.iter().enumerate() {
@@ -564,6 +612,68 @@ mod tests {
         // Column 1 steps 1 m up to column 2.
         assert_eq!((t.traversable, t.step_too_high), (2, 2));
         assert!((t.share - 2.0 / 18.0).abs() < 1e-15);
+    }
+
+    /// The cost model's normals and slope computed the plain way (one cell at a
+    /// time, neighbours looked up with bounds and hole checks), as the layers were
+    /// computed before the fused pass: the fast paths must agree bit for bit.
+    fn reference(grid: &Grid) -> (Vec<[f64; 3]>, Vec<f64>) {
+        let (rows, cols, s) = (grid.rows(), grid.cols(), grid.cell_size());
+        let z = grid.heights();
+        let at = |r: isize, c: isize| -> Option<f64> {
+            if r < 0 || c < 0 || r as usize >= rows || c as usize >= cols {
+                return None;
+            }
+            some(z[r as usize * cols + c as usize])
+        };
+        let mut normals = vec![[f64::NAN; 3]; rows * cols];
+        for r in 0..rows as isize {
+            for c in 0..cols as isize {
+                let Some(here) = at(r, c) else { continue };
+                let dx = derivative(at(r, c - 1), here, at(r, c + 1), s);
+                let dy = derivative(at(r - 1, c), here, at(r + 1, c), s);
+                if let (Some(dx), Some(dy)) = (dx, dy) {
+                    let norm = (dx * dx + dy * dy + 1.0).sqrt();
+                    normals[r as usize * cols + c as usize] = [-dx / norm, -dy / norm, 1.0 / norm];
+                }
+            }
+        }
+        let slope = normals.iter().map(|n| n[2].acos().to_degrees()).collect();
+        (normals, slope)
+    }
+
+    #[test]
+    fn normals_and_slope_are_bit_identical_to_the_plain_computation() {
+        use rand_chacha::ChaCha8Rng;
+        use rand_chacha::rand_core::{RngCore, SeedableRng};
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for (rows, cols) in [(1, 1), (1, 7), (7, 1), (2, 2), (23, 31)] {
+            let z = (0..rows * cols)
+                .map(|_| {
+                    let u = rng.next_u32();
+                    if u % 9 == 0 {
+                        f64::NAN
+                    } else {
+                        f64::from(u % 1000) * 0.013
+                    }
+                })
+                .collect();
+            let g = Grid::new(rows, cols, 0.7, [0.0, 0.0], z).unwrap();
+            let l = Layers::compute(&g);
+            let (normals, slope) = reference(&g);
+            for i in 0..g.len() {
+                for (&a, &b) in l.normals[i].iter().zip(&normals[i]) {
+                    assert!(
+                        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                        "{rows}x{cols} cell {i}"
+                    );
+                }
+                let (a, b) = (l.slope_deg[i], slope[i]);
+                assert!(a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()));
+                // Roughness is defined exactly where the height is.
+                assert_eq!(l.roughness_m[i].is_nan(), g.heights()[i].is_nan());
+            }
+        }
     }
 
     #[test]

@@ -14,6 +14,7 @@
 
 use super::{ImportError, ImportErrorKind, ImportOptions, grid, positive_cell_size, shape};
 use crate::terrain::Grid;
+use rayon::prelude::*;
 use std::io::Cursor;
 use tiff::decoder::{Decoder, DecodingResult, Limits};
 use tiff::tags::Tag;
@@ -187,35 +188,53 @@ fn nodata(dec: &mut Decoder<Cursor<&[u8]>>) -> Result<Option<f64>, ImportError> 
         .map_err(|_| ImportError::invalid("GDAL_NODATA", format!("`{t}` is not a number")))
 }
 
-/// Converts decoded samples to heights, flipping rows when the file is north-up.
-fn heights<T: Copy>(
+/// Converts decoded samples to heights, flipping rows when the file is north-up;
+/// row-parallel, since at 4096 x 4096 this pass costs as much as the decode.
+fn heights<T: Copy + Sync>(
     samples: &[T],
     width: usize,
     height: usize,
     flip: bool,
-    to_f64: impl Fn(T) -> f64,
-    is_nodata: impl Fn(T) -> bool,
+    to_f64: impl Fn(T) -> f64 + Sync,
+    is_nodata: impl Fn(T) -> bool + Sync,
 ) -> Result<Vec<f64>, ImportError> {
-    let mut out = Vec::with_capacity(width * height);
-    for r in 0..height {
-        let file_row = if flip { height - 1 - r } else { r };
-        let row = &samples[file_row * width..(file_row + 1) * width];
-        for (c, &s) in row.iter().enumerate() {
-            if is_nodata(s) {
-                out.push(f64::NAN);
-                continue;
+    let file_row = |r: usize| if flip { height - 1 - r } else { r };
+    let mut out = vec![0.0; width * height];
+    let all_finite = out
+        .par_chunks_mut(width)
+        .enumerate()
+        .map(|(r, row_out)| {
+            let src = &samples[file_row(r) * width..(file_row(r) + 1) * width];
+            let mut ok = true;
+            for (o, &s) in row_out.iter_mut().zip(src) {
+                *o = if is_nodata(s) {
+                    f64::NAN
+                } else {
+                    let v = to_f64(s);
+                    // NaN too: in a GeoTIFF, missing is what GDAL_NODATA says.
+                    ok &= v.is_finite();
+                    v
+                };
             }
-            let v = to_f64(s);
-            if !v.is_finite() {
-                return Err(ImportError::invalid(
-                    "body",
-                    format!(
-                        "pixel row {file_row} (from the top of the file), column {c} is {v}: heights must be finite or the GDAL_NODATA value"
-                    ),
-                ));
-            }
-            out.push(v);
-        }
+            ok
+        })
+        .reduce(|| true, |a, b| a && b);
+    if !all_finite {
+        // Name the first offending pixel in file order, whichever thread saw it.
+        let (j, c) = (0..height)
+            .flat_map(|j| (0..width).map(move |c| (j, c)))
+            .find(|&(j, c)| {
+                let s = samples[j * width + c];
+                !is_nodata(s) && !to_f64(s).is_finite()
+            })
+            .expect("a non-finite sample was seen");
+        let v = to_f64(samples[j * width + c]);
+        return Err(ImportError::invalid(
+            "body",
+            format!(
+                "pixel row {j} (from the top of the file), column {c} is {v}: heights must be finite or the GDAL_NODATA value"
+            ),
+        ));
     }
     Ok(out)
 }
@@ -445,6 +464,19 @@ mod tests {
         let inf = encode(2, 1, &[0.0, f32::INFINITY], |_| {});
         let e = read(&inf, &o, 100).unwrap_err();
         assert!(e.error.message.contains("column 1"), "{e}");
+        // NaN is missing only when GDAL_NODATA says so.
+        let nan = encode(2, 2, &[0.0, 1.0, f32::NAN, 0.0], |_| {});
+        let e = read(&nan, &o, 100).unwrap_err();
+        assert!(
+            e.error
+                .message
+                .contains("pixel row 1 (from the top of the file), column 0"),
+            "{e}"
+        );
+        let nan = encode(2, 2, &[0.0, 1.0, f32::NAN, 0.0], |d| {
+            d.write_tag(Tag::Unknown(GDAL_NODATA), "nan").unwrap();
+        });
+        assert_eq!(read(&nan, &o, 100).unwrap().height(0, 0), None);
     }
 
     #[test]
