@@ -6,7 +6,7 @@
 //! north-up with ModelPixelScale + ModelTiepoint), so the bench needs no files.
 //! Also timed: the decode alone, the layers alone, and the 4096^2 fractal.
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use rover_planner::terrain::io::{ImportOptions, geotiff};
 use rover_planner::terrain::{GeneratorSpec, Layers, Terrain};
 use std::hint::black_box;
@@ -58,26 +58,41 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10)
         .warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(10));
-    // `iter_with_large_drop`: freeing ~1.3 GB is not part of importing, and with
-    // `iter` its munmap and TLB shootdowns would be timed too.
+    // One output at a time, dropped outside the timed region: freeing ~1.3 GB is
+    // not part of importing (with `iter` its munmap and TLB shootdowns would be
+    // timed), and `iter_with_large_drop` would keep a batch of outputs alive, several
+    // GB, whose memory pressure slows the very allocations being timed.
+    let once = BatchSize::PerIteration;
     g.bench_function("geotiff_import", |b| {
-        b.iter_with_large_drop(|| geotiff::read(black_box(&bytes), &opts, N * N).expect("imports"))
+        b.iter_batched(
+            || (),
+            |()| geotiff::read(black_box(&bytes), &opts, N * N).expect("imports"),
+            once,
+        )
     });
     let grid = geotiff::read(&bytes, &opts, N * N).expect("imports");
     g.bench_function("layers", |b| {
-        b.iter_with_large_drop(|| Layers::compute(black_box(&grid)))
+        b.iter_batched(|| (), |()| Layers::compute(black_box(&grid)), once)
     });
     // What a stored upload costs before it is usable: decode, content id, layers.
     g.bench_function("geotiff_import_and_layers", |b| {
-        b.iter_with_large_drop(|| {
-            let grid = geotiff::read(black_box(&bytes), &opts, N * N).expect("imports");
-            Terrain::new(grid)
-        })
+        b.iter_batched(
+            || (),
+            |()| {
+                let grid = geotiff::read(black_box(&bytes), &opts, N * N).expect("imports");
+                Terrain::new(grid)
+            },
+            once,
+        )
     });
     // The generator other benchmarks build their terrain with.
     let spec = fractal();
     g.bench_function("fractal_generate", |b| {
-        b.iter_with_large_drop(|| spec.generate(black_box(N * N)).expect("generates"))
+        b.iter_batched(
+            || (),
+            |()| spec.generate(black_box(N * N)).expect("generates"),
+            once,
+        )
     });
     g.finish();
 }

@@ -68,9 +68,22 @@ impl Grid {
                 expected: rows * cols,
             });
         }
-        // The first infinite height, in order; parallel, as this scan reads every
-        // height of every terrain built.
-        if let Some(index) = heights.par_iter().position_first(|h| h.is_infinite()) {
+        // The first infinite height, in order. Chunked: rayon's per-item
+        // `position_first` synchronises on every element and is slower than a plain
+        // loop; whole chunks are scanned (vectorised) in parallel instead.
+        const CHUNK: usize = 1 << 16;
+        let first = heights
+            .par_chunks(CHUNK)
+            .position_first(|chunk| chunk.iter().any(|h| h.is_infinite()))
+            .map(|k| {
+                let start = k * CHUNK;
+                start
+                    + heights[start..]
+                        .iter()
+                        .position(|h| h.is_infinite())
+                        .expect("the chunk has one")
+            });
+        if let Some(index) = first {
             return Err(GridError::NonFinite {
                 index,
                 row: index / cols,

@@ -25,9 +25,12 @@ pub struct Terrain {
 }
 
 impl Terrain {
-    /// Computes the layers once; every job on this terrain reuses them.
+    /// Computes the layers once; every job on this terrain reuses them. The content
+    /// id is hashed alongside the layers (the hash is one sequential pass that
+    /// would otherwise add to the wall time).
     pub fn new(grid: Grid) -> Self {
-        Self::with_id(content_id(&grid), grid)
+        let (id, layers) = rayon::join(|| content_id(&grid), || Layers::compute(&grid));
+        Self { id, grid, layers }
     }
 
     /// As [`Terrain::new`] when the caller has already computed the content id.
