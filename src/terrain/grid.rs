@@ -4,6 +4,7 @@
 //! metres, `origin` = centre of cell (0, 0), `x = x0 + c*s`, `y = y0 + r*s`, so the
 //! row index grows with y (row 0 is the south edge). A missing height is NaN.
 
+use rayon::prelude::*;
 use thiserror::Error;
 
 /// Largest grid accepted anywhere (cells). Callers impose their own, smaller limits;
@@ -67,12 +68,27 @@ impl Grid {
                 expected: rows * cols,
             });
         }
-        if let Some((index, &value)) = heights.iter().enumerate().find(|(_, h)| h.is_infinite()) {
+        // The first infinite height, in order. Chunked: rayon's per-item
+        // `position_first` synchronises on every element and is slower than a plain
+        // loop; whole chunks are scanned (vectorised) in parallel instead.
+        const CHUNK: usize = 1 << 16;
+        let first = heights
+            .par_chunks(CHUNK)
+            .position_first(|chunk| chunk.iter().any(|h| h.is_infinite()))
+            .map(|k| {
+                let start = k * CHUNK;
+                start
+                    + heights[start..]
+                        .iter()
+                        .position(|h| h.is_infinite())
+                        .expect("the chunk has one")
+            });
+        if let Some(index) = first {
             return Err(GridError::NonFinite {
                 index,
                 row: index / cols,
                 col: index % cols,
-                value,
+                value: heights[index],
             });
         }
         Ok(Self {
