@@ -2,7 +2,8 @@
 
 use crate::api::{Application, openapi_json};
 use crate::config::{DEFAULT_MAX_BODY_BYTES, DEFAULT_MAX_TERRAIN_BODY_BYTES, Settings};
-use crate::jobs::{DecodeError, JobRequest, Problem, ServiceConfig, run_once};
+use crate::jobs::{DecodeError, JobRequest, Problem, ServiceConfig, run_once_with};
+use crate::plan::search::Budget;
 use clap::{Args, Parser, Subcommand};
 use std::io::Read;
 use std::path::PathBuf;
@@ -35,6 +36,8 @@ enum Command {
 
 #[derive(Subcommand)]
 enum TerrainCommand {
+    /// Read a terrain file, print its stats and id, and optionally convert it.
+    Import(ImportArgs),
     /// Print the terrain's stats (as `GET /v1/terrains/{id}` shows them) as JSON.
     Info(TerrainArgs),
     /// Write a PNG map: hillshade with slope colouring, or classes at a limit.
@@ -43,11 +46,142 @@ enum TerrainCommand {
 
 #[derive(Args)]
 struct TerrainArgs {
-    /// Terrain JSON file (a grid or a generator, as `POST /v1/terrains` takes), or `-`.
+    /// Terrain file in any format `POST /v1/terrains` takes, or `-` for JSON on
+    /// standard input.
     #[arg(long)]
     terrain: String,
     #[command(flatten)]
+    file: FileOptions,
+    #[command(flatten)]
     limits: Limits,
+}
+
+/// How to read a terrain file: what an upload's Content-Type and query say.
+#[derive(Args, Default)]
+struct FileOptions {
+    /// File format; by default from the extension (.json, .asc, .tif/.tiff, .png,
+    /// .f32/.bin/.raw).
+    #[arg(long, value_enum)]
+    terrain_format: Option<FileKind>,
+    /// Metres per cell (PNG, raw f32; GeoTIFF without georeferencing; the target
+    /// cell with --resample).
+    #[arg(long)]
+    cell_size: Option<f64>,
+    /// Raw f32: rows.
+    #[arg(long)]
+    rows: Option<usize>,
+    /// Raw f32: columns.
+    #[arg(long)]
+    cols: Option<usize>,
+    /// x of the south-west cell centre, metres.
+    #[arg(long)]
+    x0: Option<f64>,
+    /// y of the south-west cell centre, metres.
+    #[arg(long)]
+    y0: Option<f64>,
+    /// PNG: metres per grey level.
+    #[arg(long)]
+    z_scale: Option<f64>,
+    /// PNG: height of grey level 0, metres.
+    #[arg(long)]
+    z_offset: Option<f64>,
+    /// PNG: a grey level, raw f32: a height, that means missing.
+    #[arg(long)]
+    nodata: Option<f64>,
+    /// GeoTIFF: `bilinear` or `nearest` to resample non-square pixels.
+    #[arg(long)]
+    resample: Option<String>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum FileKind {
+    Json,
+    Asc,
+    Geotiff,
+    Png16,
+    F32,
+}
+
+impl FileKind {
+    fn of_path(path: &str) -> Option<FileKind> {
+        if path == "-" {
+            return Some(FileKind::Json);
+        }
+        let ext = std::path::Path::new(path)
+            .extension()?
+            .to_str()?
+            .to_ascii_lowercase();
+        Some(match ext.as_str() {
+            "json" | "geojson" => FileKind::Json,
+            "asc" | "txt" => FileKind::Asc,
+            "tif" | "tiff" => FileKind::Geotiff,
+            "png" => FileKind::Png16,
+            "f32" | "bin" | "raw" => FileKind::F32,
+            _ => return None,
+        })
+    }
+}
+
+impl FileOptions {
+    /// The file as a job's `terrain` value: JSON as it is, any other format inline as
+    /// `{"format", "data_base64", ...}`, so the CLI and the API share one decoder.
+    fn terrain_value(&self, path: &str) -> Result<serde_json::Value, ExitCode> {
+        use base64::Engine;
+        let Some(kind) = self.terrain_format.or_else(|| FileKind::of_path(path)) else {
+            let p = Problem::invalid(vec![crate::field::FieldError::new(
+                "terrain-format",
+                format!("cannot tell the format of {path} from its name: pass --terrain-format"),
+            )]);
+            return Err(problem_exit(&p, 2));
+        };
+        let body = read_input(path)?;
+        let format = match kind {
+            FileKind::Json => {
+                return crate::field::from_slice(&body)
+                    .map_err(|f| problem_exit(&Problem::malformed(f), 2));
+            }
+            FileKind::Asc => "asc",
+            FileKind::Geotiff => "geotiff",
+            FileKind::Png16 => "png16",
+            FileKind::F32 => "f32",
+        };
+        let mut v = serde_json::json!({
+            "format": format,
+            "data_base64": base64::engine::general_purpose::STANDARD.encode(&body),
+        });
+        let numbers = [
+            ("cell_size", self.cell_size),
+            ("x0", self.x0),
+            ("y0", self.y0),
+            ("z_scale", self.z_scale),
+            ("z_offset", self.z_offset),
+            ("nodata", self.nodata),
+        ];
+        for (k, x) in numbers {
+            if let Some(x) = x {
+                v[k] = serde_json::json!(x);
+            }
+        }
+        for (k, n) in [("rows", self.rows), ("cols", self.cols)] {
+            if let Some(n) = n {
+                v[k] = serde_json::json!(n);
+            }
+        }
+        if let Some(r) = &self.resample {
+            v["resample"] = serde_json::json!(r);
+        }
+        Ok(v)
+    }
+}
+
+#[derive(Args)]
+struct ImportArgs {
+    #[command(flatten)]
+    terrain: TerrainArgs,
+    /// Write the heights here, in the format its extension names: .json (a grid),
+    /// .asc (ESRI ASCII, centre convention) or .f32 (raw, row 0 = south first).
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -60,6 +194,15 @@ struct RenderArgs {
     /// Draw cells as traversable or not at this slope, degrees.
     #[arg(long)]
     max_slope_deg: Option<f64>,
+}
+
+/// When `plan` shows its progress on standard error.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum ProgressMode {
+    /// Only when standard error is a terminal.
+    Auto,
+    Always,
+    Never,
 }
 
 /// What `plan` writes.
@@ -146,6 +289,15 @@ struct PlanArgs {
     /// Write the output to this file instead of standard output.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Plan on this terrain file instead of the request's `terrain` (any format
+    /// `POST /v1/terrains` takes; see `terrain import --help` for its options).
+    #[arg(long)]
+    terrain: Option<String>,
+    #[command(flatten)]
+    file: FileOptions,
+    /// A progress line (expansions, rate, time) on standard error while planning.
+    #[arg(long, value_enum, default_value = "auto")]
+    progress: ProgressMode,
     #[command(flatten)]
     limits: Limits,
 }
@@ -313,16 +465,13 @@ fn write_output(out: Option<&std::path::Path>, bytes: &[u8]) -> ExitCode {
 
 fn terrain(cmd: TerrainCommand) -> ExitCode {
     let args = match &cmd {
+        TerrainCommand::Import(i) => &i.terrain,
         TerrainCommand::Info(a) => a,
         TerrainCommand::Render(r) => &r.terrain,
     };
-    let body = match read_input(&args.terrain) {
-        Ok(b) => b,
-        Err(code) => return code,
-    };
-    let value: serde_json::Value = match crate::field::from_slice(&body) {
+    let value = match args.file.terrain_value(&args.terrain) {
         Ok(v) => v,
-        Err(f) => return problem_exit(&Problem::malformed(f), 2),
+        Err(code) => return code,
     };
     let spec = match crate::terrain::TerrainSpec::from_value(value) {
         Ok(s) => s,
@@ -339,13 +488,62 @@ fn terrain(cmd: TerrainCommand) -> ExitCode {
         }
     };
     let t = crate::terrain::Terrain::new(grid);
+    let info_json = |t: &crate::terrain::Terrain| {
+        let info = crate::jobs::terrains::TerrainInfo::of(t);
+        let mut s = serde_json::to_string_pretty(&info).expect("stats serialize");
+        s.push('\n');
+        s
+    };
     match cmd {
-        TerrainCommand::Info(_) => {
-            let info = crate::jobs::terrains::TerrainInfo::of(&t);
-            let mut s = serde_json::to_string_pretty(&info).expect("stats serialize");
-            s.push('\n');
-            write_output(None, s.as_bytes())
+        TerrainCommand::Import(i) => {
+            if let Some(out) = &i.out {
+                let g = &t.grid;
+                let ext = out
+                    .extension()
+                    .and_then(|e| e.to_str())
+                    .map(str::to_ascii_lowercase);
+                let bytes = match ext.as_deref() {
+                    Some("asc") => crate::terrain::io::asc::write(
+                        g.rows(),
+                        g.cols(),
+                        g.cell_size(),
+                        g.origin(),
+                        g.heights(),
+                        -9999.0,
+                    )
+                    .into_bytes(),
+                    Some("f32") | Some("bin") | Some("raw") => {
+                        crate::terrain::io::f32::write(g.heights().iter().copied())
+                    }
+                    Some("json") => {
+                        let grid = crate::terrain::GridJson {
+                            rows: g.rows(),
+                            cols: g.cols(),
+                            cell_size: g.cell_size(),
+                            heights: g
+                                .heights()
+                                .iter()
+                                .map(|z| (!z.is_nan()).then_some(*z))
+                                .collect(),
+                            origin: Some(g.origin()),
+                            nodata: None,
+                            obstacles: None,
+                        };
+                        serde_json::to_vec(&grid).expect("grids serialize")
+                    }
+                    _ => {
+                        eprintln!("--out must end in .asc, .f32 or .json");
+                        return ExitCode::from(2);
+                    }
+                };
+                let code = write_output(Some(out), &bytes);
+                if code != ExitCode::SUCCESS {
+                    return code;
+                }
+            }
+            write_output(None, info_json(&t).as_bytes())
         }
+        TerrainCommand::Info(_) => write_output(None, info_json(&t).as_bytes()),
         TerrainCommand::Render(r) => {
             let opts = crate::render::MapOptions {
                 max_slope_deg: r.max_slope_deg,
@@ -356,17 +554,109 @@ fn terrain(cmd: TerrainCommand) -> ExitCode {
     }
 }
 
+/// Shows the search's expansion count while `work` runs: a live spinner on a
+/// terminal, or (with `--progress always` into a file or pipe) a plain line a second
+/// and a last one when the plan is done, for logs.
+fn with_progress<T>(mode: ProgressMode, budget: &Budget, work: impl FnOnce() -> T) -> T {
+    use std::io::IsTerminal;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let terminal = std::io::stderr().is_terminal();
+    let show = match mode {
+        ProgressMode::Auto => terminal,
+        ProgressMode::Always => true,
+        ProgressMode::Never => false,
+    };
+    if !show {
+        return work();
+    }
+    let bar = terminal.then(|| {
+        let bar = indicatif::ProgressBar::new_spinner();
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} planning {elapsed_precise}  {human_pos} expanded ({per_sec})",
+            )
+            .expect("the template is valid"),
+        );
+        bar
+    });
+    let t0 = std::time::Instant::now();
+    let line = || {
+        format!(
+            "planning: {} expanded after {:.1} s",
+            budget.progress.get(),
+            t0.elapsed().as_secs_f64()
+        )
+    };
+    let done = AtomicBool::new(false);
+    let out = std::thread::scope(|s| {
+        s.spawn(|| {
+            let mut ticks = 0u32;
+            while !done.load(Ordering::Relaxed) {
+                std::thread::sleep(Duration::from_millis(100));
+                ticks += 1;
+                match &bar {
+                    Some(bar) => bar.set_position(budget.progress.get()),
+                    None if ticks.is_multiple_of(10) => eprintln!("{}", line()),
+                    None => {}
+                }
+            }
+        });
+        let out = work();
+        done.store(true, Ordering::Relaxed);
+        out
+    });
+    match bar {
+        Some(bar) => {
+            bar.set_position(budget.progress.get());
+            bar.finish();
+        }
+        None if budget.progress.get() > 0 => eprintln!("{} (done)", line()),
+        None => {}
+    }
+    out
+}
+
 fn plan(args: PlanArgs) -> ExitCode {
     let body = match read_input(&args.request) {
         Ok(b) => b,
         Err(code) => return code,
+    };
+    let body = match &args.terrain {
+        None => body,
+        Some(path) => {
+            // The file takes the place of the request's `terrain`, so it goes through
+            // exactly the decoding and checks a job's inline terrain does.
+            let mut req: serde_json::Value = match crate::field::from_slice(&body) {
+                Ok(v) => v,
+                Err(f) => return problem_exit(&Problem::malformed(f), 2),
+            };
+            let terrain = match args.file.terrain_value(path) {
+                Ok(v) => v,
+                Err(code) => return code,
+            };
+            match req.as_object_mut() {
+                Some(obj) => obj.insert("terrain".into(), terrain),
+                None => {
+                    let p = Problem::invalid(vec![crate::field::FieldError::new(
+                        "",
+                        "the request must be a JSON object",
+                    )]);
+                    return problem_exit(&p, 2);
+                }
+            };
+            serde_json::to_vec(&req).expect("values serialize")
+        }
     };
     let req = match JobRequest::from_json(&body) {
         Ok(r) => r,
         Err(DecodeError::Syntax(f)) => return problem_exit(&Problem::malformed(f), 2),
         Err(DecodeError::Invalid(errs)) => return problem_exit(&Problem::invalid(errs), 2),
     };
-    match run_once(&req, &args.limits.service(Some(1), 1)) {
+    let budget = Budget::default();
+    let result = with_progress(args.progress, &budget, || {
+        run_once_with(&req, &args.limits.service(Some(1), 1), &budget)
+    });
+    match result {
         Ok(out) => {
             let bytes = match args.format {
                 OutFormat::Json => {
@@ -411,5 +701,27 @@ fn plan(args: PlanArgs) -> ExitCode {
             problem_exit(&p, 2)
         }
         Err(p) => problem_exit(&p, 1),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Clap checks argument names only when a command is parsed; this checks them all.
+    #[test]
+    fn the_command_line_is_well_formed() {
+        use clap::CommandFactory;
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn formats_follow_the_extension() {
+        assert!(FileKind::of_path("dem.TIF") == Some(FileKind::Geotiff));
+        assert!(FileKind::of_path("a/b.asc") == Some(FileKind::Asc));
+        assert!(FileKind::of_path("h.png") == Some(FileKind::Png16));
+        assert!(FileKind::of_path("h.f32") == Some(FileKind::F32));
+        assert!(FileKind::of_path("-") == Some(FileKind::Json));
+        assert!(FileKind::of_path("terrain").is_none());
     }
 }

@@ -34,6 +34,18 @@ async fn problem(res: reqwest::Response, status: u16) -> Value {
     p
 }
 
+const SHORT_ROW_ASC: &[u8] =
+    b"ncols 3\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3\n4 5\n";
+
+/// A terrain file inline in JSON: `{"format", "data_base64", ...params}`.
+fn inline(format: &str, file: &[u8], params: Value) -> Vec<u8> {
+    use base64::Engine;
+    let mut v = params;
+    v["format"] = json!(format);
+    v["data_base64"] = json!(base64::engine::general_purpose::STANDARD.encode(file));
+    serde_json::to_vec(&v).unwrap()
+}
+
 fn f32_values(bytes: &[u8]) -> Vec<f32> {
     bytes
         .chunks_exact(4)
@@ -68,6 +80,39 @@ async fn every_content_type_stores_the_same_terrain_under_one_id() {
             format!("/v1/terrains?{q}"),
             "application/octet-stream",
             to_f32(&g),
+        ),
+        // The same files inline in JSON, as a job's terrain may carry them.
+        (
+            "/v1/terrains".into(),
+            "application/json",
+            inline(
+                "geotiff",
+                &to_tiff_f32(&g, Compression::Lzw, Predictor::None),
+                json!({}),
+            ),
+        ),
+        (
+            "/v1/terrains".into(),
+            "application/json",
+            inline("asc", &to_asc_corner(&g), json!({})),
+        ),
+        (
+            "/v1/terrains".into(),
+            "application/json",
+            inline(
+                "png16",
+                &to_png16(&g, 0.25, 50.0, 0),
+                json!({"cell_size": 0.5, "x0": 10, "y0": 20, "z_scale": 0.25, "z_offset": 50, "nodata": 0}),
+            ),
+        ),
+        (
+            "/v1/terrains".into(),
+            "application/json",
+            inline(
+                "f32",
+                &to_f32(&g),
+                json!({"rows": 9, "cols": 12, "cell_size": 0.5, "x0": 10, "y0": 20}),
+            ),
         ),
     ];
     let mut id = None;
@@ -492,6 +537,46 @@ async fn bad_uploads_get_problems_that_say_what_and_where() {
         (
             "/v1/terrains".into(),
             "application/json",
+            br#"{"format":"asc","data_base64":"not base64!"}"#.to_vec(),
+            422,
+            "data_base64",
+            "base64",
+        ),
+        (
+            "/v1/terrains".into(),
+            "application/json",
+            inline("asc", SHORT_ROW_ASC, json!({"cell_size": 1})),
+            422,
+            "cell_size",
+            "takes none",
+        ),
+        (
+            "/v1/terrains".into(),
+            "application/json",
+            inline("asc", SHORT_ROW_ASC, json!({})),
+            422,
+            "data_base64",
+            "row 2",
+        ),
+        (
+            "/v1/terrains".into(),
+            "application/json",
+            inline("f32", &[0u8; 10], json!({"rows": 1, "cols": 3})),
+            422,
+            "cell_size",
+            "required",
+        ),
+        (
+            "/v1/terrains".into(),
+            "application/json",
+            br#"{"format":"jpeg","data_base64":""}"#.to_vec(),
+            422,
+            "format",
+            "unknown variant",
+        ),
+        (
+            "/v1/terrains".into(),
+            "application/json",
             vec![b' '; 5000],
             413,
             "",
@@ -625,4 +710,41 @@ async fn default_limits_accept_a_4096_grid_in_every_format() {
         let got = info["id"].as_str().unwrap().to_string();
         assert_eq!(id.get_or_insert(got.clone()), &got, "{ct}");
     }
+}
+
+#[tokio::test]
+async fn a_job_plans_alike_on_an_inline_file_and_on_its_stored_upload() {
+    let app = spawn_app().await;
+    // Gentle, uneven ground, so the path has something to avoid.
+    let heights = (0..20 * 24)
+        .map(|i| {
+            let (r, c) = ((i / 24) as f64, (i % 24) as f64);
+            0.4 * (c / 3.0).sin() * (r / 4.0).cos() + 0.05 * r
+        })
+        .collect();
+    let g = rover_planner::terrain::Grid::new(20, 24, 0.5, [10.0, 20.0], heights).unwrap();
+    let tiff = to_tiff_f32(&g, Compression::Lzw, Predictor::None);
+    let res = post(&app, "/v1/terrains", "image/tiff", tiff.clone()).await;
+    assert_eq!(res.status().as_u16(), 201);
+    let id = res.json::<Value>().await.unwrap()["id"].clone();
+    let inline_terrain: Value =
+        serde_json::from_slice(&inline("geotiff", &tiff, json!({}))).unwrap();
+    let mut results = Vec::new();
+    for terrain in [json!({ "id": id }), inline_terrain] {
+        let job = json!({
+            "terrain": terrain,
+            "start": {"x": 10.5, "y": 20.5},
+            "goal": {"x": 21.0, "y": 29.0},
+        });
+        let res = app.post_json("/v1/jobs", &job).await;
+        let status = res.status().as_u16();
+        let location = res.headers().get("location").cloned();
+        assert_eq!(status, 202, "{}", res.text().await.unwrap());
+        let location = location.unwrap().to_str().unwrap().to_string();
+        let done = app.wait_job(&location).await;
+        assert_eq!(done["status"], "succeeded", "{done}");
+        results.push(done["result"]["path"].clone());
+    }
+    assert_eq!(results[0], results[1]);
+    assert!(results[0]["cost"].as_f64().unwrap() > 0.0);
 }

@@ -14,4 +14,6 @@ pub mod terrains;
 pub use job::{JobResult, JobStatus, JobView};
 pub use problem::Problem;
 pub use request::{DecodeError, JobRequest};
-pub use service::{ANONYMOUS, Service, ServiceConfig, Submitted, run_once};
+pub use service::{
+    ANONYMOUS, Service, ServiceConfig, Submitted, import_problem, run_once, run_once_with,
+};

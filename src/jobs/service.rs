@@ -261,6 +261,16 @@ fn run_prepared(
 /// Runs one request to completion without a server (`rover-planner plan`). Stored
 /// terrains are not reachable from here.
 pub fn run_once(req: &JobRequest, config: &ServiceConfig) -> Result<JobResult, Problem> {
+    run_once_with(req, config, &Budget::default())
+}
+
+/// [`run_once`] under a caller's budget: its progress counter shows how far the
+/// search is, and its cancel token stops it.
+pub fn run_once_with(
+    req: &JobRequest,
+    config: &ServiceConfig,
+    budget: &Budget,
+) -> Result<JobResult, Problem> {
     let grid = req.terrain.build(config.max_cells).map_err(|e| match e {
         TerrainError::Stored(id) => Problem::invalid(vec![FieldError::new(
             "terrain.id",
@@ -269,7 +279,7 @@ pub fn run_once(req: &JobRequest, config: &ServiceConfig) -> Result<JobResult, P
         e => terrain_problem(e),
     })?;
     let p = prepare(Arc::new(Terrain::new(grid)), req, config.max_plan_time)?;
-    run_prepared(&p, &Budget::default(), None)
+    run_prepared(&p, budget, None)
 }
 
 /// How a submission was answered.

@@ -11,7 +11,7 @@ pub mod stats;
 pub use generate::GeneratorSpec;
 pub use grid::{Grid, GridError};
 pub use layers::Layers;
-pub use source::{GridJson, TerrainError, TerrainSpec};
+pub use source::{EncodedTerrain, FileFormat, GridJson, TerrainError, TerrainSpec};
 pub use stats::TerrainStats;
 
 use sha2::{Digest, Sha256};

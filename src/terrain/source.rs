@@ -2,6 +2,7 @@
 
 use super::generate::{GenerateError, GeneratorSpec, Obstacle, apply_obstacles};
 use super::grid::{Grid, GridError, check_shape};
+use super::io::{self, Format, ImportOptions};
 use crate::field::{self, FieldError};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -40,13 +41,137 @@ pub struct TerrainRef {
     pub id: String,
 }
 
-/// A job's terrain: `{"id"}`, an inline grid, or `{"generator": ...}`.
+/// The file formats a JSON request may carry inline (as `POST /v1/terrains` takes
+/// them by Content-Type).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum FileFormat {
+    /// ESRI ASCII grid.
+    Asc,
+    /// Single-band GeoTIFF.
+    Geotiff,
+    /// 16-bit greyscale PNG heightmap (needs `cell_size`).
+    Png16,
+    /// Raw little-endian f32, row 0 = south first (needs `rows`, `cols`, `cell_size`).
+    F32,
+}
+
+impl FileFormat {
+    pub fn format(self) -> Format {
+        match self {
+            FileFormat::Asc => Format::Asc,
+            FileFormat::Geotiff => Format::GeoTiff,
+            FileFormat::Png16 => Format::Png16,
+            FileFormat::F32 => Format::F32,
+        }
+    }
+}
+
+/// A terrain file carried inside a JSON request, base64-encoded, for clients that
+/// plan in one call instead of uploading first. It goes through the same importer as
+/// an upload, and the parameters are those of the upload's query string; one that
+/// the format does not take is refused by name.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct EncodedTerrain {
+    /// The file's format.
+    pub format: FileFormat,
+    /// The file's bytes, standard base64 (RFC 4648, with padding).
+    pub data_base64: String,
+    /// Metres per cell (PNG, raw f32; GeoTIFF without georeferencing, or the
+    /// target cell with `resample`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cell_size: Option<f64>,
+    /// Raw f32: number of rows.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rows: Option<usize>,
+    /// Raw f32: number of columns.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cols: Option<usize>,
+    /// x of the south-west cell centre in metres (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x0: Option<f64>,
+    /// y of the south-west cell centre in metres (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y0: Option<f64>,
+    /// PNG: metres per grey level (default 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub z_scale: Option<f64>,
+    /// PNG: height in metres of grey level 0 (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub z_offset: Option<f64>,
+    /// PNG: a grey level, raw f32: a height, that means missing.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nodata: Option<f64>,
+    /// GeoTIFF: `bilinear` or `nearest` to resample non-square pixels to square cells.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub resample: Option<String>,
+    /// Areas that are not traversable: their cells become missing.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub obstacles: Option<Vec<Obstacle>>,
+}
+
+impl EncodedTerrain {
+    pub fn build(&self, max_cells: usize) -> Result<Grid, FieldError> {
+        use base64::Engine;
+        let format = self.format.format();
+        // Every parameter the request set, as an upload's query string would carry it,
+        // so that the same code accepts or refuses it.
+        let mut pairs = Vec::new();
+        let mut put = |k: &str, v: Option<String>| {
+            if let Some(v) = v {
+                pairs.push((k.to_string(), v));
+            }
+        };
+        put("cell_size", self.cell_size.map(|v| v.to_string()));
+        put("rows", self.rows.map(|v| v.to_string()));
+        put("cols", self.cols.map(|v| v.to_string()));
+        put("x0", self.x0.map(|v| v.to_string()));
+        put("y0", self.y0.map(|v| v.to_string()));
+        put("z_scale", self.z_scale.map(|v| v.to_string()));
+        put("z_offset", self.z_offset.map(|v| v.to_string()));
+        put("nodata", self.nodata.map(|v| v.to_string()));
+        put("resample", self.resample.clone());
+        let options = ImportOptions::from_pairs(format, &pairs).map_err(|e| {
+            FieldError::new(
+                e.field.clone(),
+                format!("{} (format `{}`)", e.message, format_name(self.format)),
+            )
+        })?;
+        let bytes = base64::engine::general_purpose::STANDARD
+            .decode(self.data_base64.trim())
+            .map_err(|e| FieldError::new("data_base64", format!("not valid base64: {e}")))?;
+        let mut grid = io::import(format, &bytes, &options, max_cells).map_err(|e| {
+            let field = if e.error.field == "body" {
+                "data_base64".to_string()
+            } else {
+                e.error.field
+            };
+            FieldError::new(field, e.error.message)
+        })?;
+        apply_obstacles(&mut grid, self.obstacles.as_deref().unwrap_or(&[]))?;
+        Ok(grid)
+    }
+}
+
+fn format_name(f: FileFormat) -> &'static str {
+    match f {
+        FileFormat::Asc => "asc",
+        FileFormat::Geotiff => "geotiff",
+        FileFormat::Png16 => "png16",
+        FileFormat::F32 => "f32",
+    }
+}
+
+/// A job's terrain: `{"id"}`, an inline grid, `{"generator": ...}`, or a terrain file
+/// inline as `{"format", "data_base64", ...}`.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 #[serde(untagged)]
 pub enum TerrainSpec {
     Stored(TerrainRef),
     Generator(GeneratorSpec),
     Grid(GridJson),
+    File(EncodedTerrain),
 }
 
 /// Why a terrain could not be had.
@@ -77,7 +202,9 @@ impl TerrainSpec {
                 "expected an object: {\"id\": ...}, a grid {\"rows\", \"cols\", \"cell_size\", \"heights\"} or {\"generator\": ...}",
             ));
         };
-        if obj.contains_key("generator") {
+        if obj.contains_key("data_base64") || obj.contains_key("format") {
+            field::from_value(value).map(TerrainSpec::File)
+        } else if obj.contains_key("generator") {
             GeneratorSpec::from_value(value).map(TerrainSpec::Generator)
         } else if obj.contains_key("id") {
             field::from_value(value).map(TerrainSpec::Stored)
@@ -86,7 +213,7 @@ impl TerrainSpec {
         } else {
             Err(FieldError::new(
                 "",
-                "needs one of `id` (a stored terrain), `generator`, or a grid with `heights`",
+                "needs one of `id` (a stored terrain), `generator`, a grid with `heights`, or a file as `format` and `data_base64`",
             ))
         }
     }
@@ -101,6 +228,7 @@ impl TerrainSpec {
                 GenerateError::Grid(g) => grid_error(g).into(),
             }),
             TerrainSpec::Grid(g) => g.build(max_cells).map_err(Into::into),
+            TerrainSpec::File(f) => f.build(max_cells).map_err(Into::into),
         }
     }
 }

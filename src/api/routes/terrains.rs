@@ -82,7 +82,8 @@ fn precheck_raw(o: &ImportOptions, headers: &HeaderMap, max_cells: usize) -> Api
 /// refused before the data is decoded.
 #[utoipa::path(post, path = "/v1/terrains", tag = "terrains",
     params(
-        ("cell_size" = Option<f64>, Query, description = "Metres per cell (PNG, raw f32; GeoTIFF without georeferencing)"),
+        ("cell_size" = Option<f64>, Query, description = "Metres per cell (PNG, raw f32; GeoTIFF without georeferencing; with `resample`, the target cell)"),
+        ("resample" = Option<String>, Query, description = "GeoTIFF: `bilinear` or `nearest` resamples to square cells of `cell_size` (default: the smaller pixel side); without it, non-square pixels are refused (422)"),
         ("rows" = Option<usize>, Query, description = "Raw f32: rows"),
         ("cols" = Option<usize>, Query, description = "Raw f32: columns"),
         ("z_scale" = Option<f64>, Query, description = "PNG: metres per grey level (default 1)"),

@@ -12,7 +12,9 @@
 //! What cannot be a square-celled terrain is refused with a message that says why:
 //! several bands (415), rotated or sheared transforms and non-square pixels (422).
 
-use super::{ImportError, ImportErrorKind, ImportOptions, grid, positive_cell_size, shape};
+use super::{
+    ImportError, ImportErrorKind, ImportOptions, grid, positive_cell_size, resample_square, shape,
+};
 use crate::terrain::Grid;
 use rayon::prelude::*;
 use std::io::Cursor;
@@ -266,6 +268,8 @@ pub fn read(bytes: &[u8], o: &ImportOptions, max_cells: usize) -> Result<Grid, I
     let nodata = nodata(&mut dec)?;
     let geo = affine(&mut dec)?;
     let point = pixel_is_point(&mut dec)?;
+    // (method, pixel width, pixel height, target cell) when resampling on request.
+    let mut resampling = None;
     let (cell, flip, origin) = match geo {
         Some(a) => {
             if a.dx.is_nan() || a.dx <= 0.0 {
@@ -280,18 +284,20 @@ pub fn read(bytes: &[u8], o: &ImportOptions, max_cells: usize) -> Result<Grid, I
                     "the pixel height is 0",
                 ));
             }
-            if (a.dx - a.dy.abs()).abs() > SQUARE_TOLERANCE * a.dx {
+            let square = (a.dx - a.dy.abs()).abs() <= SQUARE_TOLERANCE * a.dx;
+            if !square && o.resample.is_none() {
                 return Err(ImportError::invalid(
                     "ModelPixelScaleTag",
                     format!(
-                        "pixels are {} x {} (non-square); terrain cells must be square",
+                        "pixels are {} x {} (non-square); terrain cells must be square: pass resample=bilinear (or nearest), with cell_size if the smaller side is not wanted",
                         a.dx,
                         a.dy.abs()
                     ),
                 ));
             }
             let s = a.dx;
-            if let Some(q) = o.cell_size
+            if o.resample.is_none()
+                && let Some(q) = o.cell_size
                 && (q - s).abs() > SQUARE_TOLERANCE * s
             {
                 return Err(ImportError::invalid(
@@ -314,7 +320,20 @@ pub fn read(bytes: &[u8], o: &ImportOptions, max_cells: usize) -> Result<Grid, I
                 a.x_corner + a.dx * half,
                 a.y_corner + a.dy * (south_row + half),
             ];
+            if let Some(method) = o.resample {
+                let target = match o.cell_size {
+                    Some(q) => positive_cell_size("cell_size", q)?,
+                    None => a.dx.min(a.dy.abs()),
+                };
+                resampling = Some((method, a.dx, a.dy.abs(), target));
+            }
             (s, north_up, origin)
+        }
+        None if o.resample.is_some() => {
+            return Err(ImportError::invalid(
+                "resample",
+                "the TIFF has no georeferencing, so its pixels are square by definition",
+            ));
         }
         None => {
             let s = o.required_cell_size(
@@ -377,6 +396,11 @@ pub fn read(bytes: &[u8], o: &ImportOptions, max_cells: usize) -> Result<Grid, I
             ));
         }
     };
+    if let Some((method, dx, dy, target)) = resampling {
+        let (rows, cols, z) =
+            resample_square(&z, height, width, dx, dy, target, method, max_cells)?;
+        return grid(rows, cols, target, origin, z);
+    }
     grid(height, width, cell, origin, z)
 }
 
@@ -477,6 +501,70 @@ mod tests {
             d.write_tag(Tag::Unknown(GDAL_NODATA), "nan").unwrap();
         });
         assert_eq!(read(&nan, &o, 100).unwrap().height(0, 0), None);
+    }
+
+    #[test]
+    fn non_square_pixels_resample_on_request() {
+        // 4 x 3 pixels, 1 m wide and 0.5 m tall, north-up, corner at (10, 20); heights
+        // are the plane z = x + 2y at the pixel centres, which bilinear keeps exactly.
+        let (w, h, dx, dy) = (4usize, 3usize, 1.0, 0.5);
+        let centre =
+            |c: usize, j: usize| (10.0 + dx * (c as f64 + 0.5), 20.0 - dy * (j as f64 + 0.5));
+        let data: Vec<f32> = (0..h)
+            .flat_map(|j| (0..w).map(move |c| (j, c)))
+            .map(|(j, c)| {
+                let (x, y) = centre(c, j);
+                (x + 2.0 * y) as f32
+            })
+            .collect();
+        let bytes = encode(w as u32, h as u32, &data, |d| {
+            d.write_tag(Tag::ModelPixelScaleTag, &[dx, dy, 0.0][..])
+                .unwrap();
+            d.write_tag(Tag::ModelTiepointTag, &[0.0, 0.0, 0.0, 10.0, 20.0, 0.0][..])
+                .unwrap();
+        });
+        let e = read(&bytes, &ImportOptions::default(), 100).unwrap_err();
+        assert!(e.error.message.contains("resample="), "{e}");
+        let o = ImportOptions {
+            resample: Some(super::super::Resample::Bilinear),
+            ..ImportOptions::default()
+        };
+        let g = read(&bytes, &o, 100).unwrap();
+        // Centres span 3 m in x and 1 m in y: 7 x 3 cells of 0.5 m.
+        assert_eq!((g.rows(), g.cols(), g.cell_size()), (3, 7, 0.5));
+        let (x0, y0) = centre(0, h - 1);
+        assert_eq!(g.origin(), [x0, y0]);
+        for r in 0..g.rows() {
+            for c in 0..g.cols() {
+                let (x, y) = g.xy(r, c);
+                let z = g.height(r, c).unwrap();
+                assert!(
+                    (z - (x + 2.0 * y)).abs() < 1e-4,
+                    "({r}, {c}): {z} at ({x}, {y})"
+                );
+            }
+        }
+        // A coarser cell on request; nearest takes source values only.
+        let o = ImportOptions {
+            resample: Some(super::super::Resample::Nearest),
+            cell_size: Some(1.0),
+            ..ImportOptions::default()
+        };
+        let g = read(&bytes, &o, 100).unwrap();
+        assert_eq!((g.rows(), g.cols()), (2, 4));
+        assert!(
+            g.heights()
+                .iter()
+                .all(|z| data.iter().any(|d| f64::from(*d) == *z))
+        );
+        // The resampled shape is held to the cell limit too.
+        let o = ImportOptions {
+            resample: Some(super::super::Resample::Bilinear),
+            cell_size: Some(0.01),
+            ..ImportOptions::default()
+        };
+        let e = read(&bytes, &o, 100).unwrap_err();
+        assert_eq!(e.kind, ImportErrorKind::TooLarge);
     }
 
     #[test]
