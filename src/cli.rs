@@ -222,6 +222,10 @@ struct Limits {
     /// Server cap on one job's planning time, milliseconds.
     #[arg(long, env = "ROVER_PLANNER_MAX_PLAN_TIME_MS", default_value_t = 60_000)]
     max_plan_time_ms: u64,
+    /// Largest estimated planning memory of one job, bytes (search arrays per cell,
+    /// sampling trees per iteration); jobs over it get 413.
+    #[arg(long, env = "ROVER_PLANNER_MAX_JOB_MEMORY", default_value_t = crate::jobs::service::DEFAULT_MAX_JOB_MEMORY)]
+    max_job_memory: u64,
 }
 
 #[derive(Args)]
@@ -310,6 +314,7 @@ impl Limits {
             queue_capacity,
             max_cells: self.max_cells,
             max_plan_time: Duration::from_millis(self.max_plan_time_ms),
+            max_job_memory: self.max_job_memory,
             ..d
         }
     }

@@ -447,6 +447,43 @@ async fn a_body_over_the_limit_is_413() {
 }
 
 #[tokio::test]
+async fn a_job_over_the_memory_limit_is_413_naming_what_to_shrink() {
+    use rover_planner::plan::memory::{GRID_SEARCH_BYTES_PER_CELL, TREE_BYTES_PER_VERTEX};
+    let mut settings = rover_planner::config::Settings::for_tests();
+    // Room for a 100 x 100 grid search and a 10k-vertex tree, not for more.
+    settings.service.max_job_memory =
+        (10_000 * GRID_SEARCH_BYTES_PER_CELL).max(10_001 * TREE_BYTES_PER_VERTEX);
+    let app = common::spawn_app_with(settings).await;
+    let terrain = |n: usize| json!({"generator": "plane", "rows": n, "cols": n});
+    let cases = [
+        (json!({"terrain": terrain(400)}), "terrain"),
+        (
+            json!({"terrain": terrain(50), "planner": {"algorithm": "rrt-star", "max_iterations": 1_000_000}}),
+            "planner.max_iterations",
+        ),
+    ];
+    for (job, field) in cases {
+        let res = app.post_json("/v1/jobs", &job).await;
+        assert_eq!(res.status().as_u16(), 413, "{job}");
+        let p: Value = res.json().await.unwrap();
+        assert_eq!(p["type"], "/problems/job-too-large", "{p}");
+        assert_eq!(p["errors"][0]["field"], field, "{p}");
+        assert!(
+            p["detail"].as_str().unwrap().contains("max_job_memory"),
+            "{p}"
+        );
+    }
+    // Within the limit, the same shapes are accepted.
+    for job in [
+        json!({"terrain": terrain(100)}),
+        json!({"terrain": terrain(50), "planner": {"algorithm": "rrt-star", "max_iterations": 10_000}}),
+    ] {
+        let res = app.post_json("/v1/jobs", &job).await;
+        assert_eq!(res.status().as_u16(), 202, "{job}");
+    }
+}
+
+#[tokio::test]
 async fn a_slow_drip_body_is_answered_and_does_not_wedge_the_server() {
     use tokio::io::{AsyncReadExt, AsyncWriteExt};
     let app = common::spawn_app().await;

@@ -45,6 +45,9 @@ pub struct ServiceConfig {
     pub result_ttl: Duration,
     /// Memory budget of the terrain cache, bytes (heights plus layers).
     pub terrain_cache_bytes: usize,
+    /// Largest estimated planning memory of one job, bytes (`plan::memory`); a job
+    /// over it is refused with 413 before it is queued.
+    pub max_job_memory: u64,
     /// Durable state: the job store and stored terrains (`<data_dir>/terrains`).
     /// `None` keeps everything in memory (tests, `plan`).
     pub data_dir: Option<PathBuf>,
@@ -60,10 +63,15 @@ impl Default for ServiceConfig {
             max_deadline: Duration::from_secs(3600),
             result_ttl: Duration::from_secs(24 * 3600),
             terrain_cache_bytes: DEFAULT_CACHE_BYTES,
+            max_job_memory: DEFAULT_MAX_JOB_MEMORY,
             data_dir: None,
         }
     }
 }
+
+/// Default `max_job_memory`: 2 GiB, room for an A* over the largest default terrain
+/// (4096 x 4096 cells need ~420 MB) or a sampling tree of the largest iteration cap.
+pub const DEFAULT_MAX_JOB_MEMORY: u64 = 2 << 30;
 
 /// A job ready to run: its terrain resolved and its problem validated.
 struct Prepared {
@@ -136,10 +144,15 @@ fn algorithm_name(req: &JobRequest) -> String {
 fn prepare(
     terrain: Arc<Terrain>,
     req: &JobRequest,
-    max_plan_time: Duration,
+    config: &ServiceConfig,
 ) -> Result<Prepared, Problem> {
+    let max_plan_time = config.max_plan_time;
     let plan_req = req.plan_request();
     let problem = plan::prepare(&terrain, &plan_req).map_err(plan_problem)?;
+    let need = plan::memory::estimate(terrain.grid.len(), &plan_req);
+    if need.bytes > config.max_job_memory {
+        return Err(memory_problem(&need, config.max_job_memory));
+    }
     if req.simulate.is_some() && problem.start == problem.goal {
         return Err(Problem::invalid(vec![FieldError::new(
             "simulate",
@@ -157,6 +170,28 @@ fn prepare(
         time_limit,
         simulate: req.simulate.clone(),
     })
+}
+
+/// A job whose estimated memory is over the limit: 413, naming the input to shrink.
+fn memory_problem(need: &plan::memory::MemoryEstimate, limit: u64) -> Problem {
+    let mib = |b: u64| b as f64 / (1u64 << 20) as f64;
+    let detail = format!(
+        "the job needs an estimated {:.1} MiB ({:.1} MiB for the terrain's cells, {:.1} MiB for the iteration cap), over max_job_memory = {:.1} MiB; reduce `{}`",
+        mib(need.bytes),
+        mib(need.per_cell_bytes),
+        mib(need.per_iteration_bytes),
+        mib(limit),
+        need.driven_by
+    );
+    Problem {
+        errors: vec![FieldError::new(need.driven_by, detail.clone())],
+        ..Problem::new(
+            "job-too-large",
+            "The job needs more memory than the server allows a job",
+            413,
+            detail,
+        )
+    }
 }
 
 /// Maps an import failure to its problem: 400 damaged, 415 a variant not read,
@@ -278,7 +313,7 @@ pub fn run_once_with(
         )]),
         e => terrain_problem(e),
     })?;
-    let p = prepare(Arc::new(Terrain::new(grid)), req, config.max_plan_time)?;
+    let p = prepare(Arc::new(Terrain::new(grid)), req, config)?;
     run_prepared(&p, budget, None)
 }
 
@@ -348,7 +383,7 @@ impl Service {
                 .map_err(|_| Problem::internal("the stored request no longer decodes"))
                 .and_then(|req| {
                     let terrain = self.resolve(&req.terrain)?;
-                    prepare(terrain, &req, self.inner.config.max_plan_time)
+                    prepare(terrain, &req, &self.inner.config)
                 });
             match prepared {
                 Ok(p) => {
@@ -565,8 +600,7 @@ impl Service {
             .resolve(&req.terrain)
             .inspect_err(|_| m.reject("invalid"))?;
         let prepared = Arc::new(
-            prepare(terrain, req, self.inner.config.max_plan_time)
-                .inspect_err(|_| m.reject("invalid"))?,
+            prepare(terrain, req, &self.inner.config).inspect_err(|_| m.reject("invalid"))?,
         );
         if self.inner.queue.lock().is_full() {
             m.reject("queue_full");

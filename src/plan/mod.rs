@@ -2,6 +2,7 @@
 //! types, and the trajectory products. Knows terrain; knows nothing of jobs or HTTP.
 
 pub mod grid;
+pub mod memory;
 pub mod request;
 pub mod sampling;
 pub mod search;

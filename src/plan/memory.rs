@@ -1,0 +1,94 @@
+//! What a plan will allocate, estimated before the job is accepted, so that a request
+//! the server cannot afford is refused up front (413) instead of taking the process
+//! down half-way through.
+//!
+//! The figures are upper-bound-ish per-unit costs of the structures each planner
+//! allocates (see `search::best_first`, `sampling`), not measurements; they are kept
+//! deliberately on the high side.
+
+use super::PlanRequest;
+use super::request::Algorithm;
+use super::sampling::SamplingParams;
+
+/// Bytes per terrain cell of the grid search: `g` (8), `parent` (4), state (1), and an
+/// allowance of one open-list entry (12) per cell for the queue at its largest.
+pub const GRID_SEARCH_BYTES_PER_CELL: u64 = 8 + 4 + 1 + 12;
+/// Bytes per cell of Theta*-RRT's any-angle guide search (cost, parent, closed flag).
+pub const GUIDE_BYTES_PER_CELL: u64 = 8 + 4 + 1;
+/// Bytes per tree vertex of the RRT family: position and height (24), parent and cost
+/// (12), the k-d tree's copy (24), children lists and the rewiring scratch (~68).
+pub const TREE_BYTES_PER_VERTEX: u64 = 128;
+
+/// What a job is estimated to need, and which input drives most of it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MemoryEstimate {
+    pub bytes: u64,
+    /// Bytes that grow with the terrain's cells.
+    pub per_cell_bytes: u64,
+    /// Bytes that grow with the iteration cap (sampling planners).
+    pub per_iteration_bytes: u64,
+    /// The request field to change to need less: `terrain` or `planner.max_iterations`.
+    pub driven_by: &'static str,
+}
+
+/// Estimates the planning memory of `req` on a terrain of `cells` cells (the terrain
+/// itself is not counted: stored terrains live in the bounded cache, inline ones
+/// are bounded by the body and cell limits). Call after validation.
+pub fn estimate(cells: usize, req: &PlanRequest) -> MemoryEstimate {
+    let cells = cells as u64;
+    let (per_cell_bytes, per_iteration_bytes) = match SamplingParams::resolve(req) {
+        None => (cells.saturating_mul(GRID_SEARCH_BYTES_PER_CELL), 0),
+        Some(p) => {
+            let guide = if p.algorithm == Algorithm::ThetaRrt {
+                cells.saturating_mul(GUIDE_BYTES_PER_CELL)
+            } else {
+                0
+            };
+            // One vertex per iteration at most, plus the start.
+            (
+                guide,
+                (p.max_iterations.saturating_add(1)).saturating_mul(TREE_BYTES_PER_VERTEX),
+            )
+        }
+    };
+    MemoryEstimate {
+        bytes: per_cell_bytes.saturating_add(per_iteration_bytes),
+        per_cell_bytes,
+        per_iteration_bytes,
+        driven_by: if per_iteration_bytes > per_cell_bytes {
+            "planner.max_iterations"
+        } else {
+            "terrain"
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grids_grow_with_cells_and_trees_with_iterations() {
+        let grid = PlanRequest::default();
+        let small = estimate(100, &grid);
+        let large = estimate(1_000_000, &grid);
+        assert_eq!(large.bytes, 10_000 * small.bytes);
+        assert_eq!(large.driven_by, "terrain");
+        assert_eq!(large.per_iteration_bytes, 0);
+
+        let mut rrt = PlanRequest::default();
+        rrt.planner.algorithm = Algorithm::RrtStar;
+        rrt.planner.max_iterations = Some(1_000_000);
+        let e = estimate(100, &rrt);
+        assert_eq!(e.per_cell_bytes, 0);
+        assert_eq!(e.per_iteration_bytes, 1_000_001 * TREE_BYTES_PER_VERTEX);
+        assert_eq!(e.driven_by, "planner.max_iterations");
+        rrt.planner.max_iterations = Some(10);
+        assert!(estimate(100, &rrt).bytes < e.bytes);
+
+        // Theta*-RRT pays for its guide search over the grid as well.
+        rrt.planner.algorithm = Algorithm::ThetaRrt;
+        let t = estimate(1_000_000, &rrt);
+        assert_eq!(t.per_cell_bytes, 1_000_000 * GUIDE_BYTES_PER_CELL);
+    }
+}
