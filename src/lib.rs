@@ -8,6 +8,7 @@ pub mod api;
 pub mod cli;
 pub mod config;
 pub mod field;
+pub mod fuzzing;
 pub mod jobs;
 pub mod plan;
 pub mod render;

@@ -1,6 +1,6 @@
 #![no_main]
-//! `cargo +nightly fuzz run asc`: see `rover_planner::terrain::io::fuzzing::asc`.
+//! `cargo +nightly fuzz run asc`: see `rover_planner::fuzzing::asc`.
 
 use libfuzzer_sys::fuzz_target;
 
-fuzz_target!(|data: &[u8]| rover_planner::terrain::io::fuzzing::asc(data));
+fuzz_target!(|data: &[u8]| rover_planner::fuzzing::asc(data));

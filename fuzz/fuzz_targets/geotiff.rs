@@ -1,6 +1,6 @@
 #![no_main]
-//! `cargo +nightly fuzz run geotiff`: see `rover_planner::terrain::io::fuzzing::geotiff`.
+//! `cargo +nightly fuzz run geotiff`: see `rover_planner::fuzzing::geotiff`.
 
 use libfuzzer_sys::fuzz_target;
 
-fuzz_target!(|data: &[u8]| rover_planner::terrain::io::fuzzing::geotiff(data));
+fuzz_target!(|data: &[u8]| rover_planner::fuzzing::geotiff(data));

@@ -1,6 +1,6 @@
 #![no_main]
-//! `cargo +nightly fuzz run json`: see `rover_planner::terrain::io::fuzzing::json`.
+//! `cargo +nightly fuzz run json`: see `rover_planner::fuzzing::json`.
 
 use libfuzzer_sys::fuzz_target;
 
-fuzz_target!(|data: &[u8]| rover_planner::terrain::io::fuzzing::json(data));
+fuzz_target!(|data: &[u8]| rover_planner::fuzzing::json(data));

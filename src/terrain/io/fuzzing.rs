@@ -69,12 +69,3 @@ pub fn json(data: &[u8]) {
 
 /// A fuzz entry point.
 pub type Target = fn(&[u8]);
-
-/// Every target, by the name of its corpus directory.
-pub const TARGETS: [(&str, Target); 5] = [
-    ("asc", asc),
-    ("geotiff", geotiff),
-    ("png16", png16),
-    ("f32", f32),
-    ("json", json),
-];

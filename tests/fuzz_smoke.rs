@@ -1,16 +1,16 @@
 //! The fuzz targets' smoke test on the stable toolchain: every committed corpus file
-//! of every parser, with its truncations, random mutations and random bytes, goes
-//! through the same entry points as `cargo +nightly fuzz` (`terrain::io::fuzzing`),
-//! and none may panic.
+//! of every parser and of the job request decoder, with its truncations, random
+//! mutations and random bytes, goes through the same entry points as `cargo +nightly
+//! fuzz` (`rover_planner::fuzzing`), and none may panic.
 //!
 //! The seed corpus is written by `WRITE_FUZZ_CORPUS=1 cargo test --test
-//! terrain_fuzz_smoke` from the writers in `terrain_support`, and committed.
+//! fuzz_smoke` from the writers in `terrain_support`, and committed.
 
 mod terrain_support;
 
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{RngCore, SeedableRng};
-use rover_planner::terrain::io::fuzzing::TARGETS;
+use rover_planner::fuzzing::TARGETS;
 use serde_json::json;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
@@ -205,6 +205,71 @@ fn seeds() -> Vec<(&'static str, String, Vec<u8>)> {
                           {"mask": {"cells": [[1, 1]]}}]}))
         .unwrap(),
     ));
+    // Job requests: every planner family, via points, simulation, file terrains.
+    let ends = json!({"start": {"x": 1, "y": 1}, "goal": {"x": 6, "y": 5}});
+    let with = |extra: serde_json::Value| {
+        let mut v = ends.clone();
+        v["terrain"] = json!({"generator": "sine", "rows": 16, "cols": 16, "cell_size": 0.5,
+                              "amplitude_m": 0.2, "wavelength_m": 4});
+        v.as_object_mut()
+            .unwrap()
+            .extend(extra.as_object().unwrap().clone());
+        serde_json::to_vec(&v).unwrap()
+    };
+    s.push(("request", "astar.json".into(), with(json!({}))));
+    s.push((
+        "request",
+        "thesis_astar_weighted.json".into(),
+        with(json!({"planner": {"algorithm": "thesis-astar", "alpha": 1, "beta": 0.5, "gamma": 0.2, "weight": 1.5},
+                    "cost": {"normal_weight": 2}, "constraints": {"max_slope_deg": 25, "max_step_m": 0.3}})),
+    ));
+    s.push((
+        "request",
+        "dijkstra_via_4.json".into(),
+        with(
+            json!({"planner": {"algorithm": "dijkstra", "connectivity": 4, "goal_tolerance_m": 0.5},
+                    "via": [{"row": 8, "col": 2}], "waypoints": 10}),
+        ),
+    ));
+    s.push((
+        "request",
+        "rrt_star_simulate.json".into(),
+        with(json!({"planner": {"algorithm": "rrt-star", "seed": 7, "max_iterations": 300, "step_size_m": 0.5},
+                    "simulate": {"controller": {"algorithm": "pure-pursuit"}}})),
+    ));
+    s.push((
+        "request",
+        "theta_rrt.json".into(),
+        with(json!({"planner": {"algorithm": "theta-rrt", "min_turning_radius_m": 0.3, "step_size_m": 0.4, "max_iterations": 3000}})),
+    ));
+    let gentle = rover_planner::terrain::Grid::new(
+        6,
+        7,
+        1.0,
+        [0.0, 0.0],
+        (0..42)
+            .map(|i| 0.1 * (i % 7) as f64 + 0.05 * (i / 7) as f64)
+            .collect(),
+    )
+    .unwrap();
+    let mut grid_req = ends.clone();
+    grid_req["terrain"] = serde_json::from_slice(&to_json(&gentle)).unwrap();
+    s.push((
+        "request",
+        "inline_grid.json".into(),
+        serde_json::to_vec(&grid_req).unwrap(),
+    ));
+    {
+        use base64::Engine;
+        let mut v = ends.clone();
+        v["terrain"] = json!({"format": "asc",
+            "data_base64": base64::engine::general_purpose::STANDARD.encode(to_asc_corner(&gentle))});
+        s.push((
+            "request",
+            "inline_asc.json".into(),
+            serde_json::to_vec(&v).unwrap(),
+        ));
+    }
     s
 }
 
@@ -306,4 +371,24 @@ fn no_parser_panics_on_the_corpus_and_its_variants() {
         }
     }
     assert!(ran > 5000, "only {ran} inputs");
+}
+
+/// The request seeds are jobs the service accepts and plans, so mutations start
+/// from deep inside the decoder and the planners rather than from its first error.
+#[test]
+fn the_request_seeds_are_valid_jobs() {
+    write_corpus_if_asked();
+    use rover_planner::jobs::{JobRequest, ServiceConfig, run_once};
+    let dir = corpus_dir().join("request");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let body = std::fs::read(&path).unwrap();
+        let req =
+            JobRequest::from_json(&body).unwrap_or_else(|e| panic!("{}: {e:?}", path.display()));
+        let out = run_once(&req, &ServiceConfig::default());
+        assert!(out.is_ok(), "{}: {:?}", path.display(), out.err());
+        n += 1;
+    }
+    assert!(n >= 5, "only {n} request seeds");
 }
