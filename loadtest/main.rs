@@ -5,12 +5,17 @@
 //! (coordinated-omission correction). Every accepted job is polled to a terminal
 //! state; the run fails if any is lost.
 //!
+//! With `--poll-ms 0` nothing is polled while load is offered (polling would be most
+//! of the server's work at high rates): each job is fetched after the window, and
+//! its submit-to-done time is the server's `finished_at` minus the scheduled send
+//! time (same host, same clock).
+//!
 //! cargo run --release --example loadtest -- --url http://127.0.0.1:8080 --rate 1000 --duration-s 20
 
 use hdrhistogram::Histogram;
 use serde_json::{Value, json};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::{Duration, Instant, SystemTime};
 use tokio::sync::Mutex;
 
 struct Args {
@@ -88,8 +93,11 @@ async fn main() {
     let interval = Duration::from_secs_f64(1.0 / a.rate);
     let t0 = Instant::now();
     let mut tasks = Vec::with_capacity(total as usize);
+    let wall0 = SystemTime::now();
+    let window_end = t0 + Duration::from_secs_f64(a.duration_s);
     for i in 0..total {
         let scheduled = t0 + interval.mul_f64(i as f64);
+        let scheduled_wall = wall0 + interval.mul_f64(i as f64);
         tokio::time::sleep_until(scheduled.into()).await;
         let (client, url, sh, dh, tally) = (
             client.clone(),
@@ -130,8 +138,28 @@ async fn main() {
             }
             let loc = res.headers()["location"].to_str().unwrap().to_string();
             let deadline = Instant::now() + Duration::from_secs(120);
+            let after_window = poll.is_zero();
+            if after_window {
+                tokio::time::sleep_until(window_end.into()).await;
+            }
+            // Submit-to-done: measured here, or from the server's clock after the window.
+            let done_us = |v: &Value| -> u64 {
+                if !after_window {
+                    return scheduled.elapsed().as_micros() as u64;
+                }
+                v["finished_at"]
+                    .as_str()
+                    .and_then(|t| humantime::parse_rfc3339(t).ok())
+                    .and_then(|f| f.duration_since(scheduled_wall).ok())
+                    .map_or(0, |d| d.as_micros() as u64)
+            };
             loop {
-                tokio::time::sleep(poll).await;
+                tokio::time::sleep(if after_window {
+                    Duration::from_millis(100)
+                } else {
+                    poll
+                })
+                .await;
                 let Ok(r) = client.get(format!("{url}{loc}")).send().await else {
                     continue;
                 };
@@ -140,18 +168,12 @@ async fn main() {
                 };
                 match v["status"].as_str() {
                     Some("succeeded") => {
-                        dh.lock()
-                            .await
-                            .record(scheduled.elapsed().as_micros() as u64)
-                            .ok();
+                        dh.lock().await.record(done_us(&v)).ok();
                         tally.lock().await.succeeded += 1;
                         return;
                     }
                     Some("failed") | Some("cancelled") => {
-                        dh.lock()
-                            .await
-                            .record(scheduled.elapsed().as_micros() as u64)
-                            .ok();
+                        dh.lock().await.record(done_us(&v)).ok();
                         tally.lock().await.failed += 1;
                         return;
                     }
