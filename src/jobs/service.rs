@@ -106,7 +106,8 @@ struct Inner {
     terrains: TerrainRegistry,
     /// Recently used inline terrains, by their canonical description, so a stream of
     /// jobs on the same generator shares one grid and one set of layers.
-    inline: Mutex<lru::LruCache<String, Arc<Terrain>>>,
+    /// Inline terrains by the SHA-256 of their description.
+    inline: Mutex<lru::LruCache<[u8; 32], Arc<Terrain>>>,
     idempotency_in_flight: Mutex<HashSet<(String, String)>>,
     draining: AtomicBool,
     metrics: Metrics,
@@ -170,6 +171,26 @@ fn prepare(
         time_limit,
         simulate: req.simulate.clone(),
     })
+}
+
+/// The SHA-256 of a terrain description's JSON, streamed into the hasher so that a
+/// large inline grid or file is not copied into a key string first.
+fn spec_digest(spec: &TerrainSpec) -> [u8; 32] {
+    use sha2::Digest;
+    struct Hashing(sha2::Sha256);
+    impl std::io::Write for Hashing {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            self.0.update(buf);
+            Ok(buf.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    let mut h = Hashing(sha2::Sha256::new());
+    // Serialising plain data into an infallible writer cannot fail.
+    let _ = serde_json::to_writer(&mut h, spec);
+    h.0.finalize().into()
 }
 
 /// A job whose estimated memory is over the limit: 413, naming the input to shrink.
@@ -506,7 +527,7 @@ impl Service {
         match spec {
             TerrainSpec::Stored(r) => self.stored_terrain(&r.id),
             inline => {
-                let key = serde_json::to_string(inline).unwrap_or_default();
+                let key = spec_digest(inline);
                 if let Some(t) = self.inner.inline.lock().get(&key) {
                     return Ok(t.clone());
                 }
@@ -793,11 +814,21 @@ impl Service {
         let error = row
             .error
             .and_then(|e| serde_json::from_str::<Problem>(&e).ok());
+        // Only `stats.expanded` is wanted: a typed skim skips the rest of the result
+        // without building a tree of it (this runs on every poll of a finished job).
+        #[derive(serde::Deserialize)]
+        struct Expanded {
+            expanded: u64,
+        }
+        #[derive(serde::Deserialize)]
+        struct Skim {
+            stats: Option<Expanded>,
+        }
         let expanded = result
             .as_ref()
-            .and_then(|r| serde_json::from_str::<serde_json::Value>(r.get()).ok())
-            .and_then(|v| v["stats"]["expanded"].as_u64())
-            .unwrap_or(0);
+            .and_then(|r| serde_json::from_str::<Skim>(r.get()).ok())
+            .and_then(|v| v.stats)
+            .map_or(0, |s| s.expanded);
         JobView {
             id: row.id,
             status,
