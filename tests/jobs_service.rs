@@ -101,6 +101,87 @@ async fn keys_see_only_their_own_jobs() {
 }
 
 #[tokio::test]
+async fn keys_see_only_their_own_terrains() {
+    let settings = Settings {
+        api_keys: ApiKeys::parse("alice:ka,bob:kb"),
+        ..Settings::for_tests()
+    };
+    let app = spawn_app_with(settings).await;
+    let req = |method: reqwest::Method, path: &str, key: &str| {
+        app.client
+            .request(method, app.url(path))
+            .bearer_auth(key.to_string())
+    };
+    let terrain = json!({"generator": "plane", "rows": 30, "cols": 30});
+    let res = req(reqwest::Method::POST, "/v1/terrains", "ka")
+        .json(&terrain)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status().as_u16(), 201);
+    let loc = res.headers()["location"].to_str().unwrap().to_string();
+    let id = loc.rsplit('/').next().unwrap().to_string();
+    // Without a key: 401; as Bob every use of Alice's terrain is a 404.
+    let anon = app.client.get(app.url(&loc)).send().await.unwrap();
+    assert_eq!(anon.status().as_u16(), 401);
+    for path in [
+        loc.clone(),
+        format!("{loc}/layers/slope"),
+        format!("{loc}/render.png"),
+    ] {
+        let res = req(reqwest::Method::GET, &path, "kb").send().await.unwrap();
+        assert_eq!(res.status().as_u16(), 404, "{path}");
+        let res = req(reqwest::Method::GET, &path, "ka").send().await.unwrap();
+        assert_eq!(res.status().as_u16(), 200, "{path}");
+    }
+    let job = json!({"terrain": {"id": id}});
+    let res = submit_as(&app, Some("kb"), &job).await;
+    assert_eq!(res.status().as_u16(), 404);
+    let sim = json!({"terrain": {"id": id}, "path": [[1.0, 1.0], [10.0, 10.0]]});
+    let res = req(reqwest::Method::POST, "/v1/simulate", "kb")
+        .json(&sim)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status().as_u16(), 404);
+    let res = req(reqwest::Method::DELETE, &loc, "kb")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status().as_u16(), 404);
+    assert_eq!(
+        submit_as(&app, Some("ka"), &job).await.status().as_u16(),
+        202
+    );
+    // Bob uploading the same content gets his own access (201, the same id); his
+    // delete then takes only his access away, Alice keeps hers.
+    let res = req(reqwest::Method::POST, "/v1/terrains", "kb")
+        .json(&terrain)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status().as_u16(), 201);
+    assert_eq!(res.headers()["location"].to_str().unwrap(), loc);
+    let res = req(reqwest::Method::DELETE, &loc, "kb")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status().as_u16(), 204);
+    let res = req(reqwest::Method::GET, &loc, "kb").send().await.unwrap();
+    assert_eq!(res.status().as_u16(), 404);
+    let res = req(reqwest::Method::GET, &loc, "ka").send().await.unwrap();
+    assert_eq!(res.status().as_u16(), 200);
+    // Alice's delete is the last: the terrain is gone for everyone.
+    let res = req(reqwest::Method::DELETE, &loc, "ka")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(res.status().as_u16(), 204);
+    let res = req(reqwest::Method::GET, &loc, "ka").send().await.unwrap();
+    assert_eq!(res.status().as_u16(), 404);
+}
+
+#[tokio::test]
 async fn idempotency_keys_replay_and_refuse_changed_bodies() {
     let app = spawn_app().await;
     let send = |body: Value| {

@@ -9,6 +9,7 @@ pub mod request;
 pub mod service;
 pub mod simulate;
 pub mod store;
+pub mod terrain_owners;
 pub mod terrains;
 
 pub use job::{JobResult, JobStatus, JobView};

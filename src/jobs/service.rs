@@ -8,6 +8,7 @@ use super::problem::Problem;
 use super::queue::FairQueue;
 use super::request::JobRequest;
 use super::store::{Store, StoredJob};
+use super::terrain_owners::{Revoked, TerrainOwners};
 use super::terrains::{
     DEFAULT_CACHE_BYTES, RegistryConfig, StoreError, TerrainInfo, TerrainRegistry,
 };
@@ -16,7 +17,7 @@ use crate::plan::grid::GridProblem;
 use crate::plan::{self, Budget, PlanError, StopReason};
 use crate::rover::{self, SimulationSettings};
 use crate::terrain::io::{Format, ImportError, ImportErrorKind, ImportOptions};
-use crate::terrain::{Terrain, TerrainError, TerrainSpec};
+use crate::terrain::{Grid, Terrain, TerrainError, TerrainSpec};
 use parking_lot::Mutex;
 use serde_json::value::RawValue;
 use std::collections::{HashMap, HashSet};
@@ -104,6 +105,8 @@ struct Inner {
     queue: Mutex<FairQueue>,
     pool: rayon::ThreadPool,
     terrains: TerrainRegistry,
+    /// Which keys may use which stored terrains.
+    owners: TerrainOwners,
     /// Recently used inline terrains, by their canonical description, so a stream of
     /// jobs on the same generator shares one grid and one set of layers.
     /// Inline terrains by the SHA-256 of their description.
@@ -243,6 +246,12 @@ pub fn import_problem(e: ImportError) -> Problem {
     }
 }
 
+/// A failure to record terrain access: logged in full, reported without paths.
+fn owners_problem(e: std::io::Error) -> Problem {
+    tracing::error!(error = %e, "terrain owners storage failed");
+    Problem::internal("terrain storage failed (the server log has the details)")
+}
+
 /// A storage failure: logged in full, reported without server paths.
 fn store_problem(e: StoreError) -> Problem {
     tracing::error!(error = %e, "terrain storage failed");
@@ -363,6 +372,7 @@ impl Service {
             cache_bytes: config.terrain_cache_bytes,
             dir: config.data_dir.as_ref().map(|d| d.join("terrains")),
         });
+        let owners = TerrainOwners::new(config.data_dir.as_ref().map(|d| d.join("terrains")));
         let svc = Self {
             inner: Arc::new(Inner {
                 queue: Mutex::new(FairQueue::new(config.queue_capacity)),
@@ -371,6 +381,7 @@ impl Service {
                 active: Mutex::new(HashMap::new()),
                 pool,
                 terrains,
+                owners,
                 inline: Mutex::new(lru::LruCache::new(NonZeroUsize::new(16).expect("16 > 0"))),
                 idempotency_in_flight: Mutex::new(HashSet::new()),
                 draining: AtomicBool::new(false),
@@ -403,7 +414,7 @@ impl Service {
             let prepared = JobRequest::from_json(row.request.as_bytes())
                 .map_err(|_| Problem::internal("the stored request no longer decodes"))
                 .and_then(|req| {
-                    let terrain = self.resolve(&req.terrain)?;
+                    let terrain = self.resolve(&row.owner, &req.terrain)?;
                     prepare(terrain, &req, &self.inner.config)
                 });
             match prepared {
@@ -447,10 +458,15 @@ impl Service {
             .expect("the janitor thread starts");
     }
 
-    /// Stores a terrain description (blocking: generators and layers take time).
-    /// Errors name fields relative to the description itself, which is the whole
-    /// body of `POST /v1/terrains`.
-    pub fn add_terrain(&self, spec: &TerrainSpec) -> Result<(TerrainInfo, bool), Problem> {
+    /// Stores a terrain description for `owner` (blocking: generators and layers take
+    /// time); `true` when this owner did not have it before. Errors name fields
+    /// relative to the description itself, which is the whole body of
+    /// `POST /v1/terrains`.
+    pub fn add_terrain(
+        &self,
+        owner: &str,
+        spec: &TerrainSpec,
+    ) -> Result<(TerrainInfo, bool), Problem> {
         let grid = spec
             .build(self.inner.config.max_cells)
             .map_err(|e| match e {
@@ -460,39 +476,52 @@ impl Service {
                     format!("{id}: a terrain upload is a grid or a generator, not a reference"),
                 )]),
             })?;
-        let (_, info, created) = self.inner.terrains.insert(grid).map_err(store_problem)?;
-        Ok(((*info).clone(), created))
+        self.store_terrain(owner, grid)
     }
 
-    /// Stores an uploaded terrain file (blocking): decodes it, refusing anything over
-    /// `max_cells` from its header, then stores it as [`Service::add_terrain`] does.
+    /// Stores an uploaded terrain file for `owner` (blocking): decodes it, refusing
+    /// anything over `max_cells` from its header, then stores it as
+    /// [`Service::add_terrain`] does.
     pub fn add_terrain_file(
         &self,
+        owner: &str,
         format: Format,
         bytes: &[u8],
         options: &ImportOptions,
     ) -> Result<(TerrainInfo, bool), Problem> {
         let grid = crate::terrain::io::import(format, bytes, options, self.inner.config.max_cells)
             .map_err(import_problem)?;
-        let (_, info, created) = self.inner.terrains.insert(grid).map_err(store_problem)?;
-        Ok(((*info).clone(), created))
+        self.store_terrain(owner, grid)
     }
 
-    /// A stored terrain's description (blocking: it may be loaded from disk).
-    pub fn terrain_info(&self, id: &str) -> Result<TerrainInfo, Problem> {
+    fn store_terrain(&self, owner: &str, grid: Grid) -> Result<(TerrainInfo, bool), Problem> {
+        let (_, info, _) = self.inner.terrains.insert(grid).map_err(store_problem)?;
+        let granted = self
+            .inner
+            .owners
+            .grant(&info.id, owner)
+            .map_err(owners_problem)?;
+        Ok(((*info).clone(), granted))
+    }
+
+    /// A stored terrain's description (blocking: it may be loaded from disk); 404
+    /// unless `owner` uploaded it.
+    pub fn terrain_info(&self, owner: &str, id: &str) -> Result<TerrainInfo, Problem> {
+        if !self.inner.owners.owns(id, owner) {
+            return Err(Problem::not_found("terrain", id));
+        }
         match self.inner.terrains.info(id).map_err(store_problem)? {
             Some(info) => Ok((*info).clone()),
             None => Err(Problem::not_found("terrain", id)),
         }
     }
 
-    /// As [`Service::terrain_info`], `None` for an unknown or unreadable terrain.
-    pub fn terrain(&self, id: &str) -> Option<TerrainInfo> {
-        self.terrain_info(id).ok()
-    }
-
-    /// A stored terrain with its layers (blocking: it may be loaded from disk).
-    pub fn stored_terrain(&self, id: &str) -> Result<Arc<Terrain>, Problem> {
+    /// A stored terrain with its layers (blocking: it may be loaded from disk); 404
+    /// unless `owner` uploaded it.
+    pub fn stored_terrain(&self, owner: &str, id: &str) -> Result<Arc<Terrain>, Problem> {
+        if !self.inner.owners.owns(id, owner) {
+            return Err(Problem::not_found("terrain", id));
+        }
         self.inner
             .terrains
             .get(id)
@@ -500,13 +529,41 @@ impl Service {
             .ok_or_else(|| Problem::not_found("terrain", id))
     }
 
-    /// Forgets a stored terrain (404 if unknown); running jobs keep their copy.
-    pub fn delete_terrain(&self, id: &str) -> Result<(), Problem> {
-        if self.inner.terrains.delete(id).map_err(store_problem)? {
-            Ok(())
-        } else {
-            Err(Problem::not_found("terrain", id))
+    /// Takes `owner`'s access to a stored terrain away (404 if it had none); the data
+    /// goes with the last owner. Running jobs keep their copy.
+    pub fn delete_terrain(&self, owner: &str, id: &str) -> Result<(), Problem> {
+        let revoked = self
+            .inner
+            .owners
+            .revoke(id, owner)
+            .map_err(owners_problem)?;
+        match revoked {
+            Revoked::NotOwner => Err(Problem::not_found("terrain", id)),
+            Revoked::Shared => Ok(()),
+            Revoked::Last => {
+                self.inner.terrains.delete(id).map_err(store_problem)?;
+                Ok(())
+            }
         }
+    }
+
+    /// A terrain `owner` may draw: a stored one it uploaded, or one recently used
+    /// inline (whose content id only a holder of the content can know).
+    pub fn terrain_for(&self, owner: &str, id: &str) -> Result<Arc<Terrain>, Problem> {
+        if self.inner.owners.owns(id, owner) {
+            return self.stored_terrain(owner, id);
+        }
+        self.inline_terrain(id)
+            .ok_or_else(|| Problem::not_found("terrain", id))
+    }
+
+    fn inline_terrain(&self, id: &str) -> Option<Arc<Terrain>> {
+        self.inner
+            .inline
+            .lock()
+            .iter()
+            .find(|(_, t)| t.id == id)
+            .map(|(_, t)| t.clone())
     }
 
     /// A terrain's grid and layers by id: stored ones, then recently used inline
@@ -523,9 +580,10 @@ impl Service {
         self.inner.terrains.get(id).ok().flatten().or_else(inline)
     }
 
-    pub(crate) fn resolve(&self, spec: &TerrainSpec) -> Result<Arc<Terrain>, Problem> {
+    /// The terrain of a request by `owner`: a stored one it may use, or an inline one.
+    pub(crate) fn resolve(&self, owner: &str, spec: &TerrainSpec) -> Result<Arc<Terrain>, Problem> {
         match spec {
-            TerrainSpec::Stored(r) => self.stored_terrain(&r.id),
+            TerrainSpec::Stored(r) => self.stored_terrain(owner, &r.id),
             inline => {
                 let key = spec_digest(inline);
                 if let Some(t) = self.inner.inline.lock().get(&key) {
@@ -618,7 +676,7 @@ impl Service {
             });
         }
         let terrain = self
-            .resolve(&req.terrain)
+            .resolve(owner, &req.terrain)
             .inspect_err(|_| m.reject("invalid"))?;
         let prepared = Arc::new(
             prepare(terrain, req, &self.inner.config).inspect_err(|_| m.reject("invalid"))?,

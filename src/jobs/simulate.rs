@@ -80,8 +80,12 @@ impl SimulateRequest {
 impl Service {
     /// Resolves the terrain and drives the path (blocking; bounded by the
     /// simulation's step limit).
-    pub fn simulate_path(&self, req: &SimulateRequest) -> Result<SimulationResult, Problem> {
-        let terrain = self.resolve(&req.terrain)?;
+    pub fn simulate_path(
+        &self,
+        owner: &str,
+        req: &SimulateRequest,
+    ) -> Result<SimulationResult, Problem> {
+        let terrain = self.resolve(owner, &req.terrain)?;
         rover::simulate(&terrain, &req.path, &req.simulate).map_err(|e| Problem::invalid(vec![e]))
     }
 }

@@ -180,15 +180,14 @@ pub async fn job_result(
     security(("bearer" = [])))]
 pub async fn render_terrain(
     State(state): State<AppState>,
+    Extension(owner): Extension<Owner>,
     Path(id): Path<String>,
     Query(q): Query<RenderQuery>,
 ) -> ApiResult<Response> {
     let limit = parse_limit(q.max_slope_deg.as_deref())?;
-    let terrain = state
-        .service
-        .terrain_grid(&id)
-        .ok_or_else(|| ApiError(Problem::not_found("terrain", &id)))?;
+    let svc = state.service.clone();
     let png = blocking(move || {
+        let terrain = svc.terrain_for(&owner.0, &id)?;
         Ok(render::map_png(
             &terrain,
             None,

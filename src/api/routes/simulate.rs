@@ -2,13 +2,14 @@
 
 use super::{blocking, read_body, require_json};
 use crate::api::AppState;
+use crate::api::auth::Owner;
 use crate::api::error::{ApiError, ApiResult};
 use crate::jobs::simulate::SimulateRequest;
 use crate::jobs::{DecodeError, Problem};
 use crate::rover::SimulationResult;
 use axum::Json;
 use axum::body::Body;
-use axum::extract::State;
+use axum::extract::{Extension, State};
 use axum::http::HeaderMap;
 
 /// Drive a path over a terrain with the six-wheel rover and report metrics, a
@@ -27,6 +28,7 @@ use axum::http::HeaderMap;
         (status = 422, description = "Invalid request", body = Problem, content_type = "application/problem+json")))]
 pub async fn simulate_path(
     State(state): State<AppState>,
+    Extension(owner): Extension<Owner>,
     headers: HeaderMap,
     body: Body,
 ) -> ApiResult<Json<SimulationResult>> {
@@ -39,5 +41,7 @@ pub async fn simulate_path(
         })
     })?;
     let svc = state.service.clone();
-    blocking(move || svc.simulate_path(&req)).await.map(Json)
+    blocking(move || svc.simulate_path(&owner.0, &req))
+        .await
+        .map(Json)
 }

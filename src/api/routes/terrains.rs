@@ -3,6 +3,7 @@
 
 use super::{blocking, read_body_limited};
 use crate::api::AppState;
+use crate::api::auth::Owner;
 use crate::api::error::{ApiError, ApiResult};
 use crate::field::FieldError;
 use crate::jobs::Problem;
@@ -12,7 +13,7 @@ use crate::terrain::io::{self, Format, ImportOptions};
 use crate::terrain::layers::{check_window, roughness};
 use axum::Json;
 use axum::body::Body;
-use axum::extract::{Path, Query, State};
+use axum::extract::{Extension, Path, Query, State};
 use axum::http::{HeaderMap, HeaderName, HeaderValue, StatusCode, Uri, header};
 use axum::response::{IntoResponse, Response};
 
@@ -109,6 +110,7 @@ fn precheck_raw(o: &ImportOptions, headers: &HeaderMap, max_cells: usize) -> Api
         (status = 422, description = "Unusable values or geometry (rotated, non-square, inf, bad parameter)", body = Problem, content_type = "application/problem+json")))]
 pub async fn create_terrain(
     State(state): State<AppState>,
+    Extension(owner): Extension<Owner>,
     headers: HeaderMap,
     uri: Uri,
     body: Body,
@@ -131,9 +133,9 @@ pub async fn create_terrain(
     let (info, created) = blocking(move || match format {
         Format::Json => {
             let spec = io::json::spec(&body).map_err(import_problem)?;
-            svc.add_terrain(&spec)
+            svc.add_terrain(&owner.0, &spec)
         }
-        f => svc.add_terrain_file(f, &body, &options),
+        f => svc.add_terrain_file(&owner.0, f, &body, &options),
     })
     .await?;
     let status = if created {
@@ -157,10 +159,13 @@ pub async fn create_terrain(
     responses((status = 200, body = TerrainInfo), (status = 404, body = Problem, content_type = "application/problem+json")))]
 pub async fn get_terrain(
     State(state): State<AppState>,
+    Extension(owner): Extension<Owner>,
     Path(id): Path<String>,
 ) -> ApiResult<Json<TerrainInfo>> {
     let svc = state.service.clone();
-    blocking(move || svc.terrain_info(&id)).await.map(Json)
+    blocking(move || svc.terrain_info(&owner.0, &id))
+        .await
+        .map(Json)
 }
 
 /// Delete a stored terrain (from memory and the data directory). Jobs already
@@ -170,10 +175,11 @@ pub async fn get_terrain(
     responses((status = 204, description = "Deleted"), (status = 404, body = Problem, content_type = "application/problem+json")))]
 pub async fn delete_terrain(
     State(state): State<AppState>,
+    Extension(owner): Extension<Owner>,
     Path(id): Path<String>,
 ) -> ApiResult<StatusCode> {
     let svc = state.service.clone();
-    blocking(move || svc.delete_terrain(&id)).await?;
+    blocking(move || svc.delete_terrain(&owner.0, &id)).await?;
     Ok(StatusCode::NO_CONTENT)
 }
 
@@ -204,6 +210,7 @@ const LAYERS: [&str; 5] = ["height", "slope", "step", "roughness", "normals"];
         (status = 422, description = "Bad format or window", body = Problem, content_type = "application/problem+json")))]
 pub async fn get_layer(
     State(state): State<AppState>,
+    Extension(owner): Extension<Owner>,
     Path((id, layer)): Path<(String, String)>,
     uri: Uri,
 ) -> ApiResult<Response> {
@@ -254,7 +261,7 @@ pub async fn get_layer(
     let svc = state.service.clone();
     let layer_name = layer.clone();
     let (bytes, t) = blocking(move || {
-        let t = svc.stored_terrain(&id)?;
+        let t = svc.stored_terrain(&owner.0, &id)?;
         let g = &t.grid;
         let l = &t.layers;
         let recomputed;
