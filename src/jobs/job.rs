@@ -47,18 +47,24 @@ pub struct JobResult {
 /// A job as `GET /v1/jobs/{id}` shows it.
 #[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
 pub struct JobView {
+    /// Job id (a UUID).
     pub id: String,
+    /// Where the job is in its lifecycle.
     pub status: JobStatus,
     /// `low`, `normal` or `high`.
     pub priority: Priority,
     /// The algorithm the job runs.
     pub algorithm: String,
-    /// RFC 3339 timestamps.
+    /// When the job was accepted (RFC 3339, UTC, milliseconds).
     pub created_at: String,
+    /// When a worker started the job (RFC 3339); absent while it is queued.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub started_at: Option<String>,
+    /// When the job reached a final status (RFC 3339); absent until then.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub finished_at: Option<String>,
+    /// Progress of the search: nodes expanded so far; once finished, the result's
+    /// total (0 when there is no result).
     pub progress: JobProgress,
     /// The terrain the job runs on.
     pub terrain_id: String,

@@ -10,11 +10,14 @@ use utoipa::ToSchema;
 /// (`/problems/no-path`, `/problems/invalid-request`, ...).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct Problem {
+    /// Relative URI naming the kind of problem, e.g. `/problems/no-path`.
     #[serde(rename = "type")]
     pub type_: String,
+    /// Short, human-readable summary of the kind of problem.
     pub title: String,
     /// HTTP status this problem maps to.
     pub status: u16,
+    /// Human-readable explanation of this occurrence.
     pub detail: String,
     /// Every invalid field, when the problem is about the request's content.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]

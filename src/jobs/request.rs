@@ -27,10 +27,13 @@ pub struct JobRequest {
     /// reported in `legs`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub via: Vec<Location>,
+    /// Algorithm and its parameters (default: `astar` with its defaults).
     #[serde(default)]
     pub planner: PlannerSpec,
+    /// Vehicle limits the path must respect (default: 30 deg slope, no step limit).
     #[serde(default)]
     pub constraints: Constraints,
+    /// Move cost model (default: `reference-v1` with `normal_weight` 1).
     #[serde(default)]
     pub cost: CostSpec,
     /// Number of waypoints in the resampled table (default 30).

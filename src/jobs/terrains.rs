@@ -30,14 +30,17 @@ pub const DEFAULT_CACHE_BYTES: usize = 2 << 30;
 pub struct TerrainInfo {
     /// Content-derived id: the same heights give the same id.
     pub id: String,
+    /// Number of rows (y direction; row 0 is the south edge).
     pub rows: usize,
+    /// Number of columns (x direction).
     pub cols: usize,
     /// Metres per cell.
     pub cell_size: f64,
     /// Centre of cell (0, 0) in metres.
     pub origin: [f64; 2],
-    /// Lowest and highest height present, metres (absent when every cell is missing).
+    /// Lowest height present, m (absent when every cell is missing).
     pub height_min: Option<f64>,
+    /// Highest height present, m (absent when every cell is missing).
     pub height_max: Option<f64>,
     /// Cells without a height.
     pub nodata_count: usize,

@@ -112,8 +112,9 @@ pub struct GridPlan {
 pub struct NoPathReport {
     /// Cells reachable from the start under the constraints.
     pub reachable_cells: u64,
-    /// The reachable cell nearest to the goal, `[row, col]`, and its distance in metres.
+    /// The reachable cell nearest to the goal, `[row, col]`.
     pub nearest_cell: [usize; 2],
+    /// Horizontal distance from `nearest_cell` to the goal cell, m.
     pub nearest_distance_m: f64,
     /// Moves out of the reachable region refused, by the constraint that refused them.
     pub blocked_by: BlockedBy,

@@ -78,20 +78,28 @@ pub struct PathOut {
 /// A resolved endpoint.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct Endpoint {
+    /// Cell row (row 0 = south).
     pub row: usize,
+    /// Cell column.
     pub col: usize,
+    /// Cell centre x, m (terrain frame).
     pub x: f64,
+    /// Cell centre y, m (terrain frame).
     pub y: f64,
+    /// Terrain height at the cell, m.
     pub z: f64,
 }
 
 /// One leg of a mission with via points.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct Leg {
+    /// Where the leg starts: the start or a via point.
     pub from: Endpoint,
+    /// Where the leg ends: a via point or the goal.
     pub to: Endpoint,
     /// `reference-v1` cost of the leg.
     pub cost: f64,
+    /// Nodes expanded by the search for this leg.
     pub expanded: u64,
     /// Number of cells in the leg, both ends included.
     pub cells: usize,
@@ -104,21 +112,26 @@ pub struct PlanStats {
     pub expanded: u64,
     /// Wall time of the search and trajectory, milliseconds.
     pub plan_ms: f64,
+    /// The algorithm that planned the path.
     pub algorithm: Algorithm,
+    /// Grid connectivity used, 4 or 8.
     pub connectivity: u8,
 }
 
 /// A finished plan: the job's result body (without simulation).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct PlanOutput {
+    /// The path: cells, points, cost and length.
     pub path: PathOut,
     /// The path resampled evenly along its 3-D length: the slope table.
     pub waypoints: Vec<Waypoint>,
+    /// The resolved start cell.
     pub start: Endpoint,
     /// Where the path ends (within `goal_tolerance_m` of the requested goal).
     pub goal: Endpoint,
     /// Geometry and vehicle demands of the path.
     pub path_stats: PathStats,
+    /// Search statistics.
     pub stats: PlanStats,
     /// Legs between start, via points and goal (present when via points were given).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]

@@ -66,7 +66,8 @@ pub struct PlannerSpec {
     pub connectivity: u8,
     /// Heuristic weight w >= 1 (default 1); the result's cost is within w x optimal.
     pub weight: f64,
-    /// Seed for randomised planners; grid planners are deterministic and ignore it.
+    /// Seed for randomised planners (default 42); grid planners are deterministic and
+    /// ignore it.
     pub seed: Option<u64>,
     /// Largest number of node expansions (default: the server's cap). RRT family:
     /// iterations (samples drawn), default 10,000 (the thesis's `max_iter`).
@@ -165,6 +166,7 @@ pub enum CostModel {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct CostSpec {
+    /// Cost model (default `reference-v1`, the only one).
     pub model: CostModel,
     /// `k` of eq. 4.0, >= 0 (default 1).
     pub normal_weight: f64,
@@ -184,12 +186,18 @@ impl Default for CostSpec {
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Location {
+    /// Cell row, in [0, rows) (row 0 = south, rows grow with y); give with `col`,
+    /// not with `x`/`y`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub row: Option<i64>,
+    /// Cell column, in [0, cols) (columns grow with x); give with `row`, not with
+    /// `x`/`y`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub col: Option<i64>,
+    /// Point x, m (terrain frame), on the grid; give with `y`, not with `row`/`col`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub x: Option<f64>,
+    /// Point y, m (terrain frame), on the grid; give with `x`, not with `row`/`col`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub y: Option<f64>,
 }

@@ -20,11 +20,13 @@ use utoipa::ToSchema;
 pub struct SmoothingReport {
     /// Whether the returned path is the smoothed one.
     pub applied: bool,
-    /// Vertices before and after.
+    /// Vertices of the grid path, before smoothing.
     pub vertices_before: usize,
+    /// Vertices of the smoothed path.
     pub vertices_after: usize,
-    /// `reference-v1` integrated along the grid path and along the smoothed path.
+    /// `reference-v1` cost integrated along the grid path.
     pub cost_before: f64,
+    /// `reference-v1` cost integrated along the smoothed path.
     pub cost_after: f64,
     /// Every segment of the returned path was re-checked and passes every constraint.
     pub valid: bool,

@@ -8,9 +8,11 @@ use utoipa::ToSchema;
 /// One row of the waypoint table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct Waypoint {
-    /// Position in metres (terrain coordinates).
+    /// Position x, m (terrain coordinates).
     pub x: f64,
+    /// Position y, m (terrain coordinates).
     pub y: f64,
+    /// Terrain height here, m.
     pub z: f64,
     /// Arc length along the path's 3-D polyline from the start, metres.
     pub s_m: f64,
@@ -30,16 +32,21 @@ pub struct Waypoint {
 /// Summary of a path's geometry and what it asks of the vehicle.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct PathStats {
+    /// Horizontal (2-D) length of the path, m.
     pub length_2d_m: f64,
+    /// Length along the ground (3-D) of the path, m.
     pub length_3d_m: f64,
-    /// Steepest and mean terrain slope at the path's vertices, degrees.
+    /// Steepest terrain slope at the path's vertices, deg.
     pub max_slope_deg: f64,
+    /// Mean terrain slope at the path's vertices, deg.
     pub mean_slope_deg: f64,
-    /// Largest |pitch| and |roll| along the direction of travel, degrees.
+    /// Largest |pitch| along the direction of travel, deg.
     pub max_pitch_deg: f64,
+    /// Largest |roll| along the direction of travel, deg.
     pub max_roll_deg: f64,
-    /// Total climb and descent, metres.
+    /// Total climb, m.
     pub elevation_gain_m: f64,
+    /// Total descent, m (positive).
     pub elevation_loss_m: f64,
     /// Largest height change between consecutive vertices, metres.
     pub max_step_m: f64,

@@ -136,7 +136,9 @@ pub struct RoverParams {
     pub d3: f64,
     /// Middle wheel half-track, m.
     pub d4: f64,
+    /// Wheel radius, m.
     pub wheel_radius_m: f64,
+    /// Total rover mass, kg.
     pub mass_kg: f64,
     /// Height of the centre of gravity above the ground, m (static tip-over angles).
     pub cg_height_m: f64,
@@ -183,44 +185,85 @@ pub struct RoverSpec {
     /// Preset to start from (default `thesis-six-wheel`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub preset: Option<RoverPreset>,
+    /// Corner wheel half-track, m, in (0, 100]. Default: the preset's (thesis-six-wheel
+    /// 0.88, perseverance 1.15, open-source-rover 0.184).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub d1: Option<f64>,
+    /// Centre (middle axle) to rear axle, m, in (0, 100]. Default: the preset's
+    /// (thesis-six-wheel 1.0, perseverance 1.1, open-source-rover 0.267).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub d2: Option<f64>,
+    /// Centre (middle axle) to front axle, m, in (0, 100]. Default: the preset's
+    /// (thesis-six-wheel 1.0, perseverance 1.1, open-source-rover 0.267).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub d3: Option<f64>,
+    /// Middle wheel half-track, m, in (0, 100]. Default: the preset's (thesis-six-wheel
+    /// 0.88, perseverance 1.15, open-source-rover 0.2556).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub d4: Option<f64>,
+    /// Wheel radius, m, in (0, 10]. Default: the preset's (thesis-six-wheel 0.215,
+    /// perseverance 0.2625, open-source-rover 0.075).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wheel_radius_m: Option<f64>,
+    /// Total rover mass, kg, in (0, 1e6]. Default: the preset's (thesis-six-wheel 600,
+    /// perseverance 1025, open-source-rover 12).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass_kg: Option<f64>,
+    /// Height of the centre of gravity above the ground, m, in (0, 100]. Default: the
+    /// preset's (thesis-six-wheel 0.6, perseverance 1.0, open-source-rover 0.2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cg_height_m: Option<f64>,
+    /// Cruise (top) speed of the body, m/s, in (0, 50]. Default: the preset's
+    /// (thesis-six-wheel 0.2, perseverance 0.042, open-source-rover 0.3).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_speed_m_s: Option<f64>,
+    /// Largest wheel angular speed, rad/s, in (0, 1000]. Default: the preset's
+    /// (thesis-six-wheel 1.2, perseverance 0.2, open-source-rover 5.0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_wheel_speed_rad_s: Option<f64>,
+    /// Largest acceleration or deceleration, m/s^2, in (0, 100]. Default: the preset's
+    /// (thesis-six-wheel 0.1, perseverance 0.01, open-source-rover 0.5).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_accel_m_s2: Option<f64>,
+    /// Largest corner steering angle either way, deg, in (0, 90]. Default: the preset's
+    /// (thesis-six-wheel 70, perseverance 90, open-source-rover 90).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_steer_deg: Option<f64>,
+    /// Largest corner steering rate, deg/s, in (0, 10000]. Default: the preset's
+    /// (thesis-six-wheel 30, perseverance 10, open-source-rover 180).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_steer_rate_deg_s: Option<f64>,
+    /// Smallest turn radius while driving, m, in (0, 10000] and greater than max(d1, d4).
+    /// Default: the preset's (thesis-six-wheel 1.5, perseverance 1.5, open-source-rover
+    /// 0.4).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_turning_radius_m: Option<f64>,
+    /// Largest body tilt (pitch and roll combined) the rover may drive on, deg, in (0, 89].
+    /// Default: the preset's (30 for every preset).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_tilt_deg: Option<f64>,
+    /// Tilt at which the slope speed limit starts to bite, deg, in [0, 89] and at most
+    /// `max_tilt_deg`. Default: the preset's (10 for every preset).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub slowdown_start_deg: Option<f64>,
+    /// Fraction of the cruise speed left at `max_tilt_deg` (linear in between), in (0, 1].
+    /// Default: the preset's (0.3 for every preset).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_slope_speed_factor: Option<f64>,
+    /// Rolling-resistance coefficient Crr, dimensionless, in [0, 2]. Default: the preset's
+    /// (0.15 for every preset).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rolling_resistance: Option<f64>,
+    /// Battery-to-wheel efficiency of the drive train, in (0, 1]. Default: the preset's
+    /// (thesis-six-wheel 0.7, perseverance 0.6, open-source-rover 0.5).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub drive_efficiency: Option<f64>,
+    /// Electrical power while steering actuators move at full rate, W, in [0, 1e6].
+    /// Default: the preset's (thesis-six-wheel 10, perseverance 15, open-source-rover 2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub steering_power_w: Option<f64>,
+    /// Constant electrical load (avionics, heaters), W, in [0, 1e6]. Default: the preset's
+    /// (thesis-six-wheel 20, perseverance 40, open-source-rover 5).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub idle_power_w: Option<f64>,
 }

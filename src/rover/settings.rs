@@ -87,6 +87,7 @@ pub struct ControllerSettings {
     /// First-order lag of the steering actuators, s (default 0.2; a lag shorter
     /// than the time step acts as the time step).
     pub steer_time_constant_s: f64,
+    /// Gains of the speed PID (default kp 2, ki 0.1, kd 0).
     pub speed_pid: SpeedPid,
 }
 
@@ -119,6 +120,7 @@ impl Default for ControllerSettings {
 pub struct SimulationSettings {
     /// The rover: a preset (default `thesis-six-wheel`) and field overrides.
     pub rover: RoverSpec,
+    /// The path follower and its gains (default: `pure-pursuit` with its defaults).
     pub controller: ControllerSettings,
     /// Integration step, s (default 0.05).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -146,7 +148,9 @@ pub struct SimulationSettings {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(untagged)]
 pub enum SimulateField {
+    /// `true`: simulate with all defaults; `false`: no simulation.
     Enabled(bool),
+    /// Simulate with these settings.
     Settings(Box<SimulationSettings>),
 }
 

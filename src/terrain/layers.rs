@@ -461,16 +461,23 @@ pub enum Verdict {
 /// once, under the first reason it fails.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct Traversability {
+    /// The limits the cells were judged by.
     pub limits: Limits,
+    /// Cells in the grid (rows x cols).
     pub cells: usize,
+    /// Cells that pass every limit.
     pub traversable: usize,
     /// `traversable / cells`.
     pub share: f64,
+    /// Cells without a height (nodata or obstacles).
     pub missing: usize,
     /// Cells with a height but no neighbour along x or y, so no slope.
     pub no_normal: usize,
+    /// Cells steeper than `limits.max_slope_deg`.
     pub too_steep: usize,
+    /// Cells whose largest step to a neighbour exceeds `limits.max_step_m`.
     pub step_too_high: usize,
+    /// Cells rougher than `limits.max_roughness_m`.
     pub too_rough: usize,
 }
 

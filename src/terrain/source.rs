@@ -168,9 +168,13 @@ fn format_name(f: FileFormat) -> &'static str {
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 #[serde(untagged)]
 pub enum TerrainSpec {
+    /// A stored terrain by id.
     Stored(TerrainRef),
+    /// A synthetic terrain, generated deterministically.
     Generator(GeneratorSpec),
+    /// An inline height grid.
     Grid(GridJson),
+    /// A terrain file carried inline, base64-encoded.
     File(EncodedTerrain),
 }
 

@@ -15,12 +15,17 @@ pub const SLOPE_BINS: usize = 18;
 /// The area the cell centres span, metres.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct Extent {
+    /// Smallest cell-centre x (column 0), m.
     pub x_min: f64,
+    /// Largest cell-centre x (last column), m.
     pub x_max: f64,
+    /// Smallest cell-centre y (row 0), m.
     pub y_min: f64,
+    /// Largest cell-centre y (last row), m.
     pub y_max: f64,
-    /// `x_max - x_min` and `y_max - y_min`.
+    /// `x_max - x_min`, m.
     pub width_m: f64,
+    /// `y_max - y_min`, m (a horizontal size, not an elevation).
     pub height_m: f64,
 }
 
@@ -29,22 +34,29 @@ pub struct Extent {
 /// cells with a height but no slope.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct SlopeHistogram {
+    /// Width of one bin, deg (5).
     pub bin_deg: f64,
+    /// Cells per bin, from 0 deg up (18 bins to 90 deg); `counts[i]` holds slopes in
+    /// `[i * bin_deg, (i + 1) * bin_deg)`.
     pub counts: Vec<usize>,
+    /// Cells with a height but no slope (no neighbour along x or y).
     pub undefined: usize,
 }
 
 /// What `GET /v1/terrains/{id}` reports besides the size.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct TerrainStats {
+    /// The area the cell centres span, m.
     pub extent: Extent,
-    /// Lowest, highest and mean height present, metres (absent when every cell is
-    /// missing).
+    /// Lowest height present, m (absent when every cell is missing).
     pub height_min: Option<f64>,
+    /// Highest height present, m (absent when every cell is missing).
     pub height_max: Option<f64>,
+    /// Mean of the heights present, m (absent when every cell is missing).
     pub height_mean: Option<f64>,
     /// Cells without a height (nodata or obstacles).
     pub nodata_count: usize,
+    /// Cells per 5 deg slope band.
     pub slope_histogram: SlopeHistogram,
     /// Largest step between neighbours, metres.
     pub step_max_m: Option<f64>,

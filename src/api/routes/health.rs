@@ -7,8 +7,10 @@ use axum::http::StatusCode;
 use serde::Serialize;
 use utoipa::ToSchema;
 
+/// Liveness.
 #[derive(Serialize, ToSchema)]
 pub struct Health {
+    /// Always `ok`.
     pub status: &'static str,
 }
 
@@ -21,9 +23,12 @@ pub async fn healthz() -> Json<Health> {
 /// Readiness: whether jobs are being taken.
 #[derive(Serialize, ToSchema)]
 pub struct Ready {
+    /// True while the service takes jobs (false once it is draining for shutdown).
     pub ready: bool,
     /// Jobs waiting in the queue.
     pub queue_depth: usize,
+    /// Jobs that may wait in the queue before new ones get 429 (`--queue-capacity`,
+    /// default 64).
     pub queue_capacity: usize,
 }
 

@@ -187,6 +187,7 @@ pub fn validate(req: &PlanRequest) -> Vec<FieldError> {
 /// One point of the anytime curve: the best cost after an iteration.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct CostSample {
+    /// Iterations (samples) drawn when the best cost improved.
     pub iteration: u64,
     /// Wall time since planning started, milliseconds (not reproducible).
     pub elapsed_ms: f64,
@@ -197,6 +198,8 @@ pub struct CostSample {
 /// The search tree, for plotting: node `i` is `points[i]`, joined to `parent[i]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct TreeOut {
+    /// Node positions `[x, y, z]`, m (terrain frame, z on the ground); node 0 is the
+    /// root at the start.
     pub points: Vec<[f64; 3]>,
     /// Index of each node's parent; `null` for the root.
     pub parent: Vec<Option<u32>>,
@@ -232,11 +235,13 @@ pub struct SmoothingReport {
 /// Extras of a sampling plan (`result.sampling`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct SamplingStats {
+    /// The random seed used (`planner.seed`, default 42).
     pub seed: u64,
     /// Iterations (samples) drawn.
     pub iterations: u64,
     /// Nodes in the tree, root included.
     pub tree_size: u64,
+    /// Why the sampling loop ended.
     pub stop: SamplingStop,
     /// Iteration at which a first path to the goal existed.
     pub first_solution_iteration: Option<u64>,
@@ -248,6 +253,7 @@ pub struct SamplingStats {
     pub rejections: Rejections,
     /// Cost of the tree's path before smoothing (`path.cost` is after).
     pub raw_cost: f64,
+    /// What shortcut smoothing and corner rounding did.
     pub smoothing: SmoothingReport,
     /// Vertices of the returned path: its edges join consecutive ones. `path.points`
     /// is the same polyline densified to half a cell, on the ground.

@@ -92,8 +92,9 @@ fn bounded_work(
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Crater {
-    /// Centre in metres.
+    /// Centre x, m (terrain frame).
     pub x: f64,
+    /// Centre y, m (terrain frame).
     pub y: f64,
     /// Rim radius in metres.
     pub radius_m: f64,
@@ -267,8 +268,9 @@ impl CratersParams {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Rock {
-    /// Centre in metres.
+    /// Centre x, m (terrain frame).
     pub x: f64,
+    /// Centre y, m (terrain frame).
     pub y: f64,
     /// Radius at the base, metres.
     pub radius_m: f64,

@@ -71,18 +71,29 @@ pub struct SizeSpec {
     pub origin: Option<[f64; 2]>,
 }
 
-/// One generator and its parameters, selected by its `generator` name.
+/// One generator and its parameters, selected by its `generator` name: `thesis`,
+/// `plane`, `ramp`, `sine`, `peaks`, `hills`, `fractal`, `craters` or `rocks`. Each
+/// variant's description says what its `generator` value selects.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 #[serde(tag = "generator", rename_all = "kebab-case")]
 pub enum Shape {
+    /// `generator: "thesis"`: the thesis preset's four Gaussian hills.
     Thesis(ThesisParams),
+    /// `generator: "plane"`: flat or tilted ground.
     Plane(PlaneParams),
+    /// `generator: "ramp"`: flat ground, a ramp, flat again.
     Ramp(RampParams),
+    /// `generator: "sine"`: sine waves, optionally crossed (an egg-crate).
     Sine(SineParams),
+    /// `generator: "peaks"`: MATLAB's `peaks` surface stretched across the grid.
     Peaks(PeaksParams),
+    /// `generator: "hills"`: a sum of Gaussian hills.
     Hills(HillsParams),
+    /// `generator: "fractal"`: fractional Brownian motion (fBm) ground.
     Fractal(FractalParams),
+    /// `generator: "craters"`: impact craters with rims and ejecta.
     Craters(CratersParams),
+    /// `generator: "rocks"`: half-ellipsoid rocks.
     Rocks(RocksParams),
 }
 

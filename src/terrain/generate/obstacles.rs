@@ -12,8 +12,11 @@ use utoipa::ToSchema;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Circle {
+    /// Centre x, m (terrain frame); finite.
     pub x: f64,
+    /// Centre y, m (terrain frame); finite.
     pub y: f64,
+    /// Radius, m; finite and > 0.
     pub r: f64,
 }
 
@@ -22,8 +25,12 @@ pub struct Circle {
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Mask {
+    /// Obstacle cells as `[row, col]` pairs, each on the grid; give this or `values`,
+    /// not both.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cells: Option<Vec<[usize; 2]>>,
+    /// One value per cell, row-major (row 0 = south), exactly rows x cols of them;
+    /// non-zero marks an obstacle. Give this or `cells`, not both.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub values: Option<Vec<u8>>,
 }
@@ -33,8 +40,12 @@ pub struct Mask {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum Obstacle {
+    /// A circle; cells whose centres lie within it are obstacles.
     Circle(Circle),
+    /// Polygon vertices `[x, y]` in metres (terrain frame), at least three, finite;
+    /// cells whose centres lie inside it (even-odd rule) are obstacles.
     Polygon(Vec<[f64; 2]>),
+    /// Obstacle cells by index.
     Mask(Mask),
 }
 

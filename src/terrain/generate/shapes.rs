@@ -291,8 +291,9 @@ impl PeaksParams {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Hill {
-    /// Centre in metres.
+    /// Centre x, m (terrain frame).
     pub x: f64,
+    /// Centre y, m (terrain frame).
     pub y: f64,
     /// Height at the centre, metres.
     pub height_m: f64,
