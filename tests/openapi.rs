@@ -3,6 +3,7 @@
 
 mod common;
 
+use serde_json::Value;
 use std::process::Command;
 
 const COMMITTED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/openapi/openapi.json");
@@ -29,6 +30,102 @@ fn committed_document_matches_the_code() {
     ] {
         assert!(doc["paths"].get(path).is_some(), "{path} missing");
     }
+}
+
+fn has_description(schema: &Value) -> bool {
+    schema
+        .get("description")
+        .and_then(Value::as_str)
+        .is_some_and(|d| !d.trim().is_empty())
+}
+
+/// A field's doc comment, wherever utoipa 5 puts it: on the property, or, for a
+/// reference that is nullable or has a default, beside the `$ref` inside the `oneOf`
+/// the property wraps it in (`{"oneOf": [{"type": "null"}, {"$ref": ..,
+/// "description": ..}]}`).
+fn property_described(prop: &Value) -> bool {
+    has_description(prop)
+        || ["oneOf", "allOf", "anyOf"].iter().any(|key| {
+            prop.get(*key).and_then(Value::as_array).is_some_and(|xs| {
+                xs.iter()
+                    .any(|x| x.get("$ref").is_some() && has_description(x))
+            })
+        })
+}
+
+/// The tag of an internally tagged enum (`Shape.generator`): a one-value string
+/// enum. utoipa 5 gives it no description of its own; the variant's doc comment,
+/// on the `oneOf` branch that holds it, says what the value selects.
+fn is_tag(prop: &Value) -> bool {
+    prop.get("type").and_then(Value::as_str) == Some("string")
+        && prop
+            .get("enum")
+            .and_then(Value::as_array)
+            .is_some_and(|e| e.len() == 1)
+}
+
+/// Collects `Schema.property` (nested: `Schema.property.inner`, items: `[]`) for
+/// every property without a description; `in_variant` is true inside a described
+/// `oneOf`/`allOf` branch, where a tag is described by its branch.
+fn undescribed(
+    path: &str,
+    schema: &Value,
+    in_variant: bool,
+    seen: &mut usize,
+    out: &mut Vec<String>,
+) {
+    if let Some(props) = schema.get("properties").and_then(Value::as_object) {
+        for (name, prop) in props {
+            *seen += 1;
+            let here = format!("{path}.{name}");
+            if !(property_described(prop) || (in_variant && is_tag(prop))) {
+                out.push(here.clone());
+            }
+            undescribed(&here, prop, false, seen, out);
+        }
+    }
+    for key in ["allOf", "oneOf", "anyOf"] {
+        for branch in schema
+            .get(key)
+            .and_then(Value::as_array)
+            .into_iter()
+            .flatten()
+        {
+            undescribed(
+                path,
+                branch,
+                in_variant || has_description(branch),
+                seen,
+                out,
+            );
+        }
+    }
+    if let Some(items) = schema.get("items") {
+        undescribed(&format!("{path}[]"), items, false, seen, out);
+    }
+}
+
+#[test]
+fn every_schema_property_has_a_description() {
+    let doc: Value = serde_json::from_str(&rover_planner::api::openapi_json()).unwrap();
+    let schemas = doc["components"]["schemas"]
+        .as_object()
+        .expect("components.schemas");
+    let (mut seen, mut missing) = (0, Vec::new());
+    for (name, schema) in schemas {
+        undescribed(name, schema, false, &mut seen, &mut missing);
+    }
+    assert!(
+        seen > 300,
+        "walked only {seen} properties: has the document's shape changed?"
+    );
+    assert!(
+        missing.is_empty(),
+        "{} of {seen} schema properties have no description (add a doc comment with the \
+         unit, the default and the valid range):\n  {}",
+        missing.len(),
+        missing.join("\n  ")
+    );
 }
 
 #[test]
