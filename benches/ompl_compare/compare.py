@@ -490,12 +490,12 @@ def main():
     z, slope, ok, cell, x0, y0, tid = load_map(npz)
     s, g = endpoints(ok)
     near_limit = int(np.sum(np.abs(slope - MAX_SLOPE_DEG) < 1e-4))
-    print(
+    terrain_line = (
         f"terrain {tid[:12]}: {ok.shape[0]} x {ok.shape[1]}, cell {cell} m, traversable "
         f"{ok.mean() * 100:.1f} %, start ({s},{s}) goal ({g},{g}), straight line "
-        f"{math.dist((s, s), (g, g)) * cell:.2f} m, cells within 1e-4 deg of the limit: {near_limit}",
-        flush=True,
+        f"{math.dist((s, s), (g, g)) * cell:.2f} m, cells within 1e-4 deg of the limit: {near_limit}"
     )
+    print(terrain_line, flush=True)
     raw = open(args.raw, "a") if args.raw else None
 
     def record(row):
@@ -512,7 +512,8 @@ def main():
         mp.motion_ok(x0 + a[1] * cell, y0 + a[0] * cell, x0 + b[1] * cell, y0 + b[0] * cell)
         for a, b in zip(cells, cells[1:])
     )
-    print(f"grid A*: length {grid_len:.2f} m, cost {grid_cost:.2f}, valid on the OMPL map: {grid_ok}", flush=True)
+    grid_line = f"grid A*: length {grid_len:.2f} m, cost {grid_cost:.2f}, every move valid on the OMPL map: {grid_ok}"
+    print(grid_line, flush=True)
     record({"who": "astar", "length_m": grid_len, "cost": grid_cost, "valid_on_map": grid_ok})
 
     overrides = json.loads(args.ours)
@@ -634,7 +635,7 @@ def main():
                 f"\n### {json.dumps(spec)}, step {args.step:g} m\n\n"
                 f"{datetime.datetime.now().isoformat(timespec='minutes')}, {platform.node()}, "
                 f"load average before/after: {LOAD0} / {os.getloadavg()}\n\n"
-                f"    {' '.join(sys.argv)}\n\n{table}"
+                f"    python3 {' '.join(sys.argv)}\n\n{terrain_line}; {grid_line}\n\n{table}"
             )
 
 

@@ -15,8 +15,10 @@ use crate::terrain::Terrain;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-/// What smoothing did.
+/// What any-angle smoothing of a grid path did. (Named apart from the sampling
+/// planners' `SmoothingReport`, which has other fields.)
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[schema(as = AnyAngleSmoothingReport)]
 pub struct SmoothingReport {
     /// Whether the returned path is the smoothed one.
     pub applied: bool,
