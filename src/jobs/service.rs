@@ -495,11 +495,11 @@ impl Service {
     }
 
     fn store_terrain(&self, owner: &str, grid: Grid) -> Result<(TerrainInfo, bool), Problem> {
-        let (_, info, _) = self.inner.terrains.insert(grid).map_err(store_problem)?;
+        let (_, info, created) = self.inner.terrains.insert(grid).map_err(store_problem)?;
         let granted = self
             .inner
             .owners
-            .grant(&info.id, owner)
+            .grant(&info.id, owner, created)
             .map_err(owners_problem)?;
         Ok(((*info).clone(), granted))
     }

@@ -93,9 +93,18 @@ impl TerrainOwners {
     }
 
     /// Gives `owner` access; `true` when it did not have it before.
-    pub fn grant(&self, id: &str, owner: &str) -> std::io::Result<bool> {
+    ///
+    /// `fresh`: the terrain was stored just now, so it has no earlier owners to load
+    /// (its files would otherwise look like a terrain from before owners existed).
+    pub fn grant(&self, id: &str, owner: &str, fresh: bool) -> std::io::Result<bool> {
         let mut map = self.map.lock();
-        let owners = map.entry(id.to_string()).or_insert_with(|| self.load(id));
+        let owners = map.entry(id.to_string()).or_insert_with(|| {
+            if fresh {
+                BTreeSet::new()
+            } else {
+                self.load(id)
+            }
+        });
         if owners.contains(owner) {
             return Ok(false);
         }
@@ -138,9 +147,9 @@ mod tests {
     fn access_is_per_owner_persists_and_ends_with_the_last() {
         let dir = std::env::temp_dir().join(format!("rp-owners-{}", uuid::Uuid::new_v4()));
         let o = TerrainOwners::new(Some(dir.clone()));
-        assert!(o.grant("t-1", "alice").unwrap());
-        assert!(!o.grant("t-1", "alice").unwrap());
-        assert!(o.grant("t-1", "bob").unwrap());
+        assert!(o.grant("t-1", "alice", true).unwrap());
+        assert!(!o.grant("t-1", "alice", false).unwrap());
+        assert!(o.grant("t-1", "bob", false).unwrap());
         assert!(o.owns("t-1", "alice") && o.owns("t-1", "bob"));
         assert!(!o.owns("t-1", "carol"));
         assert!(!o.owns("t-2", "alice"));
