@@ -25,8 +25,12 @@ OMPL's RRTstar default (goal bias 0.05, rewire factor 1.1, k-nearest, delayed
 collision checking). Each OMPL run is its own process, since OMPL's seed can be set
 only before its first random number.
 
-    python3 benches/ompl_compare/compare.py            # the whole table
+    python3 benches/ompl_compare/compare.py --amplitude 1.2 --step 5 --simplify --match-iterations 1
+    python3 benches/ompl_compare/compare.py --step 5   # the bench's own terrain: no path
     python3 benches/ompl_compare/compare.py --help     # budgets, seeds, step, ...
+
+(`RESULTS.md` has the figures: on the default-amplitude fractal neither planner
+finds a path within 5 s, so the head-to-head uses `amplitude_m` 1.2.)
 
 Ours runs as a user would: `target/release/rover-planner plan --request FILE` with
 `planner.algorithm: "rrt-star"`, `seed` 1..10, `time_limit_ms` 1000 / 5000,
@@ -330,6 +334,44 @@ class Map:
         return bool(np.all(np.abs(h[j] - h) <= self.max_height_step))
 
 
+def passages(ok, s, g):
+    """Free squares (all four cells traversable), and whether start and goal stay
+    connected (4-adjacent squares) once the free squares are eroded 0, 1, 2 times,
+    i.e. through passages wider than 0, 2, 4 squares."""
+    from collections import deque
+
+    free = ok[:-1, :-1] & ok[1:, :-1] & ok[:-1, 1:] & ok[1:, 1:]
+    out = [f"free squares {free.mean() * 100:.1f} %"]
+    m = free.copy()
+    for k in range(3):
+        if k:
+            e = m.copy()
+            e[1:] &= m[:-1]
+            e[:-1] &= m[1:]
+            e[:, 1:] &= m[:, :-1]
+            e[:, :-1] &= m[:, 1:]
+            m = e
+        pts = np.argwhere(m)
+        if not len(pts):
+            out.append(f"eroded {k}x: empty")
+            break
+        a = tuple(pts[np.argmin(np.abs(pts - s).sum(1))])
+        b = tuple(pts[np.argmin(np.abs(pts - g).sum(1))])
+        seen = np.zeros_like(m)
+        seen[a] = True
+        q, n = deque([a]), 0
+        rows, cols = m.shape
+        while q:
+            r, c = q.popleft()
+            n += 1
+            for rr, cc in ((r + 1, c), (r - 1, c), (r, c + 1), (r, c - 1)):
+                if 0 <= rr < rows and 0 <= cc < cols and m[rr, cc] and not seen[rr, cc]:
+                    seen[rr, cc] = True
+                    q.append((rr, cc))
+        out.append(f"eroded {k}x: the start's region has {n} squares, reaches the goal's: {bool(seen[b])}")
+    return "; ".join(out)
+
+
 def ompl_worker(args):
     from ompl import base as ob
     from ompl import geometric as og
@@ -469,6 +511,8 @@ def main():
     ap.add_argument("--only", choices=["ours", "ompl", "both"], default="both")
     ap.add_argument("--results", default=None, help="append the table to this Markdown file")
     ap.add_argument("--raw", default=None, help="write every run as JSON lines here")
+    ap.add_argument("--diagnose", action="store_true",
+                    help="print how wide the free space's passages between start and goal are")
     ap.add_argument("--map", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--seed", type=int, default=1, help=argparse.SUPPRESS)
@@ -495,6 +539,8 @@ def main():
         f"{ok.mean() * 100:.1f} %, start ({s},{s}) goal ({g},{g}), straight line "
         f"{math.dist((s, s), (g, g)) * cell:.2f} m, cells within 1e-4 deg of the limit: {near_limit}"
     )
+    if args.diagnose:
+        terrain_line += "; " + passages(ok, s, g)
     print(terrain_line, flush=True)
     raw = open(args.raw, "a") if args.raw else None
 
@@ -634,12 +680,16 @@ def main():
             f.write(
                 f"\n### {json.dumps(spec)}, step {args.step:g} m\n\n"
                 f"{datetime.datetime.now().isoformat(timespec='minutes')}, {platform.node()}, "
-                f"load average before/after: {LOAD0} / {os.getloadavg()}\n\n"
+                f"load average (1/5/15 min) before: {fmt_load(LOAD0)}, after: {fmt_load(os.getloadavg())}\n\n"
                 f"    python3 {' '.join(sys.argv)}\n\n{terrain_line}; {grid_line}\n\n{table}"
             )
 
 
 LOAD0 = os.getloadavg()
+
+
+def fmt_load(la):
+    return " ".join(f"{v:.2f}" for v in la)
 
 if __name__ == "__main__":
     main()
