@@ -64,6 +64,7 @@ fn step_limits_and_missing_cells_are_counted_separately() {
     r.constraints = Constraints {
         max_slope_deg: 30.0,
         max_step_m: Some(0.3),
+        ..Constraints::default()
     };
     let problem = plan::prepare(&t, &r).unwrap();
     let PlanError::NoPath { report, .. } =

@@ -168,6 +168,7 @@ fn library_with(c: &Case, planner: PlannerSpec) -> Result<(f64, bool), bool> {
         constraints: Constraints {
             max_slope_deg: c.max_slope,
             max_step_m: c.max_step,
+            ..Constraints::default()
         },
         cost: CostSpec {
             normal_weight: c.k,

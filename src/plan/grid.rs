@@ -80,6 +80,9 @@ pub struct GridProblem {
     pub smoothing: Smoothing,
     /// Resolved RRT-family parameters; `Some` exactly for sampling algorithms.
     pub sampling: Option<super::sampling::SamplingParams>,
+    /// The SE(2) problem; `Some` exactly for `hybrid-astar` (`plan::solve` hands it
+    /// to `plan::hybrid`; the grid never sees it).
+    pub hybrid: Option<super::hybrid::HybridProblem>,
 }
 
 /// Post-processing of a grid path.
@@ -214,11 +217,13 @@ impl<'a> GridSpace<'a> {
                 beta: p.thesis_weights[1],
                 gamma: p.thesis_weights[2],
             },
-            // Sampling planners never search the grid (`plan::solve` routes them).
+            // Sampling planners and hybrid-astar never search the grid (`plan::solve`
+            // routes them).
             Algorithm::Rrt
             | Algorithm::RrtStar
             | Algorithm::InformedRrtStar
-            | Algorithm::ThetaRrt => Heuristic::Kind(p.heuristic, s),
+            | Algorithm::ThetaRrt
+            | Algorithm::HybridAstar => Heuristic::Kind(p.heuristic, s),
         };
         let goal = grid.index(p.goal.0, p.goal.1);
         let tol_cells = p.goal_tolerance_m / s;
@@ -365,9 +370,11 @@ fn consistent(p: &GridProblem) -> bool {
             let [a, b, g] = p.thesis_weights;
             a <= 1.0 && b == 0.0 && g == 0.0
         }
-        Algorithm::Rrt | Algorithm::RrtStar | Algorithm::InformedRrtStar | Algorithm::ThetaRrt => {
-            false
-        }
+        Algorithm::Rrt
+        | Algorithm::RrtStar
+        | Algorithm::InformedRrtStar
+        | Algorithm::ThetaRrt
+        | Algorithm::HybridAstar => false,
     }
 }
 

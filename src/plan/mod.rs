@@ -2,6 +2,7 @@
 //! types, and the trajectory products. Knows terrain; knows nothing of jobs or HTTP.
 
 pub mod grid;
+pub mod hybrid;
 pub mod request;
 pub mod sampling;
 pub mod search;
@@ -129,6 +130,13 @@ pub struct PlanOutput {
     /// Sampling planners only: iterations, tree, cost history, smoothing.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sampling: Option<sampling::SamplingStats>,
+    /// `hybrid-astar` only: the path as SE(2) poses (heading, curvature, direction,
+    /// pitch and roll), at most 0.25 m apart.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub poses: Option<Vec<hybrid::Pose>>,
+    /// `hybrid-astar` only: what the SE(2) search did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hybrid: Option<hybrid::HybridStats>,
 }
 
 /// Checks parameters that do not depend on the terrain.
@@ -197,6 +205,7 @@ pub fn validate_params(req: &PlanRequest) -> Vec<FieldError> {
         ));
     }
     errs.extend(sampling::validate(req));
+    errs.extend(hybrid::validate_params(req));
     let k = req.cost.normal_weight;
     if !(k.is_finite() && k >= 0.0) {
         errs.push(FieldError::new(
@@ -308,6 +317,12 @@ pub fn prepare(terrain: &Terrain, req: &PlanRequest) -> Result<GridProblem, Plan
         }
     };
     let p = &req.planner;
+    let hybrid = match p.algorithm {
+        Algorithm::HybridAstar => {
+            Some(hybrid::prepare(terrain, req, start, goal).map_err(PlanError::Invalid)?)
+        }
+        _ => None,
+    };
     Ok(GridProblem {
         start,
         goal,
@@ -330,6 +345,7 @@ pub fn prepare(terrain: &Terrain, req: &PlanRequest) -> Result<GridProblem, Plan
         via,
         smoothing: p.smoothing,
         sampling: sampling::SamplingParams::resolve(req),
+        hybrid,
     })
 }
 
@@ -415,6 +431,9 @@ pub fn solve(
 ) -> Result<PlanOutput, PlanError> {
     if let Some(params) = &problem.sampling {
         return sampling::solve(terrain, problem, params, waypoints, budget);
+    }
+    if let Some(h) = &problem.hybrid {
+        return hybrid::solve(terrain, h, waypoints, budget);
     }
     let t0 = Instant::now();
     let mut stops = vec![problem.start];
@@ -529,5 +548,7 @@ pub fn solve(
         legs,
         smoothing,
         sampling: None,
+        poses: None,
+        hybrid: None,
     })
 }

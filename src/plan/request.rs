@@ -27,6 +27,9 @@ pub enum Algorithm {
     /// Theta*-RRT (Palmieri et al. 2016): an any-angle Theta* path biases the samples;
     /// SE(2) steering with a minimum turning radius.
     ThetaRrt,
+    /// Hybrid-A* in SE(2) (`plan::hybrid`): curvature-bounded paths, optional reverse
+    /// and turns in place, every pose checked for pitch and roll at the rover's heading.
+    HybridAstar,
 }
 
 impl Algorithm {
@@ -97,15 +100,46 @@ pub struct PlannerSpec {
     pub max_height_step_m: Option<f64>,
     /// Smallest turning radius, metres, >= 0: `theta-rrt` steers with it (default 1) and
     /// smoothing rounds corners with it (default: none for the other RRT planners).
+    /// `hybrid-astar`: curvature <= 1 / this, in [0.01, 1000] (default 0.4, Nav2's).
     pub min_turning_radius_m: Option<f64>,
     /// Grid planners: stop at any cell whose centre lies within this many metres of
     /// the goal (default 0). RRT family: a node this close to the goal tries to
-    /// connect to it (default: the step).
+    /// connect to it (default: the step). `hybrid-astar`: how far from the goal the
+    /// path may end (default half a cell).
     pub goal_tolerance_m: Option<f64>,
     /// Shortcut smoothing and the curvature bound after planning (default true).
     pub smooth: Option<bool>,
     /// Return the search tree in `result.sampling.tree`, for plotting (default false).
     pub return_tree: Option<bool>,
+    // --- `hybrid-astar` only (others reject them); defaults from Nav2 Smac Hybrid-A*
+    // where it has the parameter (`plan::hybrid::DEFAULT_*`).
+    /// Allow driving in reverse: Reeds-Shepp curves (default false: Dubins).
+    pub allow_reverse: Option<bool>,
+    /// Allow turning in place (default false).
+    pub allow_point_turn: Option<bool>,
+    /// Heading bins per full turn, 4-360 (default 72).
+    pub heading_bins: Option<u32>,
+    /// Start heading, degrees counter-clockwise from +x (default: towards the goal).
+    pub start_heading_deg: Option<f64>,
+    /// Goal heading, degrees counter-clockwise from +x (default: none, any heading).
+    pub goal_heading_deg: Option<f64>,
+    /// `any`, `forward` or `bidirectional` (default `forward` with
+    /// `goal_heading_deg`, `any` without).
+    pub goal_heading: Option<super::hybrid::GoalHeading>,
+    /// How far from the goal heading the path may end, degrees (default half a bin).
+    pub goal_heading_tolerance_deg: Option<f64>,
+    /// Cost multiplier of turning motions, >= 1 (default 1.2).
+    pub non_straight_penalty: Option<f64>,
+    /// Added to the multiplier when the steering changes into a turn, >= 0 (default 0).
+    pub change_penalty: Option<f64>,
+    /// Cost multiplier of reverse motions, >= 1 (default 2).
+    pub reverse_penalty: Option<f64>,
+    /// Cost per radian turned in place, >= 0 (default 1).
+    pub point_turn_penalty: Option<f64>,
+    /// Analytic expansion every max(h / ratio, ratio) expansions, h in cells (default 3.5).
+    pub analytic_expansion_ratio: Option<f64>,
+    /// Longest analytic curve accepted, metres; 0 turns it off (default 3).
+    pub analytic_expansion_max_length_m: Option<f64>,
 }
 
 impl Default for PlannerSpec {
@@ -130,6 +164,19 @@ impl Default for PlannerSpec {
             goal_tolerance_m: None,
             smooth: None,
             return_tree: None,
+            allow_reverse: None,
+            allow_point_turn: None,
+            heading_bins: None,
+            start_heading_deg: None,
+            goal_heading_deg: None,
+            goal_heading: None,
+            goal_heading_tolerance_deg: None,
+            non_straight_penalty: None,
+            change_penalty: None,
+            reverse_penalty: None,
+            point_turn_penalty: None,
+            analytic_expansion_ratio: None,
+            analytic_expansion_max_length_m: None,
         }
     }
 }
@@ -142,6 +189,10 @@ pub struct Constraints {
     pub max_slope_deg: f64,
     /// Largest height difference of one move in metres (default: no limit).
     pub max_step_m: Option<f64>,
+    /// `hybrid-astar`: largest pitch at the rover's heading, degrees (default 30).
+    pub max_pitch_deg: Option<f64>,
+    /// `hybrid-astar`: largest roll at the rover's heading, degrees (default 25).
+    pub max_roll_deg: Option<f64>,
 }
 
 impl Default for Constraints {
@@ -149,6 +200,8 @@ impl Default for Constraints {
         Self {
             max_slope_deg: 30.0,
             max_step_m: None,
+            max_pitch_deg: None,
+            max_roll_deg: None,
         }
     }
 }

@@ -162,7 +162,9 @@ pub fn validate(req: &PlanRequest) -> Vec<FieldError> {
     );
     check(
         "min_turning_radius_m",
-        p.min_turning_radius_m,
+        // `hybrid-astar` checks its own, narrower range.
+        p.min_turning_radius_m
+            .filter(|_| p.algorithm != super::Algorithm::HybridAstar),
         |v| (0.0..=1e6).contains(&v),
         "a finite number in [0, 1e6] metres",
     );
@@ -459,6 +461,8 @@ pub fn solve(
             },
         },
         sampling: Some(stats),
+        poses: None,
+        hybrid: None,
     })
 }
 

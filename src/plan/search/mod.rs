@@ -1,7 +1,10 @@
 //! One best-first search engine. Node types plug in through [`SearchSpace`]: the
-//! grid of `reference-v1` today, SE(2) poses later. States are dense indices, so
-//! the engine keeps its bookkeeping in flat arrays (g, parent, state) sized once
-//! per search: nothing is hashed or allocated per expansion.
+//! grid of `reference-v1` and the SE(2) bins of Hybrid-A* (`plan::hybrid`). States
+//! are dense indices, so the engine keeps its bookkeeping in flat arrays (g, parent,
+//! state) sized once per search: nothing is hashed or allocated per expansion. A
+//! space whose searches touch only a sliver of its states (SE(2): cells x heading
+//! bins) opts into the sparse layout instead, an open-addressing table over the
+//! reached states only, see [`SearchSpace::SPARSE`].
 
 pub mod queue;
 
@@ -31,6 +34,21 @@ pub trait SearchSpace {
         payload: &Self::Payload,
         emit: &mut impl FnMut(u32, f64, Self::Payload),
     );
+
+    /// Opt-in: keep bookkeeping for reached states only. True when a search is
+    /// expected to reach few of the `num_states()` states, as in SE(2), where 72
+    /// heading bins over 147k cells make 10.6M states of which a plan touches
+    /// thousands: dense arrays (with a payload that is not all-zero bytes) would take
+    /// longer to fill than the search takes to run. The engine then finds its records
+    /// through an open-addressing hash table grown by doubling. Default false: the
+    /// grid's dense arrays, untouched.
+    const SPARSE: bool = false;
+
+    /// Opt-in: giving a goal state a cost ends the search at once, instead of when
+    /// that state comes off the open list. Hybrid-A* wants this (Dolgov et al., Nav2,
+    /// MATLAB): the first feasible analytic shot at the goal is taken, which is what
+    /// makes it fast; the path is then not A*-optimal. Default false: plain A*.
+    const GOAL_ON_GENERATION: bool = false;
 }
 
 /// Shared flag that stops a search (and anything else that polls it) early.
@@ -99,35 +117,77 @@ pub enum Outcome {
 pub struct Report<P> {
     pub outcome: Outcome,
     pub expanded: u64,
-    g: Vec<f64>,
-    payload: Vec<P>,
-    state: Vec<u8>,
+    book: Book<P>,
+}
+
+/// What the store kept, in either layout.
+#[derive(Debug)]
+enum Book<P> {
+    Dense {
+        g: Vec<f64>,
+        payload: Vec<P>,
+        state: Vec<u8>,
+    },
+    Sparse(Sparse<P>),
 }
 
 const UNSEEN: u8 = 0;
 const OPEN: u8 = 1;
 const CLOSED: u8 = 2;
 
-impl<P: Copy> Report<P> {
+impl<P: Copy + Default> Report<P> {
     /// Best known cost of a state (`INFINITY` where never reached).
     pub fn g(&self, s: u32) -> f64 {
-        if self.state[s as usize] == UNSEEN {
-            f64::INFINITY
-        } else {
-            self.g[s as usize]
+        match &self.book {
+            Book::Dense { g, state, .. } => {
+                if state[s as usize] == UNSEEN {
+                    f64::INFINITY
+                } else {
+                    g[s as usize]
+                }
+            }
+            Book::Sparse(t) => t.find(s).map_or(f64::INFINITY, |k| t.nodes[k].g),
         }
     }
     /// Payload stored with a reached state's best cost.
     pub fn payload(&self, s: u32) -> Option<P> {
-        (self.state[s as usize] != UNSEEN).then(|| self.payload[s as usize])
+        match &self.book {
+            Book::Dense { payload, state, .. } => {
+                (state[s as usize] != UNSEEN).then(|| payload[s as usize])
+            }
+            Book::Sparse(t) => t.find(s).map(|k| t.nodes[k].payload),
+        }
     }
     /// Whether a state was expanded.
     pub fn closed(&self, s: u32) -> bool {
-        self.state[s as usize] == CLOSED
+        match &self.book {
+            Book::Dense { state, .. } => state[s as usize] == CLOSED,
+            Book::Sparse(t) => t.find(s).is_some_and(|k| t.nodes[k].state == CLOSED),
+        }
     }
     /// Number of expanded states.
     pub fn closed_count(&self) -> usize {
-        self.state.iter().filter(|&&x| x == CLOSED).count()
+        match &self.book {
+            Book::Dense { state, .. } => state.iter().filter(|&&x| x == CLOSED).count(),
+            Book::Sparse(t) => t.nodes.iter().filter(|n| n.state == CLOSED).count(),
+        }
+    }
+    /// Number of states that were given a cost at least once.
+    pub fn reached_count(&self) -> usize {
+        match &self.book {
+            Book::Dense { state, .. } => state.iter().filter(|&&x| x != UNSEEN).count(),
+            Book::Sparse(t) => t.nodes.len(),
+        }
+    }
+    /// The payloads of `Outcome::Found`'s path, in path order (empty otherwise).
+    pub fn path_payloads(&self) -> Vec<P> {
+        match &self.outcome {
+            Outcome::Found { path, .. } => path
+                .iter()
+                .map(|&s| self.payload(s).unwrap_or_default())
+                .collect(),
+            _ => Vec::new(),
+        }
     }
 }
 
@@ -152,6 +212,227 @@ impl Default for Settings {
 
 const NO_PARENT: u32 = u32::MAX;
 
+/// Per-state bookkeeping of one search: g, parent, state byte and payload. `Slot`
+/// is where a state's record lives (its index in the dense layout).
+trait Store<P: Copy + Default> {
+    fn with_states(n: usize) -> Self;
+    /// Records the start: cost 0, no parent, open.
+    fn seed(&mut self, s: u32, payload: P);
+    /// The record of `s` if it is open and `g` is its best cost (not a stale entry).
+    fn live(&self, s: u32, g: f64) -> Option<usize>;
+    fn close(&mut self, slot: usize);
+    fn payload_at(&self, slot: usize) -> P;
+    fn parent(&self, s: u32) -> u32;
+    /// Records `g` for `s` unless `s` is closed or already has a cost <= `g`. True
+    /// when recorded.
+    fn relax(&mut self, s: u32, g: f64, parent: u32, payload: P) -> bool;
+    fn into_book(self) -> Book<P>;
+}
+
+/// Flat arrays over all states: the grid's layout, where most states get reached.
+struct Dense<P> {
+    g: Vec<f64>,
+    parent: Vec<u32>,
+    state: Vec<u8>,
+    payload: Vec<P>,
+}
+
+impl<P: Copy + Default> Store<P> for Dense<P> {
+    fn with_states(n: usize) -> Self {
+        // All zero-initialised, so the allocator hands out untouched pages and a
+        // search that stays in a corridor of a large map only pays for the pages it
+        // touches. `g` and `parent` are meaningful only where `state` is not UNSEEN.
+        Self {
+            g: vec![0.0f64; n],
+            parent: vec![0u32; n],
+            state: vec![UNSEEN; n],
+            payload: vec![P::default(); n],
+        }
+    }
+    #[inline]
+    fn seed(&mut self, s: u32, payload: P) {
+        let i = s as usize;
+        self.g[i] = 0.0;
+        self.parent[i] = NO_PARENT;
+        self.state[i] = OPEN;
+        self.payload[i] = payload;
+    }
+    #[inline]
+    fn live(&self, s: u32, g: f64) -> Option<usize> {
+        let i = s as usize;
+        (self.state[i] != CLOSED && g <= self.g[i]).then_some(i)
+    }
+    #[inline]
+    fn close(&mut self, slot: usize) {
+        self.state[slot] = CLOSED;
+    }
+    #[inline]
+    fn payload_at(&self, slot: usize) -> P {
+        self.payload[slot]
+    }
+    #[inline]
+    fn parent(&self, s: u32) -> u32 {
+        self.parent[s as usize]
+    }
+    #[inline]
+    fn relax(&mut self, s: u32, g: f64, parent: u32, payload: P) -> bool {
+        let i = s as usize;
+        let seen = self.state[i];
+        if seen == CLOSED || (seen != UNSEEN && g >= self.g[i]) {
+            return false;
+        }
+        self.state[i] = OPEN;
+        self.g[i] = g;
+        self.parent[i] = parent;
+        self.payload[i] = payload;
+        true
+    }
+    fn into_book(self) -> Book<P> {
+        Book::Dense {
+            g: self.g,
+            payload: self.payload,
+            state: self.state,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct SparseNode<P> {
+    id: u32,
+    state: u8,
+    parent: u32,
+    g: f64,
+    payload: P,
+}
+
+/// Reached states only: `nodes` in order of first reach, and an open-addressing
+/// table (linear probing, at most half full) from state to index in `nodes`.
+#[derive(Debug)]
+struct Sparse<P> {
+    keys: Vec<u32>,
+    index: Vec<u32>,
+    mask: usize,
+    nodes: Vec<SparseNode<P>>,
+}
+
+/// Empty table slot (no state is `u32::MAX`: that is `NO_PARENT`).
+const EMPTY: u32 = u32::MAX;
+
+impl<P: Copy + Default> Sparse<P> {
+    #[inline]
+    fn home(&self, s: u32) -> usize {
+        // Fibonacci hashing: consecutive states (neighbouring bins) spread out.
+        (s.wrapping_mul(0x9E37_79B9) as usize) & self.mask
+    }
+
+    #[inline]
+    fn find(&self, s: u32) -> Option<usize> {
+        let mut i = self.home(s);
+        loop {
+            match self.keys[i] {
+                k if k == s => return Some(self.index[i] as usize),
+                EMPTY => return None,
+                _ => i = (i + 1) & self.mask,
+            }
+        }
+    }
+
+    fn insert(&mut self, s: u32, at: u32) {
+        let mut i = self.home(s);
+        while self.keys[i] != EMPTY {
+            i = (i + 1) & self.mask;
+        }
+        self.keys[i] = s;
+        self.index[i] = at;
+    }
+
+    fn grow(&mut self) {
+        let size = (self.mask + 1) * 2;
+        self.keys = vec![EMPTY; size];
+        self.index = vec![0; size];
+        self.mask = size - 1;
+        for at in 0..self.nodes.len() {
+            let s = self.nodes[at].id;
+            self.insert(s, at as u32);
+        }
+    }
+
+    fn add(&mut self, s: u32, g: f64, parent: u32, payload: P) {
+        if 2 * (self.nodes.len() + 1) > self.mask + 1 {
+            self.grow();
+        }
+        // At most `num_states` nodes, and states are u32.
+        let at = self.nodes.len() as u32;
+        self.nodes.push(SparseNode {
+            id: s,
+            state: OPEN,
+            parent,
+            g,
+            payload,
+        });
+        self.insert(s, at);
+    }
+}
+
+impl<P: Copy + Default> Store<P> for Sparse<P> {
+    fn with_states(_n: usize) -> Self {
+        let size = 1 << 12;
+        Self {
+            keys: vec![EMPTY; size],
+            index: vec![0; size],
+            mask: size - 1,
+            nodes: Vec::with_capacity(size / 2),
+        }
+    }
+    fn seed(&mut self, s: u32, payload: P) {
+        match self.find(s) {
+            Some(k) => {
+                let n = &mut self.nodes[k];
+                (n.state, n.parent, n.g, n.payload) = (OPEN, NO_PARENT, 0.0, payload);
+            }
+            None => self.add(s, 0.0, NO_PARENT, payload),
+        }
+    }
+    #[inline]
+    fn live(&self, s: u32, g: f64) -> Option<usize> {
+        let k = self.find(s)?;
+        let n = &self.nodes[k];
+        (n.state != CLOSED && g <= n.g).then_some(k)
+    }
+    #[inline]
+    fn close(&mut self, slot: usize) {
+        self.nodes[slot].state = CLOSED;
+    }
+    #[inline]
+    fn payload_at(&self, slot: usize) -> P {
+        self.nodes[slot].payload
+    }
+    #[inline]
+    fn parent(&self, s: u32) -> u32 {
+        self.find(s).map_or(NO_PARENT, |k| self.nodes[k].parent)
+    }
+    #[inline]
+    fn relax(&mut self, s: u32, g: f64, parent: u32, payload: P) -> bool {
+        match self.find(s) {
+            Some(k) => {
+                let n = &mut self.nodes[k];
+                if n.state == CLOSED || g >= n.g {
+                    return false;
+                }
+                (n.state, n.parent, n.g, n.payload) = (OPEN, parent, g, payload);
+                true
+            }
+            None => {
+                self.add(s, g, parent, payload);
+                true
+            }
+        }
+    }
+    fn into_book(self) -> Book<P> {
+        Book::Sparse(self)
+    }
+}
+
 /// Best-first search from `start`: A* when the space has a heuristic, Dijkstra when
 /// it returns 0, weighted A* with `settings.weight > 1`. A state is expanded at most
 /// once (closed set), which keeps A* optimal under a consistent heuristic.
@@ -162,28 +443,19 @@ pub fn best_first<S: SearchSpace>(
     settings: Settings,
     budget: &Budget,
 ) -> Report<S::Payload> {
-    if settings.consistent && settings.weight == 1.0 {
-        run(
-            space,
-            start,
-            start_payload,
-            settings,
-            budget,
-            RadixQueue::default(),
-        )
-    } else {
-        run(
-            space,
-            start,
-            start_payload,
-            settings,
-            budget,
-            HeapQueue::default(),
-        )
+    // Compile-time choices: each space gets only its own loop, and the grid's pays
+    // for none of the opt-in items.
+    let (p, st, b) = (start_payload, settings, budget);
+    let radix = settings.consistent && settings.weight == 1.0;
+    match (S::SPARSE, radix) {
+        (false, true) => run::<S, _, Dense<_>>(space, start, p, st, b, RadixQueue::default()),
+        (false, false) => run::<S, _, Dense<_>>(space, start, p, st, b, HeapQueue::default()),
+        (true, true) => run::<S, _, Sparse<_>>(space, start, p, st, b, RadixQueue::default()),
+        (true, false) => run::<S, _, Sparse<_>>(space, start, p, st, b, HeapQueue::default()),
     }
 }
 
-fn run<S: SearchSpace, Q: OpenList>(
+fn run<S: SearchSpace, Q: OpenList, St: Store<S::Payload>>(
     space: &S,
     start: u32,
     start_payload: S::Payload,
@@ -191,42 +463,39 @@ fn run<S: SearchSpace, Q: OpenList>(
     budget: &Budget,
     mut open: Q,
 ) -> Report<S::Payload> {
-    let n = space.num_states();
-    // All zero-initialised, so the allocator hands out untouched pages and a search
-    // that stays in a corridor of a large map only pays for the pages it touches.
-    // `g` and `parent` are meaningful only where `state` is not UNSEEN.
-    let mut g = vec![0.0f64; n];
-    let mut parent = vec![0u32; n];
-    let mut state_of = vec![UNSEEN; n];
-    let mut payload = vec![S::Payload::default(); n];
+    let mut store = St::with_states(space.num_states());
     let w = settings.weight;
 
-    g[start as usize] = 0.0;
-    parent[start as usize] = NO_PARENT;
-    state_of[start as usize] = OPEN;
-    payload[start as usize] = start_payload;
+    store.seed(start, start_payload);
     open.push(w * space.heuristic(start, &start_payload), 0.0, start);
     let mut expanded: u64 = 0;
+    // GOAL_ON_GENERATION: the goal state and cost that ended the search.
+    let mut shot: Option<(u32, f64)> = None;
+    let path_to = |store: &St, goal: u32| {
+        let mut path = vec![goal];
+        let mut cur = goal;
+        while store.parent(cur) != NO_PARENT {
+            cur = store.parent(cur);
+            path.push(cur);
+        }
+        path.reverse();
+        path
+    };
 
     let outcome = loop {
         let Some((gs, state)) = open.pop() else {
             break Outcome::Exhausted;
         };
-        let si = state as usize;
-        if state_of[si] == CLOSED || gs > g[si] {
+        let Some(slot) = store.live(state, gs) else {
             continue; // stale entry
-        }
+        };
         if space.is_goal(state) {
-            let mut path = vec![state];
-            let mut cur = state;
-            while parent[cur as usize] != NO_PARENT {
-                cur = parent[cur as usize];
-                path.push(cur);
-            }
-            path.reverse();
-            break Outcome::Found { path, cost: gs };
+            break Outcome::Found {
+                path: path_to(&store, state),
+                cost: gs,
+            };
         }
-        state_of[si] = CLOSED;
+        store.close(slot);
         expanded += 1;
         if expanded.is_multiple_of(POLL_EVERY) {
             budget.progress.set(expanded);
@@ -240,30 +509,34 @@ fn run<S: SearchSpace, Q: OpenList>(
         if budget.max_expansions.is_some_and(|m| expanded > m) {
             break Outcome::Stopped(StopReason::ExpansionLimit);
         }
-        let here = payload[si];
+        let here = store.payload_at(slot);
         space.expand(state, &here, &mut |next, step, p| {
-            let ni = next as usize;
-            let seen = state_of[ni];
-            if seen == CLOSED {
+            if S::GOAL_ON_GENERATION && shot.is_some() {
                 return;
             }
             let cand = gs + step;
-            if seen == UNSEEN || cand < g[ni] {
-                state_of[ni] = OPEN;
-                g[ni] = cand;
-                parent[ni] = state;
-                payload[ni] = p;
+            if store.relax(next, cand, state, p) {
+                if S::GOAL_ON_GENERATION && space.is_goal(next) {
+                    shot = Some((next, cand));
+                    return;
+                }
                 open.push(cand + w * space.heuristic(next, &p), cand, next);
             }
         });
+        if S::GOAL_ON_GENERATION
+            && let Some((goal, cost)) = shot
+        {
+            break Outcome::Found {
+                path: path_to(&store, goal),
+                cost,
+            };
+        }
     };
     budget.progress.set(expanded);
     Report {
         outcome,
         expanded,
-        g,
-        payload,
-        state: state_of,
+        book: store.into_book(),
     }
 }
 
@@ -330,5 +603,112 @@ mod tests {
         b.cancel.cancel();
         let r = best_first(&Line { n: 5000, jump: 1e9 }, 0, (), Settings::default(), &b);
         assert_eq!(r.outcome, Outcome::Stopped(StopReason::Cancelled));
+    }
+
+    /// The same line in the sparse layout, carrying the predecessor as payload.
+    struct SparseLine(Line);
+    impl SearchSpace for SparseLine {
+        type Payload = u32;
+        fn num_states(&self) -> usize {
+            self.0.num_states()
+        }
+        fn heuristic(&self, _: u32, _: &u32) -> f64 {
+            0.0
+        }
+        fn is_goal(&self, s: u32) -> bool {
+            self.0.is_goal(s)
+        }
+        fn expand(&self, s: u32, _: &u32, emit: &mut impl FnMut(u32, f64, u32)) {
+            self.0.expand(s, &(), &mut |n, c, ()| emit(n, c, s));
+        }
+        const SPARSE: bool = true;
+    }
+
+    #[test]
+    fn sparse_layout_finds_the_same_paths_and_keeps_their_payloads() {
+        let b = Budget::default();
+        for (jump, path, cost) in [(3.5, vec![0, 4], 3.5), (9.0, vec![0, 1, 2, 3, 4], 4.0)] {
+            for settings in [
+                Settings::default(),
+                Settings {
+                    weight: 1.0,
+                    consistent: false,
+                },
+            ] {
+                let r = best_first(&SparseLine(Line { n: 5, jump }), 0, 7, settings, &b);
+                assert_eq!(
+                    r.outcome,
+                    Outcome::Found {
+                        path: path.clone(),
+                        cost
+                    }
+                );
+                // Start keeps its own payload; every other state names its parent.
+                let mut want = vec![7];
+                want.extend(path.windows(2).map(|w| w[0]));
+                assert_eq!(r.path_payloads(), want);
+                assert_eq!(r.reached_count(), 5);
+                assert_eq!(r.g(3), 3.0);
+                assert!(r.closed(0) && !r.closed(4));
+                assert_eq!(r.payload(2), Some(1));
+            }
+        }
+        // Many states, so the table grows several times.
+        let n = 20_000;
+        let r = best_first(
+            &SparseLine(Line { n, jump: 1e9 }),
+            0,
+            0,
+            Settings::default(),
+            &b,
+        );
+        let d = best_first(&Line { n, jump: 1e9 }, 0, (), Settings::default(), &b);
+        assert_eq!(r.outcome, d.outcome);
+        assert_eq!(r.closed_count(), d.closed_count());
+        for s in [0, 1, 777, n - 2] {
+            assert_eq!(r.g(s), d.g(s));
+        }
+        assert_eq!(d.g(n - 1), (n - 1) as f64);
+    }
+
+    /// The line, taking the goal the moment it gets a cost.
+    struct EagerLine(Line);
+    impl SearchSpace for EagerLine {
+        type Payload = ();
+        fn num_states(&self) -> usize {
+            self.0.num_states()
+        }
+        fn heuristic(&self, _: u32, _: &()) -> f64 {
+            0.0
+        }
+        fn is_goal(&self, s: u32) -> bool {
+            self.0.is_goal(s)
+        }
+        fn expand(&self, s: u32, _: &(), emit: &mut impl FnMut(u32, f64, ())) {
+            self.0.expand(s, &(), emit);
+        }
+        const GOAL_ON_GENERATION: bool = true;
+    }
+
+    #[test]
+    fn eager_goals_end_the_search_at_the_first_shot() {
+        let b = Budget::default();
+        // The shortcut 0 -> 4 costs 9, the line 4: plain A* waits for the line,
+        // an eager search takes the shortcut it saw first, after one expansion.
+        let r = best_first(
+            &EagerLine(Line { n: 5, jump: 9.0 }),
+            0,
+            (),
+            Settings::default(),
+            &b,
+        );
+        assert_eq!(
+            r.outcome,
+            Outcome::Found {
+                path: vec![0, 4],
+                cost: 9.0
+            }
+        );
+        assert_eq!(r.expanded, 1);
     }
 }

@@ -1,0 +1,407 @@
+//! The terrain-aware half of the heuristic: `reference-v1` shortest distances on the
+//! 8-connected grid from the goal region, cached per terrain, goal, limits and start
+//! cell.
+//!
+//! It is the project's one engine ([`crate::plan::search::best_first`]) over
+//! [`Reverse`], a grid node type that starts from every cell of the goal region (a
+//! virtual source joined to them at cost 0) and heads for the SE(2) start's cell with
+//! the straight-line distance as its heuristic (consistent, since every move costs at
+//! least its horizontal length), like Nav2's obstacle heuristic: it settles the
+//! cells between goal and start instead of every cell closer to the goal than the
+//! start. A settled (closed) cell's distance is exact. For a cell it did not settle,
+//! consistency gives a lower bound: every such cell has d + h >= C*, the start's
+//! distance, so d >= C* - h (and d >= 0). When the start is not reachable the search
+//! runs dry, and every cell it did not settle is unreachable (infinite).
+//!
+//! A settled distance's last bits depend on the order cells were settled in, which
+//! depends on the start; keying the cache by the start cell too keeps a repeated
+//! request bit for bit the same whether it finds the cache cold or warm.
+
+use super::ground::{Ground, Limits};
+use crate::plan::search::{self, Budget, Outcome, Report, SearchSpace, Settings, StopReason};
+use std::sync::Arc;
+use std::sync::Mutex;
+
+/// What a cached search depends on besides the grid itself (the terrain id is a
+/// hash of the grid's content). Floats are kept as bits so that keys compare exactly.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Key {
+    pub terrain: String,
+    /// Goal x, y and the radius of the goal region, metres.
+    pub goal: [u64; 3],
+    /// max_slope_deg, max_step_m (NaN bits for none), normal_weight.
+    pub limits: [u64; 3],
+    /// The cell the search heads for (the SE(2) start's).
+    pub start: u32,
+}
+
+impl Key {
+    pub fn new(terrain: &str, goal: [f64; 2], radius: f64, l: &Limits, k: f64, start: u32) -> Self {
+        Self {
+            start,
+            terrain: terrain.to_string(),
+            goal: [goal[0].to_bits(), goal[1].to_bits(), radius.to_bits()],
+            limits: [
+                l.max_slope_deg.to_bits(),
+                l.max_step_m.unwrap_or(f64::NAN).to_bits(),
+                k.to_bits(),
+            ],
+        }
+    }
+}
+
+/// The 2-D grid as a node type for the engine: cells `0..n` plus the virtual source
+/// `n`, whose successors are the goal region's cells at cost 0. Moves are those of
+/// `reference-v1` (symmetric, so distances from the goal are distances to it).
+pub struct Reverse<'g, 'a> {
+    ground: &'g Ground<'a>,
+    k: f64,
+    seeds: Vec<u32>,
+    target: u32,
+    start: (f64, f64),
+}
+
+impl Reverse<'_, '_> {
+    /// Straight-line distance from cell `i` to the target (start) cell, metres.
+    #[inline]
+    fn to_start(&self, i: usize) -> f64 {
+        let cols = self.ground.cols;
+        let (r, c) = ((i / cols) as f64, (i % cols) as f64);
+        self.ground.s * (r - self.start.0).hypot(c - self.start.1)
+    }
+
+    fn source(&self) -> u32 {
+        (self.ground.rows * self.ground.cols) as u32
+    }
+}
+
+impl SearchSpace for Reverse<'_, '_> {
+    type Payload = ();
+
+    fn num_states(&self) -> usize {
+        self.ground.rows * self.ground.cols + 1
+    }
+
+    fn heuristic(&self, state: u32, _: &()) -> f64 {
+        if state == self.source() {
+            // Below every seed's straight line: consistent.
+            0.0
+        } else {
+            self.to_start(state as usize)
+        }
+    }
+
+    fn is_goal(&self, state: u32) -> bool {
+        state == self.target
+    }
+
+    fn expand(&self, state: u32, _: &(), emit: &mut impl FnMut(u32, f64, ())) {
+        if state == self.source() {
+            for &c in &self.seeds {
+                emit(c, 0.0, ());
+            }
+            return;
+        }
+        // The eight moves of reference-v1: four straight, then the diagonals.
+        const MOVES: [(isize, isize); 8] = [
+            (0, 1),
+            (1, 0),
+            (0, -1),
+            (-1, 0),
+            (1, 1),
+            (1, -1),
+            (-1, 1),
+            (-1, -1),
+        ];
+        let ground = self.ground;
+        let i = state as usize;
+        let (rows, cols) = (ground.rows as isize, ground.cols as isize);
+        let (r, c) = ((i / ground.cols) as isize, (i % ground.cols) as isize);
+        let interior = r > 0 && c > 0 && r + 1 < rows && c + 1 < cols;
+        let z = ground.terrain.grid.heights();
+        let normals = &ground.terrain.layers.normals;
+        let s = ground.s;
+        let (straight, diag) = (s * s, (s * std::f64::consts::SQRT_2).powi(2));
+        let (za, na) = (z[i], normals[i]);
+        for (dr, dc) in MOVES {
+            if !interior {
+                let (nr, nc) = (r + dr, c + dc);
+                if nr < 0 || nc < 0 || nr >= rows || nc >= cols {
+                    continue;
+                }
+            }
+            let j = (i as isize + dr * cols + dc) as usize;
+            if !ground.passable(j) {
+                continue;
+            }
+            let diagonal = dr != 0 && dc != 0;
+            // No corner cutting: both orthogonal cells of a diagonal traversable.
+            if diagonal
+                && !(ground.passable((i as isize + dc) as usize)
+                    && ground.passable((i as isize + dr * cols) as usize))
+            {
+                continue;
+            }
+            let dz = z[j] - za;
+            if dz.abs() > ground.max_step {
+                continue;
+            }
+            let nb = normals[j];
+            let dot = na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2];
+            let d2 = if diagonal { diag } else { straight };
+            emit(
+                j as u32,
+                (d2 + dz * dz).sqrt() * (1.0 + self.k * (1.0 - dot)),
+                (),
+            );
+        }
+    }
+}
+
+/// A finished A* from every cell whose centre lies within the goal region towards
+/// the start cell, and what it tells about every other cell.
+pub struct Dist2d {
+    pub key: Key,
+    /// The traversability mask it was computed with (same key), for reuse.
+    pub mask: Arc<[bool]>,
+    report: Report<()>,
+    /// The start cell's distance (infinite when it is not reachable).
+    bound: f64,
+    /// Cells settled.
+    pub settled: u64,
+    /// Start cell (row, col) and cell size, for the straight-line bound.
+    start: (f64, f64),
+    cols: usize,
+    s: f64,
+    cells: usize,
+}
+
+impl Dist2d {
+    /// Runs the search from the traversable cells whose centres are within `radius`
+    /// of `goal` (at least the goal's own cell, when it is traversable) to the start
+    /// cell `key.start`. The engine polls the budget; a stopped search is an error.
+    pub fn new(
+        key: Key,
+        ground: &Ground,
+        goal: [f64; 2],
+        radius: f64,
+        k: f64,
+        budget: &Budget,
+    ) -> Result<Self, StopReason> {
+        let start = key.start as usize;
+        let g = &ground.terrain.grid;
+        let (fr, fc) = g.fractional_cell(goal[0], goal[1]);
+        let span = (radius / ground.s).ceil() as isize + 1;
+        let (rc, cc) = (fr.round() as isize, fc.round() as isize);
+        let mut seeds = Vec::new();
+        for r in (rc - span).max(0)..=(rc + span).min(ground.rows as isize - 1) {
+            for c in (cc - span).max(0)..=(cc + span).min(ground.cols as isize - 1) {
+                let (r, c) = (r as usize, c as usize);
+                let (x, y) = g.xy(r, c);
+                let own = (r as isize, c as isize) == (rc, cc);
+                let i = r * ground.cols + c;
+                if ground.passable(i) && (own || (x - goal[0]).hypot(y - goal[1]) <= radius) {
+                    seeds.push(i as u32);
+                }
+            }
+        }
+        let space = Reverse {
+            ground,
+            k,
+            seeds,
+            target: key.start,
+            start: ((start / ground.cols) as f64, (start % ground.cols) as f64),
+        };
+        let source = space.source();
+        // A budget of its own, so the engine's published progress stays the SE(2)
+        // search's; cancellation and the deadline are shared.
+        let own = Budget {
+            max_expansions: None,
+            deadline: budget.deadline,
+            cancel: budget.cancel.clone(),
+            progress: Default::default(),
+        };
+        let report = search::best_first(&space, source, (), Settings::default(), &own);
+        let bound = match &report.outcome {
+            Outcome::Found { cost, .. } => *cost,
+            Outcome::Exhausted => f64::INFINITY,
+            Outcome::Stopped(reason) => return Err(*reason),
+        };
+        // The virtual source is closed too; it is no cell.
+        let settled = report.closed_count().saturating_sub(1) as u64;
+        Ok(Self {
+            start: space.start,
+            cols: ground.cols,
+            s: ground.s,
+            cells: ground.rows * ground.cols,
+            key,
+            mask: ground.mask().clone(),
+            report,
+            bound,
+            settled,
+        })
+    }
+
+    /// The exact grid distance from `cell` to the goal region, where the search
+    /// settled it (or it is the start cell).
+    pub fn exact(&self, cell: u32) -> Option<f64> {
+        if self.report.closed(cell) || cell == self.key.start {
+            let g = self.report.g(cell);
+            return g.is_finite().then_some(g);
+        }
+        None
+    }
+
+    /// The grid distance from `cell` to the goal region where it is known, a lower
+    /// bound of it otherwise, infinite where there is no grid path.
+    #[inline]
+    pub fn query(&self, cell: u32) -> f64 {
+        if self.report.closed(cell) {
+            return self.report.g(cell);
+        }
+        if cell == self.key.start || !self.bound.is_finite() {
+            // The start's own distance, or not reachable from the goal region.
+            return self.bound;
+        }
+        (self.bound - self.to_start(cell as usize)).max(0.0)
+    }
+
+    /// Straight-line distance from cell `i` to the start cell, metres.
+    #[inline]
+    fn to_start(&self, i: usize) -> f64 {
+        let (r, c) = ((i / self.cols) as f64, (i % self.cols) as f64);
+        self.s * (r - self.start.0).hypot(c - self.start.1)
+    }
+
+    fn cells(&self) -> usize {
+        self.cells
+    }
+}
+
+/// Most searches kept, and most cells over all of them (about 9 bytes a cell).
+const CACHE_ENTRIES: usize = 8;
+const CACHE_CELLS: usize = 1 << 24;
+
+/// Recently used searches, most recent last.
+static CACHE: Mutex<Vec<Dist2d>> = Mutex::new(Vec::new());
+
+fn cache() -> std::sync::MutexGuard<'static, Vec<Dist2d>> {
+    // A panic elsewhere while holding the lock leaves plain data behind: keep using it.
+    CACHE.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Takes the cached search for `key` out of the cache (a concurrent plan with the
+/// same key then starts its own; both are correct, the last one back stays).
+pub fn take(key: &Key) -> Option<Dist2d> {
+    let mut c = cache();
+    let i = c.iter().position(|d| &d.key == key)?;
+    Some(c.remove(i))
+}
+
+/// Returns a search to the cache, evicting the least recently used beyond the limits.
+pub fn put(d: Dist2d) {
+    if d.cells() > CACHE_CELLS {
+        return;
+    }
+    let mut c = cache();
+    c.retain(|e| e.key != d.key);
+    c.push(d);
+    while c.len() > CACHE_ENTRIES || c.iter().map(Dist2d::cells).sum::<usize>() > CACHE_CELLS {
+        c.remove(0);
+    }
+}
+
+/// Empties the cache (benchmarks measure cold plans with it).
+pub fn clear() {
+    cache().clear();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::{Algorithm, Location, PlanRequest, PlannerSpec, grid, prepare};
+    use crate::terrain::{Grid, Terrain};
+
+    #[test]
+    fn distances_are_the_grid_dijkstra_costs_to_the_goal() {
+        let mut g = Grid::from_fn(25, 30, 0.4, [0.0, 0.0], |x, y| {
+            0.6 * (0.5 * x).sin() + 0.4 * (0.7 * y).cos() + 0.05 * x * y
+        })
+        .unwrap();
+        for i in [200, 201, 202, 230, 231, 260, 500, 501] {
+            g.set_missing(i);
+        }
+        let t = Terrain::new(g);
+        let limits = Limits {
+            max_slope_deg: 45.0,
+            max_step_m: Some(0.3),
+            max_pitch_deg: 30.0,
+            max_roll_deg: 25.0,
+        };
+        let ground = Ground::with_mask(&t, limits, crate::plan::hybrid::ground::mask(&t, 45.0));
+        let goal_cell = (20usize, 25usize);
+        let (gx, gy) = t.grid.xy(goal_cell.0, goal_cell.1);
+        // A region smaller than a cell: the goal's own cell only. One search headed
+        // for (0, 0), asked about cells on every side (a lower bound where it did not
+        // settle them), and one headed for each cell (exact there).
+        let key = |start: u32| Key::new(&t.id, [gx, gy], 0.1, &limits, 1.0, start);
+        let budget = Budget::default();
+        let d0 = Dist2d::new(key(0), &ground, [gx, gy], 0.1, 1.0, &budget).unwrap();
+        let (mut compared, mut exact_elsewhere) = (0, 0);
+        for (r, c) in [
+            (0, 0),
+            (3, 17),
+            (12, 5),
+            (24, 29),
+            (8, 8),
+            (20, 25),
+            (6, 21),
+        ] {
+            let cell = t.grid.index(r, c) as u32;
+            let d = Dist2d::new(key(cell), &ground, [gx, gy], 0.1, 1.0, &budget).unwrap();
+            let got = d.query(cell);
+            let req = PlanRequest {
+                start: Some(Location::cell(r as i64, c as i64)),
+                goal: Some(Location::cell(goal_cell.0 as i64, goal_cell.1 as i64)),
+                planner: PlannerSpec {
+                    algorithm: Algorithm::Dijkstra,
+                    ..PlannerSpec::default()
+                },
+                constraints: crate::plan::Constraints {
+                    max_slope_deg: 45.0,
+                    max_step_m: Some(0.3),
+                    ..Default::default()
+                },
+                waypoints: 2,
+                ..PlanRequest::default()
+            };
+            let p = match prepare(&t, &req) {
+                Ok(p) => p,
+                Err(e) => {
+                    assert!(!ground.passable(t.grid.index(r, c)), "{r},{c}: {e:?}");
+                    continue;
+                }
+            };
+            match grid::plan(&t, &p, &budget) {
+                Ok(plan) => {
+                    let close = |v: f64| (v - plan.cost).abs() <= 1e-9 * plan.cost.max(1.0);
+                    assert!(close(got), "{r},{c}: {got} vs {}", plan.cost);
+                    let far = d0.query(cell);
+                    assert!(
+                        far <= plan.cost * (1.0 + 1e-9),
+                        "{r},{c}: bound {far} above {}",
+                        plan.cost
+                    );
+                    if let Some(e) = d0.exact(cell) {
+                        assert!(close(e), "{r},{c}: settled {e} vs {}", plan.cost);
+                        exact_elsewhere += 1;
+                    }
+                    compared += 1;
+                }
+                Err(_) => assert!(got.is_infinite(), "{r},{c}: {got}"),
+            }
+        }
+        assert!(exact_elsewhere >= 2, "{exact_elsewhere}");
+        assert!(compared >= 5);
+    }
+}
