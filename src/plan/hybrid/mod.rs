@@ -493,18 +493,12 @@ pub fn solve(
     let (dist, cache) = match cached {
         Some(d) => (d, CacheUse::Hit),
         None => {
-            let d = heuristic::Dist2d::new(
-                key,
-                &ground,
-                hp.goal_xy,
-                region,
-                hp.normal_weight,
-                budget,
-            )
-            .map_err(|reason: StopReason| PlanError::Stopped {
-                reason,
-                expanded: 0,
-            })?;
+            let d =
+                heuristic::Dist2d::new(key, &ground, hp.goal_xy, region, hp.normal_weight, budget)
+                    .map_err(|reason: StopReason| PlanError::Stopped {
+                        reason,
+                        expanded: 0,
+                    })?;
             (d, CacheUse::Miss)
         }
     };
