@@ -3,6 +3,7 @@
 
 pub mod grid;
 pub mod hybrid;
+pub mod memory;
 pub mod request;
 pub mod sampling;
 pub mod search;
