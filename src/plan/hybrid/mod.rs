@@ -11,10 +11,11 @@
 //! follow Nav2's Smac Hybrid-A* (`anchors.md`) where it has one.
 //!
 //! Speed: on Nav2's 384 x 384 open case (`benches/hybrid.rs`) a plan takes a few
-//! milliseconds. On rolling ground the 2-D distances and the SE(2) costs can differ
-//! by tiny amounts in a way that leaves near-flat plateaus of f for the search to
-//! fill across 72 headings (one bench query: 17k expansions instead of 1-2k);
-//! `planner.weight` 1.02 removes them for a path costlier by well under 1%.
+//! milliseconds (2.5-10 ms of CPU on flat ground, cold or warm heuristic cache). On
+//! rolling ground the 2-D distances and the SE(2) costs can differ by tiny amounts in
+//! a way that leaves near-flat plateaus of f for the search to fill across 72
+//! headings (one bench query: 17k expansions instead of 1-2k, ~50 ms);
+//! `planner.weight` 1.02 removes them for a path costlier by well under 1% (~3 ms).
 
 pub mod curve;
 pub mod dubins;
