@@ -191,7 +191,11 @@ impl Dist2d {
         let start = key.start as usize;
         let g = &ground.terrain.grid;
         let (fr, fc) = g.fractional_cell(goal[0], goal[1]);
-        let span = (radius / ground.s).ceil() as isize + 1;
+        // Never wider than the grid (a huge tolerance must not overflow the bounds).
+        let span = (radius / ground.s)
+            .ceil()
+            .min((ground.rows + ground.cols) as f64) as isize
+            + 1;
         let (rc, cc) = (fr.round() as isize, fc.round() as isize);
         let mut seeds = Vec::new();
         for r in (rc - span).max(0)..=(rc + span).min(ground.rows as isize - 1) {

@@ -226,6 +226,17 @@ pub fn validate_params(req: &PlanRequest) -> Vec<FieldError> {
             "via points are not supported by hybrid-astar (plan each leg as its own request)",
         ));
     }
+    // `goal_tolerance_m` is shared: `plan::validate_params` checks it is finite and
+    // >= 0; hybrid-astar also bounds it, as it sizes the goal region.
+    if let Some(t) = p.goal_tolerance_m
+        && t.is_finite()
+        && t > 1e6
+    {
+        errs.push(FieldError::new(
+            "planner.goal_tolerance_m",
+            format!("must be at most 1e6 metres for hybrid-astar (got {t})"),
+        ));
+    }
     if p.smoothing != crate::plan::grid::Smoothing::None {
         errs.push(FieldError::new(
             "planner.smoothing",
