@@ -15,6 +15,11 @@ use super::sampling::SamplingParams;
 pub const GRID_SEARCH_BYTES_PER_CELL: u64 = 8 + 4 + 1 + 12;
 /// Bytes per cell of Theta*-RRT's any-angle guide search (cost, parent, closed flag).
 pub const GUIDE_BYTES_PER_CELL: u64 = 8 + 4 + 1;
+/// Bytes per cell of `hybrid-astar`: its 2-D heuristic is the same engine over the
+/// grid (as [`GRID_SEARCH_BYTES_PER_CELL`]) plus a traversability mask byte. The SE(2)
+/// states live in the engine's sparse layout and grow with the states reached
+/// (bounded by the time limit), not with the cells; they are not counted here.
+pub const HYBRID_BYTES_PER_CELL: u64 = GRID_SEARCH_BYTES_PER_CELL + 1;
 /// Bytes per tree vertex of the RRT family: position and height (24), parent and cost
 /// (12), the k-d tree's copy (24), children lists and the rewiring scratch (~68).
 pub const TREE_BYTES_PER_VERTEX: u64 = 128;
@@ -37,6 +42,9 @@ pub struct MemoryEstimate {
 pub fn estimate(cells: usize, req: &PlanRequest) -> MemoryEstimate {
     let cells = cells as u64;
     let (per_cell_bytes, per_iteration_bytes) = match SamplingParams::resolve(req) {
+        None if req.planner.algorithm == Algorithm::HybridAstar => {
+            (cells.saturating_mul(HYBRID_BYTES_PER_CELL), 0)
+        }
         None => (cells.saturating_mul(GRID_SEARCH_BYTES_PER_CELL), 0),
         Some(p) => {
             let guide = if p.algorithm == Algorithm::ThetaRrt {
@@ -90,5 +98,11 @@ mod tests {
         rrt.planner.algorithm = Algorithm::ThetaRrt;
         let t = estimate(1_000_000, &rrt);
         assert_eq!(t.per_cell_bytes, 1_000_000 * GUIDE_BYTES_PER_CELL);
+
+        let mut hybrid = PlanRequest::default();
+        hybrid.planner.algorithm = Algorithm::HybridAstar;
+        let h = estimate(1_000_000, &hybrid);
+        assert_eq!(h.per_cell_bytes, 1_000_000 * HYBRID_BYTES_PER_CELL);
+        assert_eq!(h.driven_by, "terrain");
     }
 }
