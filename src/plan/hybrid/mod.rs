@@ -86,7 +86,9 @@ pub enum Direction {
 /// One sample of an SE(2) path (at most 0.25 m or half a cell from the next).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct Pose {
+    /// x of the pose in the terrain's metres (east).
     pub x: f64,
+    /// y of the pose in the terrain's metres (north).
     pub y: f64,
     /// Ground height (bilinear), metres.
     pub z: f64,
@@ -117,7 +119,9 @@ pub enum CacheUse {
 /// What the SE(2) search did and the settings it used.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct HybridStats {
+    /// Heading bins of the search's state lattice (`planner.heading_bins`, default 72).
     pub heading_bins: u32,
+    /// Smallest turning radius of the forward and reverse arcs, metres.
     pub min_turning_radius_m: f64,
     /// Motion primitives per expansion.
     pub primitives: usize,
@@ -128,6 +132,8 @@ pub struct HybridStats {
     pub analytic_attempts: u64,
     /// Whether the path ends with an analytic Dubins / Reeds-Shepp curve.
     pub ends_with_curve: bool,
+    /// `hit` when the 2-D heuristic (terrain, goal region and limits) was cached
+    /// from an earlier plan, `miss` when this plan computed it.
     pub heuristic_cache: CacheUse,
     /// Cells the 2-D heuristic's search settled (once per cache key, shared by the
     /// plans that hit it).
