@@ -569,15 +569,12 @@ impl Service {
     /// A terrain's grid and layers by id: stored ones, then recently used inline
     /// ones (so a job's map can be drawn while its inline terrain is still cached).
     pub fn terrain_grid(&self, id: &str) -> Option<Arc<Terrain>> {
-        let inline = || {
-            self.inner
-                .inline
-                .lock()
-                .iter()
-                .find(|(_, t)| t.id == id)
-                .map(|(_, t)| t.clone())
-        };
-        self.inner.terrains.get(id).ok().flatten().or_else(inline)
+        self.inner
+            .terrains
+            .get(id)
+            .ok()
+            .flatten()
+            .or_else(|| self.inline_terrain(id))
     }
 
     /// The terrain of a request by `owner`: a stored one it may use, or an inline one.

@@ -144,8 +144,8 @@ pub enum GridFailure {
     Stopped { reason: StopReason, expanded: u64 },
 }
 
-/// The eight moves: (dr, dc). The first four are straight.
-const MOVES: [(isize, isize); 8] = [
+/// The eight moves of `reference-v1`: (dr, dc). The first four are straight.
+pub(crate) const MOVES: [(isize, isize); 8] = [
     (0, 1),
     (1, 0),
     (0, -1),

@@ -102,17 +102,7 @@ impl SearchSpace for Reverse<'_, '_> {
             }
             return;
         }
-        // The eight moves of reference-v1: four straight, then the diagonals.
-        const MOVES: [(isize, isize); 8] = [
-            (0, 1),
-            (1, 0),
-            (0, -1),
-            (-1, 0),
-            (1, 1),
-            (1, -1),
-            (-1, 1),
-            (-1, -1),
-        ];
+        use crate::plan::grid::MOVES;
         let ground = self.ground;
         let i = state as usize;
         let (rows, cols) = (ground.rows as isize, ground.cols as isize);

@@ -77,16 +77,7 @@ pub fn guide_path(
     let neighbours = |u: usize| {
         let (r, c) = ((u / cols) as isize, (u % cols) as isize);
         let mut v = Vec::with_capacity(8);
-        for (dr, dc) in [
-            (0, 1),
-            (1, 0),
-            (0, -1),
-            (-1, 0),
-            (1, 1),
-            (1, -1),
-            (-1, 1),
-            (-1, -1),
-        ] {
+        for (dr, dc) in crate::plan::grid::MOVES {
             let (nr, nc) = (r + dr, c + dc);
             if ok(nr, nc) && (dr == 0 || dc == 0 || (ok(r, nc) && ok(nr, c))) {
                 v.push(nr as usize * cols + nc as usize);
