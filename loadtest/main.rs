@@ -77,6 +77,8 @@ struct Tally {
     succeeded: u64,
     failed: u64,
     lost: u64,
+    /// When the last job finished, microseconds after the first was scheduled.
+    last_done_us: u64,
 }
 
 #[tokio::main]
@@ -98,6 +100,7 @@ async fn main() {
     for i in 0..total {
         let scheduled = t0 + interval.mul_f64(i as f64);
         let scheduled_wall = wall0 + interval.mul_f64(i as f64);
+        let offset_us = interval.mul_f64(i as f64).as_micros() as u64;
         tokio::time::sleep_until(scheduled.into()).await;
         let (client, url, sh, dh, tally) = (
             client.clone(),
@@ -168,13 +171,19 @@ async fn main() {
                 };
                 match v["status"].as_str() {
                     Some("succeeded") => {
-                        dh.lock().await.record(done_us(&v)).ok();
-                        tally.lock().await.succeeded += 1;
+                        let d = done_us(&v);
+                        dh.lock().await.record(d).ok();
+                        let mut t = tally.lock().await;
+                        t.succeeded += 1;
+                        t.last_done_us = t.last_done_us.max(offset_us + d);
                         return;
                     }
                     Some("failed") | Some("cancelled") => {
-                        dh.lock().await.record(done_us(&v)).ok();
-                        tally.lock().await.failed += 1;
+                        let d = done_us(&v);
+                        dh.lock().await.record(d).ok();
+                        let mut t = tally.lock().await;
+                        t.failed += 1;
+                        t.last_done_us = t.last_done_us.max(offset_us + d);
                         return;
                     }
                     _ if Instant::now() > deadline => {
@@ -214,6 +223,12 @@ async fn main() {
         t.failed,
         (t.succeeded + t.failed) as f64 / offered_s,
         t.lost
+    );
+    let done = t.succeeded + t.failed;
+    println!(
+        "sustained: {done} jobs finished {:.2} s after the first was scheduled = {:.0} jobs/s",
+        t.last_done_us as f64 / 1e6,
+        done as f64 / (t.last_done_us.max(1) as f64 / 1e6)
     );
     println!(
         "submit latency ms: p50 {:.2} p90 {:.2} p99 {:.2} max {:.2}",
