@@ -83,20 +83,9 @@ impl TerrainOwners {
         std::fs::rename(&tmp, &path)
     }
 
-    fn with<T>(&self, id: &str, f: impl FnOnce(&mut BTreeSet<String>) -> T) -> T {
-        let mut map = self.map.lock();
-        if !map.contains_key(id) {
-            let loaded = self.load(id);
-            map.insert(id.to_string(), loaded);
-        }
-        f(map.get_mut(id).expect("inserted above"))
-    }
-
-    /// Gives `owner` access; `true` when it did not have it before.
-    ///
-    /// `fresh`: the terrain was stored just now, so it has no earlier owners to load
-    /// (its files would otherwise look like a terrain from before owners existed).
-    pub fn grant(&self, id: &str, owner: &str, fresh: bool) -> std::io::Result<bool> {
+    /// Runs `f` on the owners of `id` under the lock, loading them on first use
+    /// (`fresh`: the terrain was stored just now, so there is nothing to load).
+    fn with<T>(&self, id: &str, fresh: bool, f: impl FnOnce(&mut BTreeSet<String>) -> T) -> T {
         let mut map = self.map.lock();
         let owners = map.entry(id.to_string()).or_insert_with(|| {
             if fresh {
@@ -105,36 +94,52 @@ impl TerrainOwners {
                 self.load(id)
             }
         });
-        if owners.contains(owner) {
-            return Ok(false);
-        }
-        let mut next = owners.clone();
-        next.insert(owner.to_string());
-        // On disk first: an access a crash would forget is never handed out.
+        f(owners)
+    }
+
+    /// Replaces the owners with `next`, on disk first: an access a crash would
+    /// forget is never handed out, and a revoked one never comes back.
+    fn update(
+        &self,
+        id: &str,
+        owners: &mut BTreeSet<String>,
+        next: BTreeSet<String>,
+    ) -> std::io::Result<()> {
         self.save(id, &next)?;
         *owners = next;
-        Ok(true)
+        Ok(())
+    }
+
+    /// Gives `owner` access; `true` when it did not have it before.
+    ///
+    /// `fresh`: the terrain was stored just now, so it has no earlier owners to load
+    /// (its files would otherwise look like a terrain from before owners existed).
+    pub fn grant(&self, id: &str, owner: &str, fresh: bool) -> std::io::Result<bool> {
+        self.with(id, fresh, |owners| {
+            if owners.contains(owner) {
+                return Ok(false);
+            }
+            let mut next = owners.clone();
+            next.insert(owner.to_string());
+            self.update(id, owners, next).map(|()| true)
+        })
     }
 
     pub fn owns(&self, id: &str, owner: &str) -> bool {
-        self.with(id, |o| o.contains(owner))
+        self.with(id, false, |o| o.contains(owner))
     }
 
     /// Takes `owner`'s access away.
     pub fn revoke(&self, id: &str, owner: &str) -> std::io::Result<Revoked> {
-        let mut map = self.map.lock();
-        let owners = map.entry(id.to_string()).or_insert_with(|| self.load(id));
-        if !owners.contains(owner) {
-            return Ok(Revoked::NotOwner);
-        }
-        let mut next = owners.clone();
-        next.remove(owner);
-        self.save(id, &next)?;
-        *owners = next;
-        Ok(if owners.is_empty() {
-            Revoked::Last
-        } else {
-            Revoked::Shared
+        self.with(id, false, |owners| {
+            if !owners.contains(owner) {
+                return Ok(Revoked::NotOwner);
+            }
+            let mut next = owners.clone();
+            next.remove(owner);
+            let last = next.is_empty();
+            self.update(id, owners, next)?;
+            Ok(if last { Revoked::Last } else { Revoked::Shared })
         })
     }
 }

@@ -268,8 +268,16 @@ pub struct RoverSpec {
     pub idle_power_w: Option<f64>,
 }
 
-/// Checks `lo < v` (or `lo <= v` when `closed_lo`) and `v <= hi`, naming the field.
-fn check(errs: &mut Vec<FieldError>, name: &str, v: f64, lo: f64, closed_lo: bool, hi: f64) {
+/// Checks `lo < v` (or `lo <= v` when `closed_lo`) and `v <= hi`, naming the field
+/// (rover parameters and simulation settings alike).
+pub(super) fn check(
+    errs: &mut Vec<FieldError>,
+    name: &str,
+    v: f64,
+    lo: f64,
+    closed_lo: bool,
+    hi: f64,
+) {
     let ok_lo = if closed_lo { v >= lo } else { v > lo };
     if !(v.is_finite() && ok_lo && v <= hi) {
         let open = if closed_lo { "[" } else { "(" };

@@ -2,7 +2,7 @@
 //! run's numerics, each with a documented default, decoded so that every error
 //! names its field.
 
-use super::model::{RoverParams, RoverSpec};
+use super::model::{RoverParams, RoverSpec, check as finite_in};
 use crate::field::{self, FieldError};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -165,17 +165,6 @@ pub struct Resolved {
     pub max_duration_s: Option<f64>,
     pub initial_heading: Option<f64>,
     pub max_cross_track_m: f64,
-}
-
-fn finite_in(errs: &mut Vec<FieldError>, name: &str, v: f64, lo: f64, closed_lo: bool, hi: f64) {
-    let ok_lo = if closed_lo { v >= lo } else { v > lo };
-    if !(v.is_finite() && ok_lo && v <= hi) {
-        let open = if closed_lo { "[" } else { "(" };
-        errs.push(FieldError::new(
-            name,
-            format!("must be a finite number in {open}{lo}, {hi}] (got {v})"),
-        ));
-    }
 }
 
 impl SimulationSettings {

@@ -361,8 +361,6 @@ pub struct LoopResult {
     pub first_solution: Option<(u64, f64)>,
     pub history: Vec<CostSample>,
     pub guide: Option<Vec<[f64; 2]>>,
-    /// Cells that hold at least one tree node (for failure messages).
-    pub cells_reached: u64,
 }
 
 /// Plans with a sampling algorithm and builds the same result body as the grid.
@@ -490,7 +488,6 @@ fn at_goal(run: &Run) -> LoopResult {
         first_solution: Some((0, 0.0)),
         history: Vec::new(),
         guide: None,
-        cells_reached: 1,
     }
 }
 

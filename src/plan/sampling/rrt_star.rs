@@ -245,13 +245,10 @@ pub fn run(run: &mut Run, informed: bool) -> LoopResult {
     }
     let found = best.map(|(node, _, _)| super::rrt::found_from_branch(&tree, node, goal));
     debug_assert!(tree.parent[0] == ROOT);
-    let grid = &run.field.terrain().grid;
     LoopResult {
         found,
         iterations,
         stop,
-        cells_reached: tree
-            .cells_reached(|q| grid.nearest_cell(q[0], q[1]).map(|(r, c)| grid.index(r, c))),
         tree_size: tree.len() as u64,
         tree: p
             .return_tree

@@ -122,12 +122,4 @@ impl<const K: usize> Tree<K> {
                 .collect(),
         }
     }
-
-    /// Number of distinct grid cells holding a node.
-    pub fn cells_reached(&self, to_cell: impl Fn([f64; 2]) -> Option<usize>) -> u64 {
-        let mut cells: Vec<usize> = self.pos.iter().filter_map(|&p| to_cell(p)).collect();
-        cells.sort_unstable();
-        cells.dedup();
-        cells.len() as u64
-    }
 }
