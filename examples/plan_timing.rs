@@ -19,6 +19,26 @@ fn peak_rss_kib() -> u64 {
 }
 
 fn main() {
+    if std::env::var_os("ZT").is_some() {
+        for huge in [false, true, false, true] {
+            let t = Instant::now();
+            let mut v: Vec<u64> = if huge {
+                rover_planner::hugepages::zeroed(4 << 20)
+            } else {
+                vec![0u64; 4 << 20]
+            };
+            for i in (0..v.len()).step_by(512) {
+                v[i] = 1;
+            }
+            let touched = t.elapsed();
+            drop(v);
+            eprintln!(
+                "huge {huge}: touch 32 MB {touched:?}, with drop {:?}",
+                t.elapsed()
+            );
+        }
+        return;
+    }
     let args: Vec<String> = std::env::args().collect();
     let spec = args.get(1).expect("terrain JSON");
     let algorithm = match args.get(2).map(String::as_str) {
@@ -36,7 +56,20 @@ fn main() {
     let cells = terrain.grid.len();
     let build_s = t0.elapsed().as_secs_f64();
     let rss_terrain = peak_rss_kib();
+    // The traversable cells nearest the two corners along the diagonal, as in
+    // `benches/grid_planners.rs` (a fractal's corner cell may be too steep).
+    let n = terrain.grid.rows().min(terrain.grid.cols());
+    let ok = |i: usize| terrain.layers.slope_deg[terrain.grid.index(i, i)] <= 30.0;
+    let s = (0..n)
+        .find(|&i| ok(i))
+        .expect("a traversable diagonal cell") as i64;
+    let g = (0..n)
+        .rev()
+        .find(|&i| ok(i))
+        .expect("a traversable diagonal cell") as i64;
     let req = PlanRequest {
+        start: Some(plan::Location::cell(s, s)),
+        goal: Some(plan::Location::cell(g, g)),
         planner: PlannerSpec {
             algorithm,
             heuristic,
@@ -48,15 +81,28 @@ fn main() {
     let problem = plan::prepare(&terrain, &req).unwrap();
     let mut plan_s = f64::INFINITY;
     let mut out = None;
-    for _ in 0..3 {
+    let runs: usize = std::env::var("RUNS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(3);
+    for _ in 0..runs {
         let t1 = Instant::now();
         out = Some(plan::solve(&terrain, &problem, 30, &Budget::default()).unwrap());
         plan_s = plan_s.min(t1.elapsed().as_secs_f64());
         let t2 = Instant::now();
-        let _space = plan::grid::GridSpace::new(&terrain, &problem);
-        eprintln!("space setup {:.4} s", t2.elapsed().as_secs_f64());
+        let g = plan::grid::plan(&terrain, &problem, &Budget::default()).unwrap();
+        eprintln!(
+            "grid search alone {:.4} s ({} cells)",
+            t2.elapsed().as_secs_f64(),
+            g.cells.len()
+        );
     }
     let out = out.unwrap();
+    if let Ok(s) = std::fs::read_to_string("/proc/self/smaps_rollup") {
+        for l in s.lines().filter(|l| l.starts_with("AnonHugePages")) {
+            eprintln!("{l}");
+        }
+    }
     let rss_peak = peak_rss_kib();
     println!(
         "cells {cells} terrain_build_s {build_s:.3} plan_s {plan_s:.4} expanded {} cost {:.6} planner_peak_bytes_per_cell {:.1} total_peak_bytes_per_cell {:.1}",

@@ -9,6 +9,7 @@ pub mod cli;
 pub mod config;
 pub mod field;
 pub mod fuzzing;
+pub mod hugepages;
 pub mod jobs;
 pub mod plan;
 pub mod render;

@@ -157,17 +157,21 @@ pub(crate) const MOVES: [(isize, isize); 8] = [
 ];
 
 /// The grid as a search space, for one problem. Nothing is precomputed per problem:
-/// passability is read off the terrain's shared slope layer (NaN for missing cells
-/// and cells without a normal, so one comparison covers every cell verdict), so a
-/// short search on a large map costs only what it touches.
+/// passability is read off the terrain's shared normals (NaN for missing cells and
+/// cells without a normal, so one comparison covers every cell verdict), so a short
+/// search on a large map costs only what it touches.
 pub struct GridSpace<'a> {
     z: &'a [f64],
     normals: &'a [[f64; 3]],
+    /// Only the thesis heuristic reads the slope layer.
     slope: &'a [f64],
     rows: usize,
     cols: usize,
+    /// `1 / cols`, so a state's row comes from a multiply instead of a division.
+    inv_cols: f64,
+    /// Passability as a bound on the normal's z: see [`min_normal_z`].
+    min_nz: f64,
     nmoves: usize,
-    max_slope: f64,
     max_step: f64,
     /// Index offset and squared horizontal length of each move.
     offsets: [isize; 8],
@@ -234,12 +238,13 @@ impl<'a> GridSpace<'a> {
             slope: &terrain.layers.slope_deg,
             rows,
             cols,
+            inv_cols: 1.0 / cols as f64,
+            min_nz: min_normal_z(p.constraints.max_slope_deg),
             nmoves: if p.connectivity == Connectivity::Eight {
                 8
             } else {
                 4
             },
-            max_slope: p.constraints.max_slope_deg,
             max_step: p.constraints.max_step_m.unwrap_or(f64::INFINITY),
             offsets,
             d2,
@@ -253,17 +258,21 @@ impl<'a> GridSpace<'a> {
         }
     }
 
-    /// `slope <= max` is false for NaN: missing cells and cells without a normal.
+    /// Exactly `slope_deg <= max_slope_deg` (see [`min_normal_z`]), read off the
+    /// normal the move's cost needs anyway; false for NaN: missing cells and cells
+    /// without a normal.
     #[inline(always)]
     fn passable(&self, j: usize) -> bool {
-        self.slope[j] <= self.max_slope
+        self.normals[j][2] >= self.min_nz
     }
 
-    /// Row and column of a state (u32 division: states fit in u32).
+    /// Row and column of a state. `(i + 0.5) / cols` lies at least `0.5 / cols`
+    /// inside its row's interval, far beyond f64 rounding for any u32 state, so the
+    /// truncated product is the exact row.
     #[inline(always)]
     fn rc(&self, i: usize) -> (usize, usize) {
-        let (i, cols) = (i as u32, self.cols as u32);
-        ((i / cols) as usize, (i % cols) as usize)
+        let r = ((i as f64 + 0.5) * self.inv_cols) as usize;
+        (r, i - r * self.cols)
     }
 }
 
@@ -319,6 +328,26 @@ impl SearchSpace for GridSpace<'_> {
         dr * dr + dc * dc <= self.tol2_cells
     }
 
+    /// `reference-v1` is symmetric, and so is its arithmetic here bit for bit: the
+    /// reverse move sees `-dz` (same square), the same length and the same products
+    /// in the dot (multiplication commutes exactly), and the same cells to pass.
+    const REVERSIBLE: bool = true;
+
+    /// The normals and heights of the three rows around `state`.
+    #[inline(always)]
+    fn prefetch(&self, state: u32) {
+        let i = state as usize;
+        for j in [
+            i.wrapping_sub(self.cols + 1),
+            i.wrapping_sub(1),
+            (i + self.cols).wrapping_sub(1),
+        ] {
+            search::prefetch(self.normals, j);
+            search::prefetch(self.normals, j.wrapping_add(2));
+            search::prefetch(self.z, j);
+        }
+    }
+
     #[inline]
     fn expand(&self, state: u32, _: &(), emit: &mut impl FnMut(u32, f64, ())) {
         let i = state as usize;
@@ -355,6 +384,32 @@ impl SearchSpace for GridSpace<'_> {
             emit(j as u32, cost, ());
         }
     }
+}
+
+/// The smallest normal z whose slope passes: `nz >= min_normal_z(max)` holds exactly
+/// when `acos(nz).to_degrees() <= max`, the cost model's test, because that slope is
+/// a non-increasing function of nz (acos is monotone and correctly rounded, and so
+/// is the scaling to degrees). Found by bisection over the bit patterns of [0, 1],
+/// which order like the values; infinity when no slope passes.
+pub(crate) fn min_normal_z(max_slope_deg: f64) -> f64 {
+    let passes = |nz: f64| nz.acos().to_degrees() <= max_slope_deg;
+    if !passes(1.0) {
+        return f64::INFINITY;
+    }
+    let (mut lo, mut hi) = (0u64, 1.0f64.to_bits());
+    if passes(0.0) {
+        return 0.0;
+    }
+    // Invariant: `lo` fails, `hi` passes.
+    while hi - lo > 1 {
+        let mid = lo + (hi - lo) / 2;
+        if passes(f64::from_bits(mid)) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    f64::from_bits(hi)
 }
 
 /// Whether the heuristic is admissible and consistent for this problem.
@@ -463,5 +518,71 @@ pub fn plan(terrain: &Terrain, p: &GridProblem, budget: &Budget) -> Result<GridP
             reason,
             expanded: report.expanded,
         }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn passes(nz: f64, max: f64) -> bool {
+        nz.acos().to_degrees() <= max
+    }
+
+    /// Every nz within 5,000 representable values of the threshold, both sides.
+    fn check_around(max: f64) {
+        let t = min_normal_z(max);
+        if t.is_infinite() {
+            assert!(!passes(1.0, max), "max {max}: 1.0 passes but bound is inf");
+            return;
+        }
+        let b = t.to_bits() as i64;
+        for d in -5000i64..=5000 {
+            let bits = b + d;
+            if bits < 0 || bits > 1.0f64.to_bits() as i64 {
+                continue;
+            }
+            let nz = f64::from_bits(bits as u64);
+            assert_eq!(
+                nz >= t,
+                passes(nz, max),
+                "max {max}, nz {nz:e}, bound {t:e}"
+            );
+        }
+    }
+
+    #[test]
+    fn normal_z_bound_is_the_slope_test_at_the_edges() {
+        for max in [
+            0.0,
+            1e-9,
+            1.0,
+            29.999_999_999,
+            30.0,
+            30.000_000_001,
+            45.0,
+            89.999,
+            90.0,
+            180.0,
+            -1.0,
+        ] {
+            check_around(max);
+        }
+        assert_eq!(min_normal_z(-1.0), f64::INFINITY);
+        assert_eq!(min_normal_z(90.0), 0.0);
+        assert!(!(f64::NAN >= min_normal_z(30.0)));
+    }
+
+    proptest! {
+        /// Random limits and random normals: the bound and the slope test agree.
+        #[test]
+        fn normal_z_bound_is_the_slope_test(max in 0.0f64..90.0, nz in prop::collection::vec(0.0f64..=1.0, 64)) {
+            let t = min_normal_z(max);
+            for z in nz {
+                prop_assert_eq!(z >= t, passes(z, max));
+            }
+            check_around(max);
+        }
     }
 }

@@ -206,10 +206,10 @@ impl Layers {
         // Zeroed allocations come straight from the allocator's zero pages; every
         // cell is written below, so no NaN pre-fill pass over ~700 MB is needed
         // for a 4096 x 4096 terrain.
-        let mut normals = vec![[0.0f64; 3]; n];
-        let mut slope_deg = vec![0.0f64; n];
-        let mut step_m = vec![0.0f32; n];
-        let mut roughness_m = vec![0.0f32; n];
+        let mut normals = crate::hugepages::zeroed::<[f64; 3]>(n);
+        let mut slope_deg = crate::hugepages::zeroed::<f64>(n);
+        let mut step_m = crate::hugepages::zeroed::<f32>(n);
+        let mut roughness_m = crate::hugepages::zeroed::<f32>(n);
         let fused_roughness = config.roughness_window == 3;
         normals
             .par_chunks_mut(cols)

@@ -49,6 +49,38 @@ pub trait SearchSpace {
     /// MATLAB): the first feasible analytic shot at the goal is taken, which is what
     /// makes it fast; the path is then not A*-optimal. Default false: plain A*.
     const GOAL_ON_GENERATION: bool = false;
+
+    /// A hint: `state` is likely the next to be expanded, so the space may start
+    /// loading what [`SearchSpace::expand`] will read for it. Default: nothing.
+    #[inline(always)]
+    fn prefetch(&self, _state: u32) {}
+
+    /// Opt-in: every move has a reverse move of the bit-identical cost (the grid:
+    /// the cost model is symmetric, and its arithmetic is too). The engine then keeps
+    /// no parent per state, 4 B per cell less to zero and write: it walks a path back
+    /// from the goal through the expanded neighbours whose cost plus the move's
+    /// equals the current cost exactly. Default false: parents are stored.
+    const REVERSIBLE: bool = false;
+}
+
+/// Asks the CPU to start loading the cache line of `slice[i]` (nothing if `i` is
+/// out of range, or off x86-64). A search's time goes mostly to waiting for the
+/// records of the state it just popped; fetching the next one's while the current
+/// one is expanded hides much of that wait.
+#[inline(always)]
+pub(crate) fn prefetch<T>(slice: &[T], i: usize) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(x) = slice.get(i) {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        // SAFETY: a prefetch is only a hint; it never faults, and the pointer is
+        // to a live element anyway.
+        #[allow(unused_unsafe)]
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T0>((x as *const T).cast::<i8>())
+        };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (slice, i);
 }
 
 /// Shared flag that stops a search (and anything else that polls it) early.
@@ -124,58 +156,72 @@ pub struct Report<P> {
 #[derive(Debug)]
 enum Book<P> {
     Dense {
-        g: Vec<f64>,
+        rec: Vec<u64>,
         payload: Vec<P>,
-        state: Vec<u8>,
+        start: u32,
     },
     Sparse(Sparse<P>),
 }
 
-const UNSEEN: u8 = 0;
 const OPEN: u8 = 1;
 const CLOSED: u8 = 2;
+
+/// The dense layout keeps a state's cost and its open/closed flag in one word, so
+/// the expansion that reads one gets the other from the same cache line: 0 is
+/// unseen (and the open start, whose cost is 0), a set top bit is closed, anything
+/// else is an open state's cost as f64 bits. Costs are never negative, so the sign
+/// bit is free.
+const CLOSED_BIT: u64 = 1 << 63;
+
+#[inline(always)]
+fn rec_g(w: u64) -> f64 {
+    f64::from_bits(w & !CLOSED_BIT)
+}
 
 impl<P: Copy + Default> Report<P> {
     /// Best known cost of a state (`INFINITY` where never reached).
     pub fn g(&self, s: u32) -> f64 {
         match &self.book {
-            Book::Dense { g, state, .. } => {
-                if state[s as usize] == UNSEEN {
-                    f64::INFINITY
-                } else {
-                    g[s as usize]
-                }
-            }
+            Book::Dense { rec, start, .. } => match rec[s as usize] {
+                0 if s != *start => f64::INFINITY,
+                w => rec_g(w),
+            },
             Book::Sparse(t) => t.find(s).map_or(f64::INFINITY, |k| t.nodes[k].g),
         }
     }
     /// Payload stored with a reached state's best cost.
     pub fn payload(&self, s: u32) -> Option<P> {
         match &self.book {
-            Book::Dense { payload, state, .. } => {
-                (state[s as usize] != UNSEEN).then(|| payload[s as usize])
-            }
+            Book::Dense {
+                rec,
+                payload,
+                start,
+            } => (rec[s as usize] != 0 || s == *start).then(|| payload[s as usize]),
             Book::Sparse(t) => t.find(s).map(|k| t.nodes[k].payload),
         }
     }
     /// Whether a state was expanded.
     pub fn closed(&self, s: u32) -> bool {
         match &self.book {
-            Book::Dense { state, .. } => state[s as usize] == CLOSED,
+            Book::Dense { rec, .. } => rec[s as usize] & CLOSED_BIT != 0,
             Book::Sparse(t) => t.find(s).is_some_and(|k| t.nodes[k].state == CLOSED),
         }
     }
     /// Number of expanded states.
     pub fn closed_count(&self) -> usize {
         match &self.book {
-            Book::Dense { state, .. } => state.iter().filter(|&&x| x == CLOSED).count(),
+            Book::Dense { rec, .. } => rec.iter().filter(|&&w| w & CLOSED_BIT != 0).count(),
             Book::Sparse(t) => t.nodes.iter().filter(|n| n.state == CLOSED).count(),
         }
     }
     /// Number of states that were given a cost at least once.
     pub fn reached_count(&self) -> usize {
         match &self.book {
-            Book::Dense { state, .. } => state.iter().filter(|&&x| x != UNSEEN).count(),
+            Book::Dense { rec, start, .. } => {
+                let seen = rec.iter().filter(|&&w| w != 0).count();
+                // The start is reached even while its word still reads 0 (open, cost 0).
+                seen + usize::from(rec[*start as usize] == 0)
+            }
             Book::Sparse(t) => t.nodes.len(),
         }
     }
@@ -215,56 +261,75 @@ const NO_PARENT: u32 = u32::MAX;
 /// Per-state bookkeeping of one search: g, parent, state byte and payload. `Slot`
 /// is where a state's record lives (its index in the dense layout).
 trait Store<P: Copy + Default> {
-    fn with_states(n: usize) -> Self;
+    /// Room for `n` states; parents are recorded only with `keep_parents`.
+    fn with_states(n: usize, keep_parents: bool) -> Self;
     /// Records the start: cost 0, no parent, open.
     fn seed(&mut self, s: u32, payload: P);
-    /// The record of `s` if it is open and `g` is its best cost (not a stale entry).
-    fn live(&self, s: u32, g: f64) -> Option<usize>;
+    /// The record of `s` and its best cost, unless `s` is closed (a stale entry:
+    /// the state was expanded from a cheaper entry already).
+    fn live(&self, s: u32) -> Option<(usize, f64)>;
     fn close(&mut self, slot: usize);
     fn payload_at(&self, slot: usize) -> P;
     fn parent(&self, s: u32) -> u32;
+    /// Cost of `s` if it has been expanded.
+    fn closed_cost(&self, s: u32) -> Option<f64>;
+    /// Payload recorded with the best cost of `s` (default where never reached).
+    fn payload_of(&self, s: u32) -> P;
     /// Records `g` for `s` unless `s` is closed or already has a cost <= `g`. True
     /// when recorded.
     fn relax(&mut self, s: u32, g: f64, parent: u32, payload: P) -> bool;
     fn into_book(self) -> Book<P>;
+    /// See [`SearchSpace::prefetch`].
+    #[inline(always)]
+    fn prefetch(&self, _s: u32) {}
 }
 
 /// Flat arrays over all states: the grid's layout, where most states get reached.
 struct Dense<P> {
-    g: Vec<f64>,
+    /// Cost and open/closed flag, see [`CLOSED_BIT`].
+    rec: Vec<u64>,
+    /// Empty when the space is [`SearchSpace::REVERSIBLE`].
     parent: Vec<u32>,
-    state: Vec<u8>,
     payload: Vec<P>,
+    start: u32,
 }
 
 impl<P: Copy + Default> Store<P> for Dense<P> {
-    fn with_states(n: usize) -> Self {
+    fn with_states(n: usize, keep_parents: bool) -> Self {
         // All zero-initialised, so the allocator hands out untouched pages and a
         // search that stays in a corridor of a large map only pays for the pages it
-        // touches. `g` and `parent` are meaningful only where `state` is not UNSEEN.
+        // touches. `parent` is meaningful only where `rec` is not 0.
         Self {
-            g: vec![0.0f64; n],
-            parent: vec![0u32; n],
-            state: vec![UNSEEN; n],
+            rec: crate::hugepages::zeroed(n),
+            parent: if keep_parents {
+                crate::hugepages::zeroed(n)
+            } else {
+                Vec::new()
+            },
             payload: vec![P::default(); n],
+            start: NO_PARENT,
         }
     }
     #[inline]
     fn seed(&mut self, s: u32, payload: P) {
         let i = s as usize;
-        self.g[i] = 0.0;
-        self.parent[i] = NO_PARENT;
-        self.state[i] = OPEN;
+        self.rec[i] = 0;
+        if let Some(p) = self.parent.get_mut(i) {
+            *p = NO_PARENT;
+        }
         self.payload[i] = payload;
+        self.start = s;
     }
     #[inline]
-    fn live(&self, s: u32, g: f64) -> Option<usize> {
+    fn live(&self, s: u32) -> Option<(usize, f64)> {
         let i = s as usize;
-        (self.state[i] != CLOSED && g <= self.g[i]).then_some(i)
+        let w = self.rec[i];
+        // Only reached states are ever queued, so 0 here is the open start.
+        (w & CLOSED_BIT == 0).then(|| (i, f64::from_bits(w)))
     }
     #[inline]
     fn close(&mut self, slot: usize) {
-        self.state[slot] = CLOSED;
+        self.rec[slot] |= CLOSED_BIT;
     }
     #[inline]
     fn payload_at(&self, slot: usize) -> P {
@@ -272,26 +337,40 @@ impl<P: Copy + Default> Store<P> for Dense<P> {
     }
     #[inline]
     fn parent(&self, s: u32) -> u32 {
-        self.parent[s as usize]
+        self.parent.get(s as usize).copied().unwrap_or(NO_PARENT)
+    }
+    fn closed_cost(&self, s: u32) -> Option<f64> {
+        let w = self.rec[s as usize];
+        (w & CLOSED_BIT != 0).then(|| rec_g(w))
+    }
+    fn payload_of(&self, s: u32) -> P {
+        self.payload[s as usize]
     }
     #[inline]
     fn relax(&mut self, s: u32, g: f64, parent: u32, payload: P) -> bool {
         let i = s as usize;
-        let seen = self.state[i];
-        if seen == CLOSED || (seen != UNSEEN && g >= self.g[i]) {
+        let w = self.rec[i];
+        // Non-negative f64s order as their bits. The start is closed before anything
+        // is relaxed, so a 0 here is unseen.
+        if w & CLOSED_BIT != 0 || (w != 0 && g.to_bits() >= w) {
             return false;
         }
-        self.state[i] = OPEN;
-        self.g[i] = g;
-        self.parent[i] = parent;
+        self.rec[i] = g.to_bits();
+        if let Some(p) = self.parent.get_mut(i) {
+            *p = parent;
+        }
         self.payload[i] = payload;
         true
     }
+    #[inline(always)]
+    fn prefetch(&self, s: u32) {
+        prefetch(&self.rec, s as usize);
+    }
     fn into_book(self) -> Book<P> {
         Book::Dense {
-            g: self.g,
+            rec: self.rec,
             payload: self.payload,
-            state: self.state,
+            start: self.start,
         }
     }
 }
@@ -375,7 +454,8 @@ impl<P: Copy + Default> Sparse<P> {
 }
 
 impl<P: Copy + Default> Store<P> for Sparse<P> {
-    fn with_states(_n: usize) -> Self {
+    /// Sparse nodes always carry their parent (the hybrid space is not reversible).
+    fn with_states(_n: usize, _keep_parents: bool) -> Self {
         let size = 1 << 12;
         Self {
             keys: vec![EMPTY; size],
@@ -394,10 +474,10 @@ impl<P: Copy + Default> Store<P> for Sparse<P> {
         }
     }
     #[inline]
-    fn live(&self, s: u32, g: f64) -> Option<usize> {
+    fn live(&self, s: u32) -> Option<(usize, f64)> {
         let k = self.find(s)?;
         let n = &self.nodes[k];
-        (n.state != CLOSED && g <= n.g).then_some(k)
+        (n.state != CLOSED).then_some((k, n.g))
     }
     #[inline]
     fn close(&mut self, slot: usize) {
@@ -410,6 +490,14 @@ impl<P: Copy + Default> Store<P> for Sparse<P> {
     #[inline]
     fn parent(&self, s: u32) -> u32 {
         self.find(s).map_or(NO_PARENT, |k| self.nodes[k].parent)
+    }
+    fn closed_cost(&self, s: u32) -> Option<f64> {
+        let n = &self.nodes[self.find(s)?];
+        (n.state == CLOSED).then_some(n.g)
+    }
+    fn payload_of(&self, s: u32) -> P {
+        self.find(s)
+            .map_or_else(P::default, |k| self.nodes[k].payload)
     }
     #[inline]
     fn relax(&mut self, s: u32, g: f64, parent: u32, payload: P) -> bool {
@@ -463,7 +551,7 @@ fn run<S: SearchSpace, Q: OpenList, St: Store<S::Payload>>(
     budget: &Budget,
     mut open: Q,
 ) -> Report<S::Payload> {
-    let mut store = St::with_states(space.num_states());
+    let mut store = St::with_states(space.num_states(), !S::REVERSIBLE);
     let w = settings.weight;
 
     store.seed(start, start_payload);
@@ -471,31 +559,61 @@ fn run<S: SearchSpace, Q: OpenList, St: Store<S::Payload>>(
     let mut expanded: u64 = 0;
     // GOAL_ON_GENERATION: the goal state and cost that ended the search.
     let mut shot: Option<(u32, f64)> = None;
-    let path_to = |store: &St, goal: u32| {
+    let path_to = |store: &St, goal: u32, goal_cost: f64| {
         let mut path = vec![goal];
         let mut cur = goal;
-        while store.parent(cur) != NO_PARENT {
-            cur = store.parent(cur);
-            path.push(cur);
+        if S::REVERSIBLE {
+            // Some expanded neighbour gave `cur` its cost: its own cost plus the
+            // (reverse, identical) move's is exactly `cur`'s. Costs fall strictly
+            // along the walk (moves cost more than 0), so it ends at the start.
+            let mut cost = goal_cost;
+            while cur != start {
+                let mut prev = None;
+                space.expand(cur, &store.payload_of(cur), &mut |j, step, _| {
+                    if prev.is_none()
+                        && let Some(gj) = store.closed_cost(j)
+                        && gj + step == cost
+                        && gj < cost
+                    {
+                        prev = Some((j, gj));
+                    }
+                });
+                let Some((j, gj)) = prev else {
+                    // Only a space that is not in fact reversible gets here.
+                    debug_assert!(false, "no predecessor of state {cur}");
+                    break;
+                };
+                (cur, cost) = (j, gj);
+                path.push(cur);
+            }
+        } else {
+            while store.parent(cur) != NO_PARENT {
+                cur = store.parent(cur);
+                path.push(cur);
+            }
         }
         path.reverse();
         path
     };
 
     let outcome = loop {
-        let Some((gs, state)) = open.pop() else {
+        let Some(state) = open.pop() else {
             break Outcome::Exhausted;
         };
-        let Some(slot) = store.live(state, gs) else {
+        let Some((slot, gs)) = store.live(state) else {
             continue; // stale entry
         };
         if space.is_goal(state) {
             break Outcome::Found {
-                path: path_to(&store, state),
+                path: path_to(&store, state, gs),
                 cost: gs,
             };
         }
         store.close(slot);
+        if let Some(next) = open.peek() {
+            store.prefetch(next);
+            space.prefetch(next);
+        }
         expanded += 1;
         if expanded.is_multiple_of(POLL_EVERY) {
             budget.progress.set(expanded);
@@ -527,7 +645,7 @@ fn run<S: SearchSpace, Q: OpenList, St: Store<S::Payload>>(
             && let Some((goal, cost)) = shot
         {
             break Outcome::Found {
-                path: path_to(&store, goal),
+                path: path_to(&store, goal, cost),
                 cost,
             };
         }

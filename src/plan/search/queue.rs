@@ -2,26 +2,126 @@
 //!
 //! With a consistent heuristic and weight 1, the keys A* takes off its open list
 //! never decrease (Dijkstra's property), so a radix heap applies: O(1) push and
-//! amortised O(log C) pop, several times faster than a binary heap on grids. Float
-//! keys map to u64 by their bit pattern (order-preserving for non-negative values).
-//! Rounding can make a key a hair below the last one taken; such keys are clamped up
-//! to it, which only reorders near-exact ties. Weighted or inconsistent heuristics
-//! break monotonicity, so those searches use the binary heap.
+//! amortised O(levels) pop. Float keys map to u64 by their bit pattern
+//! (order-preserving for non-negative values). The radix levels look only at the
+//! keys' high bits and the lowest level is an exact four-ary heap, so the order is
+//! exact, ties included; a key a hair below the last one taken (rounding in g + h)
+//! simply joins that exact level. Weighted or inconsistent heuristics break
+//! monotonicity, so those searches use the binary heap.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 /// What the engine needs of an open list.
 pub trait OpenList {
+    /// Queues `state` under key `f`; `g` only breaks ties where a queue can.
     fn push(&mut self, f: f64, g: f64, state: u32);
-    /// Smallest-f entry as (g at push time, state); `None` when empty.
-    fn pop(&mut self) -> Option<(f64, u32)>;
+    /// The state of the smallest-f entry; `None` when empty. The engine reads the
+    /// state's cost from its own records, so entries stay small.
+    fn pop(&mut self) -> Option<u32>;
+    /// The state [`OpenList::pop`] would return now, where that is cheap to know, so
+    /// the engine can fetch its records while it expands the current state.
+    fn peek(&self) -> Option<u32> {
+        None
+    }
 }
 
-/// Monotone priority queue (radix heap) over non-negative f64 keys.
+/// Four-ary min-heap over `(key, state)` with f64 keys as their bits (order-preserving
+/// for non-negative values): exact order for any keys, and the next state is
+/// always known ([`OpenList::peek`]), which lets the engine prefetch it. Four
+/// children per node keep the heap shallow and each sift step within a cache line.
+#[derive(Default)]
+pub struct QuadHeap {
+    heap: Vec<(u64, u32)>,
+}
+
+impl QuadHeap {
+    #[inline]
+    fn is_empty(&self) -> bool {
+        self.heap.is_empty()
+    }
+
+    /// Pushes under a key already turned into its bits.
+    #[inline]
+    fn push_bits(&mut self, key: u64, state: u32) {
+        let item = (key, state);
+        let h = &mut self.heap;
+        let mut i = h.len();
+        h.push(item);
+        while i > 0 {
+            let p = (i - 1) / 4;
+            if h[p].0 <= item.0 {
+                break;
+            }
+            h[i] = h[p];
+            i = p;
+        }
+        h[i] = item;
+    }
+}
+
+impl OpenList for QuadHeap {
+    #[inline]
+    fn push(&mut self, f: f64, _g: f64, state: u32) {
+        debug_assert!(f >= 0.0 || f.is_nan());
+        self.push_bits(f.to_bits(), state);
+    }
+
+    #[inline]
+    fn pop(&mut self) -> Option<u32> {
+        let h = &mut self.heap;
+        let top = h.first()?.1;
+        let last = h.pop().expect("non-empty");
+        let n = h.len();
+        if n == 0 {
+            return Some(top);
+        }
+        // Sift the last item down from the root through the hole.
+        let mut i = 0;
+        loop {
+            let c = 4 * i + 1;
+            if c >= n {
+                break;
+            }
+            let end = (c + 4).min(n);
+            let mut m = c;
+            for j in c + 1..end {
+                if h[j].0 < h[m].0 {
+                    m = j;
+                }
+            }
+            if h[m].0 >= last.0 {
+                break;
+            }
+            h[i] = h[m];
+            i = m;
+        }
+        h[i] = last;
+        Some(top)
+    }
+
+    #[inline]
+    fn peek(&self) -> Option<u32> {
+        self.heap.first().map(|e| e.1)
+    }
+}
+
+/// Low key bits the radix levels ignore: keys that agree above them (within about
+/// one part in 2^20, 1 mm at a cost of 1 km) share level 0, which orders them
+/// exactly. Fewer levels means fewer moves per entry, which is what a radix heap
+/// spends its time on with f64 keys (52 mantissa bits, so up to 52 moves each).
+const SHIFT: u32 = 32;
+const LEVELS: usize = (64 - SHIFT) as usize + 1;
+
+/// Monotone priority queue over non-negative f64 keys: a radix heap on the keys'
+/// high bits, whose level 0 (every entry that agrees with the last key taken off
+/// above the ignored bits) is a [`QuadHeap`] on the exact keys. So the order is
+/// exact, pushes are O(1) and pops amortised O(levels) plus a small heap's log.
 pub struct RadixQueue {
+    /// High bits of the last level-0 refill; every queued key is at least this.
     last: u64,
-    buckets: Vec<Vec<(u64, f64, u32)>>,
+    near: QuadHeap,
+    buckets: Vec<Vec<(u64, u32)>>,
     len: usize,
 }
 
@@ -29,47 +129,84 @@ impl Default for RadixQueue {
     fn default() -> Self {
         Self {
             last: 0,
-            buckets: (0..65).map(|_| Vec::new()).collect(),
+            near: QuadHeap::default(),
+            buckets: (0..LEVELS).map(|_| Vec::new()).collect(),
             len: 0,
         }
     }
 }
 
 #[inline]
-fn bucket(key: u64, last: u64) -> usize {
-    (64 - (key ^ last).leading_zeros()) as usize
+fn level(high: u64, last: u64) -> usize {
+    (64 - (high ^ last).leading_zeros()) as usize
 }
 
 impl OpenList for RadixQueue {
     #[inline]
-    fn push(&mut self, f: f64, g: f64, state: u32) {
+    fn push(&mut self, f: f64, _g: f64, state: u32) {
         debug_assert!(f >= 0.0 || f.is_nan());
-        let key = f.to_bits().max(self.last);
-        self.buckets[bucket(key, self.last)].push((key, g, state));
+        let key = f.to_bits();
+        // A key whose high bits fall a hair below `last` (rounding in g + h) joins
+        // level 0, where it is ordered exactly among its near-equals.
+        let high = (key >> SHIFT).max(self.last);
+        let l = level(high, self.last);
+        if l == 0 {
+            self.near.push_bits(key, state);
+        } else {
+            self.buckets[l].push((key, state));
+        }
         self.len += 1;
+        if self.near.is_empty() {
+            self.refill();
+        }
     }
 
     #[inline]
-    fn pop(&mut self) -> Option<(f64, u32)> {
-        if self.len == 0 {
-            return None;
-        }
-        if self.buckets[0].is_empty() {
-            let i = (1..65).find(|&i| !self.buckets[i].is_empty())?;
-            let moved = std::mem::take(&mut self.buckets[i]);
-            self.last = moved.iter().map(|e| e.0).min().expect("non-empty bucket");
-            for e in &moved {
-                self.buckets[bucket(e.0, self.last)].push(*e);
-            }
-            // Hand the allocation back so the bucket does not grow again from zero.
-            let mut moved = moved;
-            moved.clear();
-            if self.buckets[i].is_empty() {
-                self.buckets[i] = moved;
-            }
-        }
+    fn pop(&mut self) -> Option<u32> {
+        let top = self.near.pop()?;
         self.len -= 1;
-        self.buckets[0].pop().map(|(_, g, s)| (g, s))
+        // Refill at once rather than on the next pop, so `peek` always knows the
+        // next state. Keys pushed later with high bits below the new `last` land in
+        // level 0, which is exactly ordered and below every other level, so the
+        // order stays exact.
+        if self.near.is_empty() && self.len > 0 {
+            self.refill();
+        }
+        Some(top)
+    }
+
+    #[inline]
+    fn peek(&self) -> Option<u32> {
+        self.near.peek()
+    }
+}
+
+impl RadixQueue {
+    /// Moves the lowest non-empty level down: its smallest high bits become `last`
+    /// and the entries that share them go to level 0.
+    fn refill(&mut self) {
+        let Some(i) = (1..LEVELS).find(|&i| !self.buckets[i].is_empty()) else {
+            return;
+        };
+        let mut moved = std::mem::take(&mut self.buckets[i]);
+        self.last = moved
+            .iter()
+            .map(|e| e.0 >> SHIFT)
+            .min()
+            .expect("non-empty bucket");
+        for &(key, state) in &moved {
+            let l = level(key >> SHIFT, self.last);
+            if l == 0 {
+                self.near.push_bits(key, state);
+            } else {
+                self.buckets[l].push((key, state));
+            }
+        }
+        // Hand the allocation back so the bucket does not grow again from zero.
+        moved.clear();
+        if self.buckets[i].is_empty() {
+            self.buckets[i] = moved;
+        }
     }
 }
 
@@ -110,8 +247,8 @@ impl OpenList for HeapQueue {
         self.0.push(Entry { f, g, state });
     }
     #[inline]
-    fn pop(&mut self) -> Option<(f64, u32)> {
-        self.0.pop().map(|e| (e.g, e.state))
+    fn pop(&mut self) -> Option<u32> {
+        self.0.pop().map(|e| e.state)
     }
 }
 
@@ -121,28 +258,59 @@ mod tests {
     use proptest::prelude::*;
 
     proptest! {
+        /// Any keys, interleaved with pops, come out of the four-ary heap in order,
+        /// and `peek` names what `pop` returns.
+        #[test]
+        fn quad_heap_pops_in_order(steps in prop::collection::vec((0u8..3, 0.0f64..100.0), 1..400)) {
+            let mut q = QuadHeap::default();
+            let mut keys: Vec<f64> = Vec::new();
+            let mut reference: Vec<f64> = Vec::new();
+            for (op, x) in steps {
+                if op == 0 && !reference.is_empty() {
+                    reference.sort_by(|a, b| b.total_cmp(a));
+                    let want = reference.pop().unwrap();
+                    let peeked = q.peek().unwrap();
+                    let got = q.pop().unwrap();
+                    prop_assert_eq!(peeked, got);
+                    prop_assert_eq!(keys[got as usize], want);
+                } else {
+                    q.push(x, x, keys.len() as u32);
+                    keys.push(x);
+                    reference.push(x);
+                }
+            }
+            reference.sort_by(|a, b| a.total_cmp(b));
+            for want in reference {
+                prop_assert_eq!(keys[q.pop().unwrap() as usize], want);
+            }
+            prop_assert!(q.pop().is_none());
+        }
+
         /// Interleaved pushes of keys >= the last popped come out in sorted order.
         #[test]
         fn radix_queue_pops_monotone_keys_in_order(steps in prop::collection::vec((0u8..4, 0.0f64..100.0), 1..400)) {
             let mut q = RadixQueue::default();
             let mut reference: Vec<f64> = Vec::new();
+            // Each push's key, by the state number it was pushed as.
+            let mut keys: Vec<f64> = Vec::new();
             let mut last = 0.0f64;
             for (op, x) in steps {
                 if op == 0 && !reference.is_empty() {
                     reference.sort_by(|a, b| b.total_cmp(a));
                     let want = reference.pop().unwrap();
-                    let (g, _) = q.pop().unwrap();
-                    prop_assert_eq!(g, want);
+                    let got = keys[q.pop().unwrap() as usize];
+                    prop_assert_eq!(got, want);
                     last = want;
                 } else {
                     let k = last + x;
-                    q.push(k, k, 0);
+                    q.push(k, k, keys.len() as u32);
+                    keys.push(k);
                     reference.push(k);
                 }
             }
             reference.sort_by(|a, b| a.total_cmp(b));
             for want in reference {
-                prop_assert_eq!(q.pop().unwrap().0, want);
+                prop_assert_eq!(keys[q.pop().unwrap() as usize], want);
             }
             prop_assert!(q.pop().is_none());
         }
