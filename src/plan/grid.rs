@@ -571,7 +571,9 @@ mod tests {
         }
         assert_eq!(min_normal_z(-1.0), f64::INFINITY);
         assert_eq!(min_normal_z(90.0), 0.0);
-        assert!(!(f64::NAN >= min_normal_z(30.0)));
+        // A missing cell's NaN normal never passes.
+        let nan_nz = [f64::NAN; 3][2];
+        assert_eq!(nan_nz.partial_cmp(&min_normal_z(30.0)), None);
     }
 
     proptest! {
