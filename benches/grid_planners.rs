@@ -1,6 +1,7 @@
 //! Grid A* against `pathfinding::astar` on the identical problem: same terrain,
 //! same `reference-v1` move costs (the closure below recomputes them from the same
-//! layers), same Euclidean heuristic, corner to corner.
+//! layers), same heuristic on both sides (Euclidean, our default, and octile, the
+//! tightest admissible one on an 8-connected grid), corner to corner.
 //!
 //! cargo bench --bench grid_planners
 
@@ -37,11 +38,24 @@ fn endpoints(t: &Terrain) -> ((i64, i64), (i64, i64)) {
     ((s as i64, s as i64), (g as i64, g as i64))
 }
 
-fn ours(t: &Terrain) -> f64 {
+#[derive(Clone, Copy, Debug)]
+enum H {
+    Euclidean,
+    Octile,
+}
+
+fn ours(t: &Terrain, h: H) -> f64 {
     let (s, g) = endpoints(t);
     let req = PlanRequest {
         start: Some(rover_planner::plan::Location::cell(s.0, s.1)),
         goal: Some(rover_planner::plan::Location::cell(g.0, g.1)),
+        planner: rover_planner::plan::PlannerSpec {
+            heuristic: match h {
+                H::Euclidean => rover_planner::plan::HeuristicKind::Euclidean,
+                H::Octile => rover_planner::plan::HeuristicKind::Octile,
+            },
+            ..Default::default()
+        },
         waypoints: 30,
         ..PlanRequest::default()
     };
@@ -53,7 +67,7 @@ fn ours(t: &Terrain) -> f64 {
 }
 
 /// The same problem through `pathfinding`: 8-connected, no corner cutting, 30 deg.
-fn peer(t: &Terrain) -> f64 {
+fn peer(t: &Terrain, h: H) -> f64 {
     let g = &t.grid;
     let (rows, cols, s) = (g.rows() as i64, g.cols() as i64, g.cell_size());
     let z = g.heights();
@@ -94,7 +108,13 @@ fn peer(t: &Terrain) -> f64 {
             }
             out
         },
-        |&(r, c)| OrderedFloat(s * (((goal.0 - r).pow(2) + (goal.1 - c).pow(2)) as f64).sqrt()),
+        |&(r, c)| {
+            let (dr, dc) = ((goal.0 - r).abs() as f64, (goal.1 - c).abs() as f64);
+            OrderedFloat(match h {
+                H::Euclidean => s * (dr * dr + dc * dc).sqrt(),
+                H::Octile => s * (dr.max(dc) + (std::f64::consts::SQRT_2 - 1.0) * dr.min(dc)),
+            })
+        },
         |&p| p == goal,
     )
     .expect("a path exists");
@@ -112,11 +132,13 @@ fn bench(c: &mut Criterion) {
     ];
     for (name, t) in &cases {
         // Same problem, same answer: checked here so the comparison is honest.
-        let (a, b) = (ours(t), peer(t));
-        assert!(
-            (a - b).abs() <= 1e-9 * a,
-            "{name}: ours {a} vs pathfinding {b}"
-        );
+        for h in [H::Euclidean, H::Octile] {
+            let (a, b) = (ours(t, h), peer(t, h));
+            assert!(
+                (a - b).abs() <= 1e-9 * a,
+                "{name} {h:?}: ours {a} vs pathfinding {b}"
+            );
+        }
         let mut g = c.benchmark_group(*name);
         g.sample_size(10)
             .measurement_time(Duration::from_secs(if t.grid.len() > 1 << 21 {
@@ -124,8 +146,14 @@ fn bench(c: &mut Criterion) {
             } else {
                 4
             }));
-        g.bench_function("rover_planner_astar", |bch| bch.iter(|| black_box(ours(t))));
-        g.bench_function("pathfinding_astar", |bch| bch.iter(|| black_box(peer(t))));
+        for (h, label) in [(H::Euclidean, "euclidean"), (H::Octile, "octile")] {
+            g.bench_function(format!("rover_planner_astar_{label}"), |bch| {
+                bch.iter(|| black_box(ours(t, h)))
+            });
+            g.bench_function(format!("pathfinding_astar_{label}"), |bch| {
+                bch.iter(|| black_box(peer(t, h)))
+            });
+        }
         g.finish();
     }
 }

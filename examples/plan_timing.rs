@@ -1,7 +1,10 @@
 //! Times one corner-to-corner plan on a generated terrain and reports the planner's
 //! peak memory per cell (VmHWM growth from after the terrain is built).
 //!
-//! cargo run --release --example plan_timing -- '{"generator":"thesis","rows":2048,"cols":2048,"extent_m":1023.5}' [astar|dijkstra] [euclidean|octile]
+//! cargo run --release --example plan_timing -- '{"generator":"fractal","rows":4096,"cols":4096,"cell_size":0.5,"seed":7}' [astar|dijkstra] [euclidean|octile]
+//!
+//! `RUNS=n` (default 3) repeats the plan and reports the fastest; the process's
+//! transparent-huge-page use is printed to stderr.
 
 use rover_planner::plan::{self, Algorithm, Budget, HeuristicKind, PlanRequest, PlannerSpec};
 use rover_planner::terrain::{Terrain, TerrainSpec};
@@ -19,26 +22,6 @@ fn peak_rss_kib() -> u64 {
 }
 
 fn main() {
-    if std::env::var_os("ZT").is_some() {
-        for huge in [false, true, false, true] {
-            let t = Instant::now();
-            let mut v: Vec<u64> = if huge {
-                rover_planner::hugepages::zeroed(4 << 20)
-            } else {
-                vec![0u64; 4 << 20]
-            };
-            for i in (0..v.len()).step_by(512) {
-                v[i] = 1;
-            }
-            let touched = t.elapsed();
-            drop(v);
-            eprintln!(
-                "huge {huge}: touch 32 MB {touched:?}, with drop {:?}",
-                t.elapsed()
-            );
-        }
-        return;
-    }
     let args: Vec<String> = std::env::args().collect();
     let spec = args.get(1).expect("terrain JSON");
     let algorithm = match args.get(2).map(String::as_str) {
