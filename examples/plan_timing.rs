@@ -88,7 +88,7 @@ fn main() {
     }
     let rss_peak = peak_rss_kib();
     println!(
-        "cells {cells} terrain_build_s {build_s:.3} plan_s {plan_s:.4} expanded {} cost {:.6} planner_peak_bytes_per_cell {:.1} total_peak_bytes_per_cell {:.1}",
+        "cells {cells} terrain_build_s {build_s:.3} plan_s {plan_s:.6} expanded {} cost {:.6} planner_peak_bytes_per_cell {:.1} total_peak_bytes_per_cell {:.1}",
         out.stats.expanded,
         out.path.cost,
         (rss_peak.saturating_sub(rss_terrain)) as f64 * 1024.0 / cells as f64,

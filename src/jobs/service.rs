@@ -428,6 +428,7 @@ impl Service {
                     let _ = self.inner.store.finish(
                         &row.id,
                         "failed",
+                        None,
                         now_ms(),
                         None,
                         error.as_deref(),
@@ -791,7 +792,6 @@ impl Service {
             )
         };
         self.inner.metrics.running.inc();
-        let _ = self.inner.store.mark_running(&id.to_string(), started);
         let t0 = Instant::now();
         let outcome = match deadline_ms {
             Some(d) if d <= started => Err(deadline_problem(format!(
@@ -830,7 +830,8 @@ impl Service {
         m.latency_seconds
             .get_or_create(&label)
             .observe((finished - created_ms).max(0) as f64 / 1e3);
-        self.finish(&id, status, finished, result.as_deref(), error.as_deref());
+        let (result, error) = (result.as_deref(), error.as_deref());
+        self.finish(&id, status, Some(started), finished, result, error);
         m.running.dec();
     }
 
@@ -839,14 +840,15 @@ impl Service {
         &self,
         id: &Uuid,
         status: JobStatus,
+        started: Option<i64>,
         at: i64,
         result: Option<&str>,
         error: Option<&str>,
     ) {
-        let _ = self
-            .inner
-            .store
-            .finish(&id.to_string(), status.as_str(), at, result, error);
+        let _ =
+            self.inner
+                .store
+                .finish(&id.to_string(), status.as_str(), started, at, result, error);
         self.inner
             .metrics
             .finished
@@ -1014,7 +1016,7 @@ impl Service {
         };
         if queued_cancel {
             let p = serde_json::to_string(&cancelled("cancelled before it started")).ok();
-            self.finish(id, JobStatus::Cancelled, now_ms(), None, p.as_deref());
+            self.finish(id, JobStatus::Cancelled, None, now_ms(), None, p.as_deref());
         }
         self.get(owner, id)
     }

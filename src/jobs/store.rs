@@ -140,6 +140,10 @@ impl Store {
         Ok(())
     }
 
+    /// The state that releases before 2026-12-15 wrote when a job started (now
+    /// its start time is written with its final state, one write per job fewer);
+    /// kept so tests can make the rows such a data dir holds.
+    #[cfg(test)]
     pub fn mark_running(&self, id: &str, started_ms: i64) -> StoreResult<()> {
         let c = self.conn.lock();
         c.prepare_cached("UPDATE jobs SET status = 'running', started_ms = ?2 WHERE id = ?1")?
@@ -147,19 +151,23 @@ impl Store {
         Ok(())
     }
 
+    /// Commits a job's final state, with its start time where it started. A running
+    /// job's row still reads `queued` until then: after a crash it is re-run either
+    /// way, and while it runs its status is served from memory.
     pub fn finish(
         &self,
         id: &str,
         status: &str,
+        started_ms: Option<i64>,
         finished_ms: i64,
         result: Option<&str>,
         error: Option<&str>,
     ) -> StoreResult<()> {
         let c = self.conn.lock();
         c.prepare_cached(
-            "UPDATE jobs SET status = ?2, finished_ms = ?3, result = ?4, error = ?5 WHERE id = ?1",
+            "UPDATE jobs SET status = ?2, started_ms = COALESCE(?3, started_ms), finished_ms = ?4, result = ?5, error = ?6 WHERE id = ?1",
         )?
-        .execute(params![id, status, finished_ms, result, error])?;
+        .execute(params![id, status, started_ms, finished_ms, result, error])?;
         Ok(())
     }
 
@@ -259,16 +267,15 @@ mod tests {
                 s.insert(&job(&format!("j{i}"), 100 + i), None).unwrap();
             }
             s.mark_running("j1", 200).unwrap();
-            s.finish("j0", "succeeded", 300, Some("{\"x\":1}"), None)
+            s.finish("j0", "succeeded", Some(250), 300, Some("{\"x\":1}"), None)
                 .unwrap();
         }
         let s = Store::open(dir.path()).unwrap();
         let un: Vec<String> = s.unfinished().unwrap().into_iter().map(|j| j.id).collect();
         assert_eq!(un, ["j1", "j2", "j3", "j4"]);
-        assert_eq!(
-            s.get("j0").unwrap().unwrap().result.as_deref(),
-            Some("{\"x\":1}")
-        );
+        let j0 = s.get("j0").unwrap().unwrap();
+        assert_eq!(j0.result.as_deref(), Some("{\"x\":1}"));
+        assert_eq!((j0.started_ms, j0.finished_ms), (Some(250), Some(300)));
         let page = s.list("a", None, Some((101, "j1".into())), 2).unwrap();
         assert_eq!(
             page.iter().map(|j| j.id.as_str()).collect::<Vec<_>>(),
