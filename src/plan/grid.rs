@@ -1,10 +1,12 @@
 //! The 8- or 4-connected grid of `reference-v1` as a [`SearchSpace`], and the grid
 //! planners built on the one engine: A*, Dijkstra, weighted A*, the thesis's A*.
 //!
-//! Memory per cell during a search: g 8 B, parent 4 B, state 1 B and payload 0 B, so
-//! 13 B, zero-initialised (only the pages a search touches are ever faulted in), plus
+//! Memory per cell during a search: one 8 B word of cost and open/closed flag, no
+//! parent (paths walk back through the costs: the grid is reversible) and no
+//! payload, zero-initialised (only the pages a search touches are ever faulted in), plus
 //! the open list (proportional to the frontier), on top of the terrain's shared
-//! layers (heights 8 B, normals 24 B, slope 8 B).
+//! heights and layers (heights 8 B, normals 24 B, slope 8 B, step and roughness 4 B
+//! each: 48 B). The search reads heights and normals only.
 
 use super::request::{Algorithm, Constraints, HeuristicKind};
 use super::search::{self, Budget, Outcome, SearchSpace, Settings, StopReason};

@@ -10,16 +10,18 @@ use super::PlanRequest;
 use super::request::Algorithm;
 use super::sampling::SamplingParams;
 
-/// Bytes per terrain cell of the grid search: `g` (8), `parent` (4), state (1), and an
-/// allowance of one open-list entry (12) per cell for the queue at its largest.
-pub const GRID_SEARCH_BYTES_PER_CELL: u64 = 8 + 4 + 1 + 12;
+/// Bytes per terrain cell of the grid search: cost and open/closed flag in one word
+/// (8; no parent, the grid is reversible), and an allowance of one open-list entry
+/// (key and state, 16 with padding) per cell for the queue at its largest.
+pub const GRID_SEARCH_BYTES_PER_CELL: u64 = 8 + 16;
 /// Bytes per cell of Theta*-RRT's any-angle guide search (cost, parent, closed flag).
 pub const GUIDE_BYTES_PER_CELL: u64 = 8 + 4 + 1;
 /// Bytes per cell of `hybrid-astar`: its 2-D heuristic is the same engine over the
-/// grid (as [`GRID_SEARCH_BYTES_PER_CELL`]) plus a traversability mask byte. The SE(2)
+/// grid (as [`GRID_SEARCH_BYTES_PER_CELL`], plus a parent (4): that reversed space
+/// keeps them) plus a traversability mask byte. The SE(2)
 /// states live in the engine's sparse layout and grow with the states reached
 /// (bounded by the time limit), not with the cells; they are not counted here.
-pub const HYBRID_BYTES_PER_CELL: u64 = GRID_SEARCH_BYTES_PER_CELL + 1;
+pub const HYBRID_BYTES_PER_CELL: u64 = GRID_SEARCH_BYTES_PER_CELL + 4 + 1;
 /// Bytes per tree vertex of the RRT family: position and height (24), parent and cost
 /// (12), the k-d tree's copy (24), children lists and the rewiring scratch (~68).
 pub const TREE_BYTES_PER_VERTEX: u64 = 128;

@@ -1,7 +1,8 @@
 //! One best-first search engine. Node types plug in through [`SearchSpace`]: the
 //! grid of `reference-v1` and the SE(2) bins of Hybrid-A* (`plan::hybrid`). States
-//! are dense indices, so the engine keeps its bookkeeping in flat arrays (g, parent,
-//! state) sized once per search: nothing is hashed or allocated per expansion. A
+//! are dense indices, so the engine keeps its bookkeeping in flat arrays (a word of
+//! cost and open/closed flag, and a parent unless the space is reversible) sized
+//! once per search: nothing is hashed or allocated per expansion. A
 //! space whose searches touch only a sliver of its states (SE(2): cells x heading
 //! bins) opts into the sparse layout instead, an open-addressing table over the
 //! reached states only, see [`SearchSpace::SPARSE`].
@@ -156,11 +157,68 @@ pub struct Report<P> {
 #[derive(Debug)]
 enum Book<P> {
     Dense {
-        rec: Vec<u64>,
+        rec: Words,
         payload: Vec<P>,
         start: u32,
     },
     Sparse(Sparse<P>),
+}
+
+/// A search's cost words, from and back to a per-thread spare. A large search's
+/// array is tens of MB: a fresh one is faulted in (and, as huge pages, compacted and
+/// zeroed by the kernel) page by page, and unmapped again when it is dropped, which
+/// costs more than clearing a reused one. Each planner thread keeps the largest
+/// array it has used, up to [`SPARE_MAX_BYTES`].
+#[derive(Debug)]
+struct Words(Vec<u64>);
+
+/// Largest array a thread keeps for reuse: a 4096 x 4096 terrain's (128 MiB).
+const SPARE_MAX_BYTES: usize = 128 << 20;
+
+thread_local! {
+    static SPARE: std::cell::RefCell<Vec<u64>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+impl Words {
+    /// `n` zero words: the thread's spare if it is large enough, else a fresh array.
+    fn zeroed(n: usize) -> Self {
+        let mut v = SPARE.with(|s| std::mem::take(&mut *s.borrow_mut()));
+        if v.capacity() >= n {
+            v.clear();
+            v.resize(n, 0);
+            Self(v)
+        } else {
+            Self(crate::hugepages::zeroed(n))
+        }
+    }
+}
+
+impl Drop for Words {
+    fn drop(&mut self) {
+        let v = std::mem::take(&mut self.0);
+        if v.capacity() * 8 <= SPARE_MAX_BYTES {
+            // `try_with`: a thread that is exiting has no spare left to fill.
+            let _ = SPARE.try_with(|s| {
+                let mut s = s.borrow_mut();
+                if s.capacity() < v.capacity() {
+                    *s = v;
+                }
+            });
+        }
+    }
+}
+
+impl std::ops::Deref for Words {
+    type Target = [u64];
+    fn deref(&self) -> &[u64] {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for Words {
+    fn deref_mut(&mut self) -> &mut [u64] {
+        &mut self.0
+    }
 }
 
 const OPEN: u8 = 1;
@@ -287,7 +345,7 @@ trait Store<P: Copy + Default> {
 /// Flat arrays over all states: the grid's layout, where most states get reached.
 struct Dense<P> {
     /// Cost and open/closed flag, see [`CLOSED_BIT`].
-    rec: Vec<u64>,
+    rec: Words,
     /// Empty when the space is [`SearchSpace::REVERSIBLE`].
     parent: Vec<u32>,
     payload: Vec<P>,
@@ -300,7 +358,7 @@ impl<P: Copy + Default> Store<P> for Dense<P> {
         // search that stays in a corridor of a large map only pays for the pages it
         // touches. `parent` is meaningful only where `rec` is not 0.
         Self {
-            rec: crate::hugepages::zeroed(n),
+            rec: Words::zeroed(n),
             parent: if keep_parents {
                 crate::hugepages::zeroed(n)
             } else {
