@@ -8,7 +8,8 @@
 //! With `--poll-ms 0` nothing is polled while load is offered (polling would be most
 //! of the server's work at high rates): each job is fetched after the window, and
 //! its submit-to-done time is the server's `finished_at` minus the scheduled send
-//! time (same host, same clock).
+//! time (same host, same clock). At most `--fetch-concurrency` (default 32) of those
+//! fetches are in flight at once, as a client with a connection pool would have.
 //!
 //! cargo run --release --example loadtest -- --url http://127.0.0.1:8080 --rate 1000 --duration-s 20
 
@@ -23,6 +24,7 @@ struct Args {
     rate: f64,
     duration_s: f64,
     poll_ms: u64,
+    fetch_concurrency: usize,
 }
 
 fn args() -> Args {
@@ -31,6 +33,7 @@ fn args() -> Args {
         rate: 500.0,
         duration_s: 10.0,
         poll_ms: 5,
+        fetch_concurrency: 32,
     };
     let v: Vec<String> = std::env::args().skip(1).collect();
     let mut i = 0;
@@ -40,6 +43,9 @@ fn args() -> Args {
             "--rate" => a.rate = v[i + 1].parse().expect("--rate is a number"),
             "--duration-s" => a.duration_s = v[i + 1].parse().expect("--duration-s is a number"),
             "--poll-ms" => a.poll_ms = v[i + 1].parse().expect("--poll-ms is a number"),
+            "--fetch-concurrency" => {
+                a.fetch_concurrency = v[i + 1].parse().expect("--fetch-concurrency is a number")
+            }
             other => panic!("unknown flag {other}"),
         }
         i += 2;
@@ -92,6 +98,7 @@ async fn main() {
     let done_h = Arc::new(Mutex::new(Histogram::<u64>::new(3).unwrap()));
     let tally = Arc::new(Mutex::new(Tally::default()));
     let total = (a.rate * a.duration_s) as u64;
+    let fetch_slots = Arc::new(tokio::sync::Semaphore::new(a.fetch_concurrency.max(1)));
     let interval = Duration::from_secs_f64(1.0 / a.rate);
     let t0 = Instant::now();
     let mut tasks = Vec::with_capacity(total as usize);
@@ -110,6 +117,7 @@ async fn main() {
             tally.clone(),
         );
         let poll = Duration::from_millis(a.poll_ms);
+        let fetch_slots = fetch_slots.clone();
         tasks.push(tokio::spawn(async move {
             let res = client
                 .post(format!("{url}/v1/jobs"))
@@ -163,12 +171,23 @@ async fn main() {
                     poll
                 })
                 .await;
+                let permit = if after_window {
+                    Some(
+                        fetch_slots
+                            .acquire()
+                            .await
+                            .expect("the semaphore stays open"),
+                    )
+                } else {
+                    None
+                };
                 let Ok(r) = client.get(format!("{url}{loc}")).send().await else {
                     continue;
                 };
                 let Ok(v) = r.json::<Value>().await else {
                     continue;
                 };
+                drop(permit);
                 match v["status"].as_str() {
                     Some("succeeded") => {
                         let d = done_us(&v);

@@ -579,6 +579,16 @@ impl Service {
     }
 
     /// The terrain of a request by `owner`: a stored one it may use, or an inline one.
+    /// Whether [`Service::resolve`] would find this terrain in memory without building
+    /// or loading anything: an inline description already cached. (Stored terrains
+    /// may need a load from the data dir, so they answer false.)
+    pub fn terrain_in_memory(&self, spec: &TerrainSpec) -> bool {
+        match spec {
+            TerrainSpec::Stored(_) => false,
+            inline => self.inner.inline.lock().contains(&spec_digest(inline)),
+        }
+    }
+
     pub(crate) fn resolve(&self, owner: &str, spec: &TerrainSpec) -> Result<Arc<Terrain>, Problem> {
         match spec {
             TerrainSpec::Stored(r) => self.stored_terrain(owner, &r.id),

@@ -285,7 +285,7 @@ impl SearchSpace for GridSpace<'_> {
         self.z.len()
     }
 
-    #[inline]
+    #[inline(always)]
     fn heuristic(&self, state: u32, _: &()) -> f64 {
         let i = state as usize;
         let (r, c) = self.rc(i);

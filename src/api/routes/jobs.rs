@@ -93,8 +93,19 @@ async fn submit(
     let key = idempotency_key(headers)?;
     let svc = state.service.clone();
     let owner = owner.0.clone();
+    // A small request on a terrain already in memory costs validation and one
+    // SQLite insert (tens of microseconds): cheaper here than the hop to a blocking
+    // thread and back. Anything that may build, load or hash much goes to that thread.
+    if body.len() <= INLINE_SUBMIT_MAX_BODY && svc.terrain_in_memory(&req.terrain) {
+        return svc
+            .submit(&owner, &req, &body, key.as_deref())
+            .map_err(ApiError);
+    }
     blocking(move || svc.submit(&owner, &req, &body, key.as_deref())).await
 }
+
+/// Largest body submitted on the async thread (see `submit`).
+const INLINE_SUBMIT_MAX_BODY: usize = 16 << 10;
 
 /// Queue a planning job.
 ///

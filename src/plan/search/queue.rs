@@ -122,6 +122,9 @@ pub struct RadixQueue {
     last: u64,
     near: QuadHeap,
     buckets: Vec<Vec<(u64, u32)>>,
+    /// Bit l set where level l (>= 1) may be non-empty, so a refill finds the
+    /// lowest one with one instruction instead of a scan over the levels.
+    nonempty: u64,
     len: usize,
 }
 
@@ -131,6 +134,7 @@ impl Default for RadixQueue {
             last: 0,
             near: QuadHeap::default(),
             buckets: (0..LEVELS).map(|_| Vec::new()).collect(),
+            nonempty: 0,
             len: 0,
         }
     }
@@ -154,6 +158,7 @@ impl OpenList for RadixQueue {
             self.near.push_bits(key, state);
         } else {
             self.buckets[l].push((key, state));
+            self.nonempty |= 1 << l;
         }
         self.len += 1;
         if self.near.is_empty() {
@@ -185,9 +190,11 @@ impl RadixQueue {
     /// Moves the lowest non-empty level down: its smallest high bits become `last`
     /// and the entries that share them go to level 0.
     fn refill(&mut self) {
-        let Some(i) = (1..LEVELS).find(|&i| !self.buckets[i].is_empty()) else {
+        if self.nonempty == 0 {
             return;
-        };
+        }
+        let i = self.nonempty.trailing_zeros() as usize;
+        self.nonempty &= !(1 << i);
         let mut moved = std::mem::take(&mut self.buckets[i]);
         self.last = moved
             .iter()
@@ -200,6 +207,7 @@ impl RadixQueue {
                 self.near.push_bits(key, state);
             } else {
                 self.buckets[l].push((key, state));
+                self.nonempty |= 1 << l;
             }
         }
         // Hand the allocation back so the bucket does not grow again from zero.
