@@ -99,6 +99,13 @@ async fn main() {
     let tally = Arc::new(Mutex::new(Tally::default()));
     let total = (a.rate * a.duration_s) as u64;
     let fetch_slots = Arc::new(tokio::sync::Semaphore::new(a.fetch_concurrency.max(1)));
+    // The mix repeats every 48 jobs: serialise each body once, so the generator's
+    // own CPU (it shares the machine with the server) goes to sending, not to JSON.
+    let bodies: Arc<Vec<Vec<u8>>> = Arc::new(
+        (0..48)
+            .map(|i| serde_json::to_vec(&scenario(i)).expect("JSON"))
+            .collect(),
+    );
     let interval = Duration::from_secs_f64(1.0 / a.rate);
     let t0 = Instant::now();
     let mut tasks = Vec::with_capacity(total as usize);
@@ -117,11 +124,13 @@ async fn main() {
             tally.clone(),
         );
         let poll = Duration::from_millis(a.poll_ms);
+        let body = bodies[(i % 48) as usize].clone();
         let fetch_slots = fetch_slots.clone();
         tasks.push(tokio::spawn(async move {
             let res = client
                 .post(format!("{url}/v1/jobs"))
-                .json(&scenario(i))
+                .header("content-type", "application/json")
+                .body(body)
                 .send()
                 .await;
             let submitted = Instant::now();
