@@ -5,8 +5,9 @@
 //! every access (and in a VM each miss is a two-level page walk), and faults in a
 //! fresh zero page every 4 KiB of its own arrays. Asking the kernel for 2 MiB pages
 //! (`madvise(MADV_HUGEPAGE)`, which Linux honours in its default `madvise` THP mode)
-//! before the memory is first touched removes most of both costs. It is only a
-//! hint: where the kernel says no, nothing changes but speed.
+//! before the memory is first touched cuts both costs (a 2048 x 2048 search went from
+//! ~0.36 to ~0.30 s here). It is only a hint: where the kernel says no, nothing
+//! changes but speed.
 
 /// Smallest allocation worth advising: below a few huge pages there is no gain.
 const MIN_BYTES: usize = 8 << 20;

@@ -65,9 +65,9 @@ pub trait SearchSpace {
 }
 
 /// Asks the CPU to start loading the cache line of `slice[i]` (nothing if `i` is
-/// out of range, or off x86-64). A search's time goes mostly to waiting for the
-/// records of the state it just popped; fetching the next one's while the current
-/// one is expanded hides much of that wait.
+/// out of range, or off x86-64). A large search spends much of its time waiting for
+/// the records of the state it just popped; fetching the next one's while the
+/// current one is expanded hides some of that wait (a few per cent at 2048^2).
 #[inline(always)]
 pub(crate) fn prefetch<T>(slice: &[T], i: usize) {
     #[cfg(target_arch = "x86_64")]
