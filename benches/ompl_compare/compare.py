@@ -143,6 +143,16 @@ def endpoints(ok):
 # OMPL side (one run per process).
 
 
+
+def _axis_steps(cell, p0, d):
+    """Amanatides-Woo set-up along one axis: the step (+1, -1 or 0), the chord
+    parameter at the first grid line crossed, and the parameter per cell."""
+    if d > 0:
+        return 1, (cell + 1 - p0) / d, 1.0 / d
+    if d < 0:
+        return -1, (p0 - cell) / -d, -1.0 / d
+    return 0, float("inf"), float("inf")
+
 class Map:
     """The validity rule of `src/plan/sampling/validity.rs` on an exported grid."""
 
@@ -246,20 +256,8 @@ class Map:
         c1, r1 = int(u1), int(v1)
         if c == u0 or r == v0 or c1 == u1 or r1 == v1:
             return None
-        du, dv = u1 - u0, v1 - v0
-        inf = float("inf")
-        if du > 0:
-            sc, tmu, tdu = 1, (c + 1 - u0) / du, 1.0 / du
-        elif du < 0:
-            sc, tmu, tdu = -1, (u0 - c) / -du, -1.0 / du
-        else:
-            sc, tmu, tdu = 0, inf, inf
-        if dv > 0:
-            sr, tmv, tdv = 1, (r + 1 - v0) / dv, 1.0 / dv
-        elif dv < 0:
-            sr, tmv, tdv = -1, (v0 - r) / -dv, -1.0 / dv
-        else:
-            sr, tmv, tdv = 0, inf, inf
+        sc, tmu, tdu = _axis_steps(c, u0, u1 - u0)
+        sr, tmv, tdv = _axis_steps(r, v0, v1 - v0)
         ok, lo_, hi_, st = self.sq_ok, self.sq_lo, self.sq_hi, self.sq_stride
         i = r * st + c
         if not ok[i]:

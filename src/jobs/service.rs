@@ -578,17 +578,17 @@ impl Service {
             .or_else(|| self.inline_terrain(id))
     }
 
-    /// The terrain of a request by `owner`: a stored one it may use, or an inline one.
-    /// Whether [`Service::resolve`] would find this terrain in memory without building
-    /// or loading anything: an inline description already cached. (Stored terrains
-    /// may need a load from the data dir, so they answer false.)
-    pub fn terrain_in_memory(&self, spec: &TerrainSpec) -> bool {
+    /// The terrain [`Service::resolve`] would return, if it is in memory and needs
+    /// nothing built or loaded: an inline description already cached. (A stored
+    /// terrain may need a load from the data dir, so it gives `None`.)
+    pub fn terrain_in_memory(&self, spec: &TerrainSpec) -> Option<Arc<Terrain>> {
         match spec {
-            TerrainSpec::Stored(_) => false,
-            inline => self.inner.inline.lock().contains(&spec_digest(inline)),
+            TerrainSpec::Stored(_) => None,
+            inline => self.inner.inline.lock().get(&spec_digest(inline)).cloned(),
         }
     }
 
+    /// The terrain of a request by `owner`: a stored one it may use, or an inline one.
     pub(crate) fn resolve(&self, owner: &str, spec: &TerrainSpec) -> Result<Arc<Terrain>, Problem> {
         match spec {
             TerrainSpec::Stored(r) => self.stored_terrain(owner, &r.id),
@@ -657,6 +657,19 @@ impl Service {
         body: &[u8],
         idempotency_key: Option<&str>,
     ) -> Result<Submitted, Problem> {
+        self.submit_on(owner, req, body, idempotency_key, None)
+    }
+
+    /// [`Service::submit`] with the request's terrain already resolved by the caller
+    /// (from [`Service::terrain_in_memory`]), so it is not looked up twice.
+    pub fn submit_on(
+        &self,
+        owner: &str,
+        req: &JobRequest,
+        body: &[u8],
+        idempotency_key: Option<&str>,
+        terrain: Option<Arc<Terrain>>,
+    ) -> Result<Submitted, Problem> {
         let m = &self.inner.metrics;
         if self.inner.draining.load(Ordering::SeqCst) {
             m.reject("draining");
@@ -683,9 +696,12 @@ impl Service {
                 replayed: true,
             });
         }
-        let terrain = self
-            .resolve(owner, &req.terrain)
-            .inspect_err(|_| m.reject("invalid"))?;
+        let terrain = match terrain {
+            Some(t) => t,
+            None => self
+                .resolve(owner, &req.terrain)
+                .inspect_err(|_| m.reject("invalid"))?,
+        };
         let prepared = Arc::new(
             prepare(terrain, req, &self.inner.config).inspect_err(|_| m.reject("invalid"))?,
         );

@@ -96,9 +96,11 @@ async fn submit(
     // A small request on a terrain already in memory costs validation and one
     // SQLite insert (tens of microseconds): cheaper here than the hop to a blocking
     // thread and back. Anything that may build, load or hash much goes to that thread.
-    if body.len() <= INLINE_SUBMIT_MAX_BODY && svc.terrain_in_memory(&req.terrain) {
+    if body.len() <= INLINE_SUBMIT_MAX_BODY
+        && let Some(terrain) = svc.terrain_in_memory(&req.terrain)
+    {
         return svc
-            .submit(&owner, &req, &body, key.as_deref())
+            .submit_on(&owner, &req, &body, key.as_deref(), Some(terrain))
             .map_err(ApiError);
     }
     blocking(move || svc.submit(&owner, &req, &body, key.as_deref())).await

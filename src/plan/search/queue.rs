@@ -270,57 +270,50 @@ mod tests {
         /// and `peek` names what `pop` returns.
         #[test]
         fn quad_heap_pops_in_order(steps in prop::collection::vec((0u8..3, 0.0f64..100.0), 1..400)) {
-            let mut q = QuadHeap::default();
-            let mut keys: Vec<f64> = Vec::new();
-            let mut reference: Vec<f64> = Vec::new();
-            for (op, x) in steps {
-                if op == 0 && !reference.is_empty() {
-                    reference.sort_by(|a, b| b.total_cmp(a));
-                    let want = reference.pop().unwrap();
-                    let peeked = q.peek().unwrap();
-                    let got = q.pop().unwrap();
-                    prop_assert_eq!(peeked, got);
-                    prop_assert_eq!(keys[got as usize], want);
-                } else {
-                    q.push(x, x, keys.len() as u32);
-                    keys.push(x);
-                    reference.push(x);
-                }
-            }
-            reference.sort_by(|a, b| a.total_cmp(b));
-            for want in reference {
-                prop_assert_eq!(keys[q.pop().unwrap() as usize], want);
-            }
-            prop_assert!(q.pop().is_none());
+            pops_in_order(QuadHeap::default(), &steps, false)?;
         }
 
         /// Interleaved pushes of keys >= the last popped come out in sorted order.
         #[test]
         fn radix_queue_pops_monotone_keys_in_order(steps in prop::collection::vec((0u8..4, 0.0f64..100.0), 1..400)) {
-            let mut q = RadixQueue::default();
-            let mut reference: Vec<f64> = Vec::new();
-            // Each push's key, by the state number it was pushed as.
-            let mut keys: Vec<f64> = Vec::new();
-            let mut last = 0.0f64;
-            for (op, x) in steps {
-                if op == 0 && !reference.is_empty() {
-                    reference.sort_by(|a, b| b.total_cmp(a));
-                    let want = reference.pop().unwrap();
-                    let got = keys[q.pop().unwrap() as usize];
-                    prop_assert_eq!(got, want);
-                    last = want;
-                } else {
-                    let k = last + x;
-                    q.push(k, k, keys.len() as u32);
-                    keys.push(k);
-                    reference.push(k);
-                }
-            }
-            reference.sort_by(|a, b| a.total_cmp(b));
-            for want in reference {
-                prop_assert_eq!(keys[q.pop().unwrap() as usize], want);
-            }
-            prop_assert!(q.pop().is_none());
+            pops_in_order(RadixQueue::default(), &steps, true)?;
         }
+    }
+
+    /// Replays `steps` on `q`: op 0 pops (when anything is queued), any other op
+    /// pushes `x`, or with `monotone` the last popped key plus `x`. Every pop must
+    /// return the smallest queued key, `peek` must name it, and the queue must
+    /// drain in order.
+    fn pops_in_order(
+        mut q: impl OpenList,
+        steps: &[(u8, f64)],
+        monotone: bool,
+    ) -> Result<(), TestCaseError> {
+        // Each push's key, by the state number it was pushed as.
+        let mut keys: Vec<f64> = Vec::new();
+        let mut reference: Vec<f64> = Vec::new();
+        let mut last = 0.0f64;
+        for &(op, x) in steps {
+            if op == 0 && !reference.is_empty() {
+                reference.sort_by(|a, b| b.total_cmp(a));
+                let want = reference.pop().unwrap();
+                let peeked = q.peek().unwrap();
+                let got = q.pop().unwrap();
+                prop_assert_eq!(peeked, got);
+                prop_assert_eq!(keys[got as usize], want);
+                last = want;
+            } else {
+                let k = if monotone { last + x } else { x };
+                q.push(k, k, keys.len() as u32);
+                keys.push(k);
+                reference.push(k);
+            }
+        }
+        reference.sort_by(|a, b| a.total_cmp(b));
+        for want in reference {
+            prop_assert_eq!(keys[q.pop().unwrap() as usize], want);
+        }
+        prop_assert!(q.pop().is_none());
+        Ok(())
     }
 }
