@@ -44,7 +44,9 @@ enum H {
     Octile,
 }
 
-fn ours(t: &Terrain, h: H) -> f64 {
+/// Our A*, one-sided (`two_sided` false: one thread, deterministic ties) or from
+/// both ends on two threads (`planner.bidirectional`).
+fn ours(t: &Terrain, h: H, two_sided: bool) -> f64 {
     let (s, g) = endpoints(t);
     let req = PlanRequest {
         start: Some(rover_planner::plan::Location::cell(s.0, s.1)),
@@ -54,6 +56,7 @@ fn ours(t: &Terrain, h: H) -> f64 {
                 H::Euclidean => rover_planner::plan::HeuristicKind::Euclidean,
                 H::Octile => rover_planner::plan::HeuristicKind::Octile,
             },
+            bidirectional: two_sided,
             ..Default::default()
         },
         waypoints: 30,
@@ -133,10 +136,10 @@ fn bench(c: &mut Criterion) {
     for (name, t) in &cases {
         // Same problem, same answer: checked here so the comparison is honest.
         for h in [H::Euclidean, H::Octile] {
-            let (a, b) = (ours(t, h), peer(t, h));
+            let (a, b, two) = (ours(t, h, false), peer(t, h), ours(t, h, true));
             assert!(
-                (a - b).abs() <= 1e-9 * a,
-                "{name} {h:?}: ours {a} vs pathfinding {b}"
+                (a - b).abs() <= 1e-9 * a && (a - two).abs() <= 1e-9 * a,
+                "{name} {h:?}: ours {a}, two-sided {two} vs pathfinding {b}"
             );
         }
         let mut g = c.benchmark_group(*name);
@@ -148,7 +151,10 @@ fn bench(c: &mut Criterion) {
             }));
         for (h, label) in [(H::Euclidean, "euclidean"), (H::Octile, "octile")] {
             g.bench_function(format!("rover_planner_astar_{label}"), |bch| {
-                bch.iter(|| black_box(ours(t, h)))
+                bch.iter(|| black_box(ours(t, h, false)))
+            });
+            g.bench_function(format!("rover_planner_bidirectional_{label}"), |bch| {
+                bch.iter(|| black_box(ours(t, h, true)))
             });
             g.bench_function(format!("pathfinding_astar_{label}"), |bch| {
                 bch.iter(|| black_box(peer(t, h)))

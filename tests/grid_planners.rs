@@ -29,22 +29,26 @@ fn an_unreachable_goal_is_explained() {
     )
     .unwrap();
     let t = Terrain::new(grid);
-    let r = req((4, 0), (4, 8));
-    let problem = plan::prepare(&t, &r).unwrap();
-    let err = plan::solve(&t, &problem, 30, &Budget::default()).unwrap_err();
-    let PlanError::NoPath { report, detail, .. } = err else {
-        panic!("{err:?}")
-    };
-    let report = report.expect("grid searches explain themselves");
-    // Columns 3 and 4 have the 10 m jump in their central differences: steep.
-    // Reachable: columns 0..=2, all 9 rows.
-    assert_eq!(report.reachable_cells, 27);
-    assert_eq!(report.nearest_cell, [4, 2]);
-    assert!((report.nearest_distance_m - 6.0).abs() < 1e-12);
-    // Each of the 9 cells in column 2 has 3 refused moves into column 3 (fewer at the edges).
-    assert_eq!(report.blocked_by.slope, 9 + 8 + 8);
-    assert_eq!(report.blocked_by.step + report.blocked_by.nodata, 0);
-    assert!(detail.contains("27 cells are reachable"), "{detail}");
+    // The two-sided search explains from the start's side too.
+    for bidirectional in [false, true] {
+        let mut r = req((4, 0), (4, 8));
+        r.planner.bidirectional = bidirectional;
+        let problem = plan::prepare(&t, &r).unwrap();
+        let err = plan::solve(&t, &problem, 30, &Budget::default()).unwrap_err();
+        let PlanError::NoPath { report, detail, .. } = err else {
+            panic!("{err:?}")
+        };
+        let report = report.expect("grid searches explain themselves");
+        // Columns 3 and 4 have the 10 m jump in their central differences: steep.
+        // Reachable: columns 0..=2, all 9 rows.
+        assert_eq!(report.reachable_cells, 27);
+        assert_eq!(report.nearest_cell, [4, 2]);
+        assert!((report.nearest_distance_m - 6.0).abs() < 1e-12);
+        // Each of the 9 cells in column 2 has 3 refused moves into column 3 (fewer at the edges).
+        assert_eq!(report.blocked_by.slope, 9 + 8 + 8);
+        assert_eq!(report.blocked_by.step + report.blocked_by.nodata, 0);
+        assert!(detail.contains("27 cells are reachable"), "{detail}");
+    }
 }
 
 #[test]
@@ -178,35 +182,38 @@ fn a_running_search_stops_soon_after_cancel() {
     })
     .unwrap();
     let t = Terrain::new(grid);
-    let mut r = req((0, 0), (1499, 1499));
-    r.planner.algorithm = plan::Algorithm::Dijkstra;
-    let problem = plan::prepare(&t, &r).unwrap();
-    let budget = Budget::default();
-    let cancel = budget.cancel.clone();
-    let progress = budget.progress.clone();
-    let canceller = std::thread::spawn(move || {
-        // Wait until the search is under way, then cancel.
-        while progress.get() == 0 {
-            std::thread::sleep(Duration::from_millis(1));
+    for bidirectional in [false, true] {
+        let mut r = req((0, 0), (1499, 1499));
+        r.planner.algorithm = plan::Algorithm::Dijkstra;
+        r.planner.bidirectional = bidirectional;
+        let problem = plan::prepare(&t, &r).unwrap();
+        let budget = Budget::default();
+        let cancel = budget.cancel.clone();
+        let progress = budget.progress.clone();
+        let canceller = std::thread::spawn(move || {
+            // Wait until the search is under way, then cancel.
+            while progress.get() == 0 {
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            let at = Instant::now();
+            cancel.cancel();
+            at
+        });
+        let res = plan::solve(&t, &problem, 30, &budget);
+        let stopped_at = Instant::now();
+        let cancelled_at = canceller.join().unwrap();
+        match res {
+            Err(PlanError::Stopped {
+                reason: StopReason::Cancelled,
+                ..
+            }) => {
+                assert!(stopped_at.duration_since(cancelled_at) < Duration::from_millis(100));
+            }
+            other => panic!(
+                "expected a cancelled search, got {:?}",
+                other.map(|o| o.stats)
+            ),
         }
-        let at = Instant::now();
-        cancel.cancel();
-        at
-    });
-    let res = plan::solve(&t, &problem, 30, &budget);
-    let stopped_at = Instant::now();
-    let cancelled_at = canceller.join().unwrap();
-    match res {
-        Err(PlanError::Stopped {
-            reason: StopReason::Cancelled,
-            ..
-        }) => {
-            assert!(stopped_at.duration_since(cancelled_at) < Duration::from_millis(100));
-        }
-        other => panic!(
-            "expected a cancelled search, got {:?}",
-            other.map(|o| o.stats)
-        ),
     }
 }
 
@@ -214,31 +221,108 @@ fn a_running_search_stops_soon_after_cancel() {
 fn deadlines_and_expansion_limits_stop_the_search() {
     let grid = Grid::from_fn(400, 400, 0.5, [0.0, 0.0], |_, _| 0.0).unwrap();
     let t = Terrain::new(grid);
-    let mut r = req((0, 0), (399, 399));
-    r.planner.algorithm = plan::Algorithm::Dijkstra;
-    let problem = plan::prepare(&t, &r).unwrap();
-    let budget = Budget {
-        max_expansions: Some(5000),
-        ..Budget::default()
-    };
-    assert!(matches!(
-        plan::solve(&t, &problem, 30, &budget),
-        Err(PlanError::Stopped {
-            reason: StopReason::ExpansionLimit,
-            ..
-        })
-    ));
-    let budget = Budget {
-        deadline: Some(Instant::now()),
-        ..Budget::default()
-    };
-    assert!(matches!(
-        plan::solve(&t, &problem, 30, &budget),
-        Err(PlanError::Stopped {
-            reason: StopReason::Deadline,
-            ..
-        })
-    ));
+    for bidirectional in [false, true] {
+        let mut r = req((0, 0), (399, 399));
+        r.planner.algorithm = plan::Algorithm::Dijkstra;
+        r.planner.bidirectional = bidirectional;
+        let problem = plan::prepare(&t, &r).unwrap();
+        let budget = Budget {
+            max_expansions: Some(5000),
+            ..Budget::default()
+        };
+        assert!(matches!(
+            plan::solve(&t, &problem, 30, &budget),
+            Err(PlanError::Stopped {
+                reason: StopReason::ExpansionLimit,
+                ..
+            })
+        ));
+        let budget = Budget {
+            deadline: Some(Instant::now()),
+            ..Budget::default()
+        };
+        assert!(matches!(
+            plan::solve(&t, &problem, 30, &budget),
+            Err(PlanError::Stopped {
+                reason: StopReason::Deadline,
+                ..
+            })
+        ));
+    }
+}
+
+/// On ground large enough that both sides search for milliseconds at the same time,
+/// with obstacles in the way: the two-sided search returns the one-sided optimum
+/// (which `tests/oracle.rs` checks against an independent Dijkstra), and a path that
+/// really costs that.
+#[test]
+fn two_sided_search_agrees_with_the_one_sided_optimum() {
+    use rover_planner::terrain::TerrainSpec;
+    let spec = TerrainSpec::from_value(serde_json::json!({
+        "generator": "fractal", "rows": 257, "cols": 257, "cell_size": 0.5, "seed": 11,
+        "obstacles": [
+            {"circle": {"x": 40.0, "y": 60.0, "r": 12.0}},
+            {"circle": {"x": 90.0, "y": 40.0, "r": 9.0}},
+            {"circle": {"x": 70.0, "y": 95.0, "r": 15.0}}
+        ]
+    }))
+    .unwrap();
+    let t = Terrain::new(spec.build(usize::MAX).unwrap());
+    let ok = |r: usize, c: usize| t.layers.slope_deg[t.grid.index(r, c)] <= 30.0;
+    let cells: Vec<(i64, i64)> = (0..257 * 257)
+        .step_by(2711)
+        .map(|i| (i / 257, i % 257))
+        .filter(|&(r, c)| ok(r, c))
+        .map(|(r, c)| (r as i64, c as i64))
+        .collect();
+    assert!(cells.len() >= 12, "{} open cells", cells.len());
+    let mut found = 0;
+    for (i, &a) in cells.iter().enumerate() {
+        let b = cells[(i * 7 + 5) % cells.len()];
+        for heuristic in [plan::HeuristicKind::Euclidean, plan::HeuristicKind::Octile] {
+            let mut r = req(a, b);
+            r.planner.heuristic = heuristic;
+            let one = plan::prepare(&t, &r).unwrap();
+            r.planner.bidirectional = true;
+            let two = plan::prepare(&t, &r).unwrap();
+            let one = plan::solve(&t, &one, 30, &Budget::default());
+            let two = plan::solve(&t, &two, 30, &Budget::default());
+            match (one, two) {
+                (Ok(one), Ok(two)) => {
+                    let (x, y) = (one.path.cost, two.path.cost);
+                    assert!(
+                        (x - y).abs() <= 1e-9 * x,
+                        "{a:?} -> {b:?} {heuristic:?}: {x} vs {y}"
+                    );
+                    assert!(two.path.optimal && (two.stats.bidirectional || a == b));
+                    assert_eq!(two.path.cells.first(), Some(&[a.0 as usize, a.1 as usize]));
+                    assert_eq!(two.path.cells.last(), Some(&[b.0 as usize, b.1 as usize]));
+                    // Every step is one move; the cost re-adds from the terrain's layers.
+                    let g = &t.grid;
+                    let mut sum = 0.0;
+                    for w in two.path.cells.windows(2) {
+                        let (i, j) = (g.index(w[0][0], w[0][1]), g.index(w[1][0], w[1][1]));
+                        let (dr, dc) = (w[0][0].abs_diff(w[1][0]), w[0][1].abs_diff(w[1][1]));
+                        assert!(dr <= 1 && dc <= 1 && dr + dc > 0);
+                        let d = g.cell_size() * if dr + dc == 2 { 2f64.sqrt() } else { 1.0 };
+                        let dz = g.heights()[j] - g.heights()[i];
+                        let (na, nb) = (t.layers.normals[i], t.layers.normals[j]);
+                        let dot = na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2];
+                        sum += (d * d + dz * dz).sqrt() * (2.0 - dot);
+                    }
+                    assert!((sum - y).abs() <= 1e-9 * y, "re-added {sum} vs {y}");
+                    found += 1;
+                }
+                (Err(PlanError::NoPath { .. }), Err(PlanError::NoPath { .. })) => {}
+                (one, two) => panic!(
+                    "{a:?} -> {b:?}: {:?} vs {:?}",
+                    one.map(|o| o.path.cost),
+                    two.map(|o| o.path.cost)
+                ),
+            }
+        }
+    }
+    assert!(found >= 10, "only {found} pairs connected");
 }
 
 #[test]

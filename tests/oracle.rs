@@ -3,7 +3,8 @@
 
 use proptest::prelude::*;
 use rover_planner::plan::{
-    self, Algorithm, Budget, Constraints, CostSpec, Location, PlanError, PlanRequest, PlannerSpec,
+    self, Algorithm, Budget, Constraints, CostSpec, HeuristicKind, Location, PlanError,
+    PlanRequest, PlannerSpec,
 };
 use rover_planner::terrain::{Grid, Terrain};
 use std::cmp::Reverse;
@@ -195,6 +196,18 @@ fn library_with(c: &Case, planner: PlannerSpec) -> Result<(f64, bool), bool> {
                 "ended {d} m from the goal"
             );
             assert_eq!(out.waypoints.len(), 30);
+            // Both ends at once exactly where asked for and exact.
+            let consistent = match planner.algorithm {
+                Algorithm::Dijkstra => true,
+                Algorithm::Astar => planner.heuristic != HeuristicKind::Manhattan || c.conn == 4,
+                _ => false,
+            };
+            let two_sided = planner.bidirectional
+                && consistent
+                && planner.weight == 1.0
+                && planner.goal_tolerance_m.unwrap_or(0.0) == 0.0
+                && c.start != c.goal;
+            assert_eq!(out.stats.bidirectional, two_sided);
             // The reported cost is the sum of the moves along the reported cells.
             let resum = path_cost(c, &out.path.cells);
             assert!(
@@ -251,7 +264,12 @@ fn path_cost(c: &Case, cells: &[[usize; 2]]) -> f64 {
 }
 
 fn case() -> impl Strategy<Value = Case> {
-    (2usize..11, 2usize..11).prop_flat_map(|(rows, cols)| {
+    case_in(2..11)
+}
+
+/// Random cases with `sizes` rows and columns.
+fn case_in(sizes: std::ops::Range<usize>) -> impl Strategy<Value = Case> {
+    (sizes.clone(), sizes).prop_flat_map(|(rows, cols)| {
         let n = rows * cols;
         (
             prop::collection::vec(
@@ -341,6 +359,100 @@ proptest! {
             (Some(w), Ok((g, optimal))) => prop_assert!((w - g).abs() <= 1e-9 * w.max(1e-12) && optimal, "{w} vs {g}"),
             (None, Err(_)) => {}
             (w, g) => prop_assert!(false, "oracle {w:?} vs library {g:?}"),
+        }
+    }
+}
+
+/// Rolling ground (two waves plus noise) with holes, `sizes` cells a side: unlike
+/// [`case`]'s white noise, wide enough open ground that long paths exist.
+fn rolling_case_in(sizes: std::ops::Range<usize>) -> impl Strategy<Value = Case> {
+    (sizes.clone(), sizes).prop_flat_map(|(rows, cols)| {
+        let n = rows * cols;
+        (
+            (
+                0.0f64..3.0,
+                0.05f64..0.5,
+                0.0f64..3.0,
+                0.05f64..0.5,
+                0.0f64..0.3,
+            ),
+            prop::collection::vec((0.0f64..1.0, 0.0f64..1.0), n),
+            0.3f64..2.0,
+            15.0f64..75.0,
+            prop_oneof![Just(None), (0.2f64..2.5).prop_map(Some)],
+            0.0f64..3.0,
+            prop_oneof![Just(4u8), Just(8u8)],
+            (0..rows, 0..cols, 0..rows, 0..cols),
+        )
+            .prop_map(
+                move |(
+                    (a, fa, b, fb, noise),
+                    cells,
+                    s,
+                    max_slope,
+                    max_step,
+                    k,
+                    conn,
+                    (sr, sc, gr, gc),
+                )| {
+                    let z = cells
+                        .iter()
+                        .enumerate()
+                        .map(|(i, &(u, hole))| {
+                            let (r, q) = ((i / cols) as f64, (i % cols) as f64);
+                            if hole < 0.06 {
+                                f64::NAN
+                            } else {
+                                a * (fa * r).sin() + b * (fb * q + 1.0).cos() + noise * (u - 0.5)
+                            }
+                        })
+                        .collect();
+                    Case {
+                        rows,
+                        cols,
+                        s,
+                        z,
+                        max_slope,
+                        max_step,
+                        k,
+                        conn,
+                        start: (sr, sc),
+                        goal: (gr, gc),
+                    }
+                },
+            )
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+    /// The two-sided search (two threads, pruning against each other) finds the
+    /// oracle's optimum with Dijkstra and every consistent heuristic, on grids large
+    /// enough that the sides run at the same time.
+    #[test]
+    fn bidirectional_search_matches_the_oracle(c in prop_oneof![case_in(2..11), rolling_case_in(2..64)]) {
+        use rover_planner::plan::HeuristicKind::*;
+        let want = oracle(&c);
+        for (algorithm, heuristic) in [
+            (Algorithm::Dijkstra, Euclidean),
+            (Algorithm::Astar, Euclidean),
+            (Algorithm::Astar, Octile),
+            (Algorithm::Astar, Chebyshev),
+            (Algorithm::Astar, Manhattan),
+        ] {
+            if heuristic == Manhattan && c.conn == 8 {
+                continue;
+            }
+            let planner = PlannerSpec { algorithm, heuristic, bidirectional: true, ..PlannerSpec::default() };
+            match (want, library_with(&c, planner)) {
+                (Some(w), Ok((g, optimal))) => prop_assert!(
+                    (w - g).abs() <= 1e-9 * w.abs().max(1e-12) && optimal,
+                    "{algorithm:?} {heuristic:?}: oracle {w} vs library {g}"
+                ),
+                (None, Err(_)) => {}
+                (w, g) => prop_assert!(false, "{algorithm:?} {heuristic:?}: oracle {w:?} vs library {g:?}"),
+            }
         }
     }
 }

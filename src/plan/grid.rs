@@ -80,6 +80,8 @@ pub struct GridProblem {
     pub via: Vec<(usize, usize)>,
     /// Any-angle smoothing of the result.
     pub smoothing: Smoothing,
+    /// Search from both ends on two threads, where that is exact (see [`plan`]).
+    pub bidirectional: bool,
     /// Resolved RRT-family parameters; `Some` exactly for sampling algorithms.
     pub sampling: Option<super::sampling::SamplingParams>,
     /// The SE(2) problem; `Some` exactly for `hybrid-astar` (`plan::solve` hands it
@@ -109,6 +111,8 @@ pub struct GridPlan {
     pub optimal: bool,
     /// Proven bound: cost <= bound x optimal (1 when optimal; absent when unknown).
     pub suboptimality_bound: Option<f64>,
+    /// The search ran from both ends.
+    pub bidirectional: bool,
 }
 
 /// Why the goal could not be reached: what the search saw at the edge of the region
@@ -503,7 +507,29 @@ pub fn plan(terrain: &Terrain, p: &GridProblem, budget: &Budget) -> Result<GridP
         p.weight
     };
     let consistent = consistent(p);
-    let report = search::best_first(&space, start, (), Settings { weight, consistent }, budget);
+    let settings = Settings { weight, consistent };
+    // Both ends at once where the one-sided search would be exact: the pruning
+    // needs consistent heuristics both ways and one goal cell.
+    let two_sided = p.bidirectional
+        && consistent
+        && weight == 1.0
+        && p.goal_tolerance_m == 0.0
+        && p.start != p.goal;
+    let report = if two_sided {
+        let mut back = p.clone();
+        (back.start, back.goal) = (p.goal, p.start);
+        let bspace = GridSpace::new(terrain, &back);
+        let goal = grid.index(p.goal.0, p.goal.1) as u32;
+        let r = search::bidir::bidirectional(&space, &bspace, start, goal, budget);
+        if r.outcome == Outcome::Exhausted {
+            // No path. The report explains from the start's side: search that alone.
+            search::best_first(&space, start, (), settings, budget)
+        } else {
+            r
+        }
+    } else {
+        search::best_first(&space, start, (), settings, budget)
+    };
     match report.outcome {
         Outcome::Found { path, cost } => Ok(GridPlan {
             cells: path.iter().map(|&s| grid.cell_of(s as usize)).collect(),
@@ -511,6 +537,7 @@ pub fn plan(terrain: &Terrain, p: &GridProblem, budget: &Budget) -> Result<GridP
             expanded: report.expanded,
             optimal: consistent && weight == 1.0,
             suboptimality_bound: consistent.then_some(weight),
+            bidirectional: two_sided,
         }),
         Outcome::Exhausted => Err(GridFailure::NoPath {
             expanded: report.expanded,

@@ -47,6 +47,10 @@ pub fn estimate(cells: usize, req: &PlanRequest) -> MemoryEstimate {
         None if req.planner.algorithm == Algorithm::HybridAstar => {
             (cells.saturating_mul(HYBRID_BYTES_PER_CELL), 0)
         }
+        // A two-sided search keeps a cost word (and an open list) per side.
+        None if req.planner.bidirectional => {
+            (cells.saturating_mul(2 * GRID_SEARCH_BYTES_PER_CELL), 0)
+        }
         None => (cells.saturating_mul(GRID_SEARCH_BYTES_PER_CELL), 0),
         Some(p) => {
             let guide = if p.algorithm == Algorithm::ThetaRrt {
@@ -85,6 +89,9 @@ mod tests {
         assert_eq!(large.bytes, 10_000 * small.bytes);
         assert_eq!(large.driven_by, "terrain");
         assert_eq!(large.per_iteration_bytes, 0);
+        let mut two = PlanRequest::default();
+        two.planner.bidirectional = true;
+        assert_eq!(estimate(1_000_000, &two).bytes, 2 * large.bytes);
 
         let mut rrt = PlanRequest::default();
         rrt.planner.algorithm = Algorithm::RrtStar;

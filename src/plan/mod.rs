@@ -118,6 +118,10 @@ pub struct PlanStats {
     pub algorithm: Algorithm,
     /// Grid connectivity used, 4 or 8.
     pub connectivity: u8,
+    /// The grid search ran from both ends at once (`planner.bidirectional`, where
+    /// it applies).
+    #[serde(default)]
+    pub bidirectional: bool,
 }
 
 /// A finished plan: the job's result body (without simulation).
@@ -358,6 +362,7 @@ pub fn prepare(terrain: &Terrain, req: &PlanRequest) -> Result<GridProblem, Plan
         },
         via,
         smoothing: p.smoothing,
+        bidirectional: p.bidirectional,
         sampling: sampling::SamplingParams::resolve(req),
         hybrid,
     })
@@ -457,6 +462,7 @@ pub fn solve(
     let mut legs = Vec::new();
     let (mut cost, mut expanded) = (0.0, 0u64);
     let (mut optimal, mut bound) = (true, Some(1.0f64));
+    let mut bidirectional = false;
     let nlegs = stops.len() - 1;
     for (i, w) in stops.windows(2).enumerate() {
         let last = i + 1 == nlegs;
@@ -484,6 +490,7 @@ pub fn solve(
         cost += plan.cost;
         expanded += plan.expanded;
         optimal &= plan.optimal;
+        bidirectional |= plan.bidirectional;
         bound = bound.zip(plan.suboptimality_bound).map(|(a, b)| a.max(b));
         let reached = *plan.cells.last().expect("a path has cells");
         if nlegs > 1 {
@@ -558,6 +565,7 @@ pub fn solve(
                 Connectivity::Four => 4,
                 Connectivity::Eight => 8,
             },
+            bidirectional,
         },
         legs,
         smoothing,

@@ -85,6 +85,12 @@ pub struct PlannerSpec {
     pub gamma: f64,
     /// `none` (default) or `any-angle` (line-of-sight shortcuts, re-validated).
     pub smoothing: super::grid::Smoothing,
+    /// Grid planners: search from both ends at once, on two threads (default false).
+    /// The cost is the same optimum; where several paths are equally cheap, which one
+    /// comes back may change from run to run. It runs where the one-sided search
+    /// would be exact (`dijkstra`, `astar` with a consistent heuristic, weight 1, no
+    /// goal tolerance); `stats.bidirectional` says whether it did.
+    pub bidirectional: bool,
     // --- RRT family (`rrt`, `rrt-star`, `informed-rrt-star`, `theta-rrt`); grid
     // planners ignore these. Defaults are the thesis's RRT inputs.
     /// Length of one extension, metres (default 1, the thesis's `step_size`).
@@ -157,6 +163,7 @@ impl Default for PlannerSpec {
             beta: 1.0,
             gamma: 1.0,
             smoothing: super::grid::Smoothing::None,
+            bidirectional: false,
             step_size_m: None,
             goal_bias: None,
             max_turn_deg: None,

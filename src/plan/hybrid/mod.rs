@@ -778,6 +778,7 @@ pub fn solve(
             plan_ms: t0.elapsed().as_secs_f64() * 1e3,
             algorithm: Algorithm::HybridAstar,
             connectivity: 8,
+            bidirectional: false,
         },
         path_stats,
         legs: Vec::new(),

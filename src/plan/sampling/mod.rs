@@ -463,6 +463,7 @@ pub fn solve(
                 super::grid::Connectivity::Four => 4,
                 super::grid::Connectivity::Eight => 8,
             },
+            bidirectional: false,
         },
         sampling: Some(stats),
         poses: None,

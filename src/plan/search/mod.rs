@@ -7,6 +7,7 @@
 //! bins) opts into the sparse layout instead, an open-addressing table over the
 //! reached states only, see [`SearchSpace::SPARSE`].
 
+pub mod bidir;
 pub mod queue;
 
 use queue::{HeapQueue, OpenList, RadixQueue};
@@ -167,8 +168,8 @@ enum Book<P> {
 /// A search's cost words, from and back to a per-thread spare. A large search's
 /// array is tens of MB: a fresh one is faulted in (and, as huge pages, compacted and
 /// zeroed by the kernel) page by page, and unmapped again when it is dropped, which
-/// costs more than clearing a reused one. Each planner thread keeps the largest
-/// array it has used, up to [`SPARE_MAX_BYTES`].
+/// costs more than clearing a reused one. Each planner thread keeps the two largest
+/// arrays it has used (a two-sided search takes two), each up to [`SPARE_MAX_BYTES`].
 #[derive(Debug)]
 struct Words(Vec<u64>);
 
@@ -176,13 +177,21 @@ struct Words(Vec<u64>);
 const SPARE_MAX_BYTES: usize = 128 << 20;
 
 thread_local! {
-    static SPARE: std::cell::RefCell<Vec<u64>> = const { std::cell::RefCell::new(Vec::new()) };
+    static SPARE: std::cell::RefCell<[Vec<u64>; 2]> =
+        const { std::cell::RefCell::new([Vec::new(), Vec::new()]) };
 }
 
 impl Words {
-    /// `n` zero words: the thread's spare if it is large enough, else a fresh array.
+    /// `n` zero words: the thread's smallest spare that is large enough, else a
+    /// fresh array.
     fn zeroed(n: usize) -> Self {
-        let mut v = SPARE.with(|s| std::mem::take(&mut *s.borrow_mut()));
+        let mut v = SPARE.with(|s| {
+            let mut s = s.borrow_mut();
+            let fit = (0..2)
+                .filter(|&k| s[k].capacity() >= n)
+                .min_by_key(|&k| s[k].capacity());
+            fit.map(|k| std::mem::take(&mut s[k])).unwrap_or_default()
+        });
         if v.capacity() >= n {
             v.clear();
             v.resize(n, 0);
@@ -200,8 +209,9 @@ impl Drop for Words {
             // `try_with`: a thread that is exiting has no spare left to fill.
             let _ = SPARE.try_with(|s| {
                 let mut s = s.borrow_mut();
-                if s.capacity() < v.capacity() {
-                    *s = v;
+                let k = usize::from(s[1].capacity() < s[0].capacity());
+                if s[k].capacity() < v.capacity() {
+                    s[k] = v;
                 }
             });
         }
@@ -579,6 +589,41 @@ impl<P: Copy + Default> Store<P> for Sparse<P> {
     }
 }
 
+/// The states from `from` back to `start` in a reversible space, without parents:
+/// some expanded neighbour gave each state its cost, and its own cost plus the
+/// (reverse, identical) move's is exactly that cost. Costs fall strictly along the
+/// walk (moves cost more than 0), so it ends at the start.
+fn walk_back<S: SearchSpace>(
+    space: &S,
+    start: u32,
+    from: u32,
+    from_cost: f64,
+    closed_cost: impl Fn(u32) -> Option<f64>,
+    payload_of: impl Fn(u32) -> S::Payload,
+) -> Vec<u32> {
+    let (mut path, mut cur, mut cost) = (vec![from], from, from_cost);
+    while cur != start {
+        let mut prev = None;
+        space.expand(cur, &payload_of(cur), &mut |j, step, _| {
+            if prev.is_none()
+                && let Some(gj) = closed_cost(j)
+                && gj + step == cost
+                && gj < cost
+            {
+                prev = Some((j, gj));
+            }
+        });
+        let Some((j, gj)) = prev else {
+            // Only a space that is not in fact reversible gets here.
+            debug_assert!(false, "no predecessor of state {cur}");
+            break;
+        };
+        (cur, cost) = (j, gj);
+        path.push(cur);
+    }
+    path
+}
+
 /// Best-first search from `start`: A* when the space has a heuristic, Dijkstra when
 /// it returns 0, weighted A* with `settings.weight > 1`. A state is expanded at most
 /// once (closed set), which keeps A* optimal under a consistent heuristic.
@@ -618,38 +663,24 @@ fn run<S: SearchSpace, Q: OpenList, St: Store<S::Payload>>(
     // GOAL_ON_GENERATION: the goal state and cost that ended the search.
     let mut shot: Option<(u32, f64)> = None;
     let path_to = |store: &St, goal: u32, goal_cost: f64| {
-        let mut path = vec![goal];
-        let mut cur = goal;
-        if S::REVERSIBLE {
-            // Some expanded neighbour gave `cur` its cost: its own cost plus the
-            // (reverse, identical) move's is exactly `cur`'s. Costs fall strictly
-            // along the walk (moves cost more than 0), so it ends at the start.
-            let mut cost = goal_cost;
-            while cur != start {
-                let mut prev = None;
-                space.expand(cur, &store.payload_of(cur), &mut |j, step, _| {
-                    if prev.is_none()
-                        && let Some(gj) = store.closed_cost(j)
-                        && gj + step == cost
-                        && gj < cost
-                    {
-                        prev = Some((j, gj));
-                    }
-                });
-                let Some((j, gj)) = prev else {
-                    // Only a space that is not in fact reversible gets here.
-                    debug_assert!(false, "no predecessor of state {cur}");
-                    break;
-                };
-                (cur, cost) = (j, gj);
-                path.push(cur);
-            }
+        let mut path = if S::REVERSIBLE {
+            walk_back(
+                space,
+                start,
+                goal,
+                goal_cost,
+                |j| store.closed_cost(j),
+                |j| store.payload_of(j),
+            )
         } else {
+            let mut path = vec![goal];
+            let mut cur = goal;
             while store.parent(cur) != NO_PARENT {
                 cur = store.parent(cur);
                 path.push(cur);
             }
-        }
+            path
+        };
         path.reverse();
         path
     };
