@@ -123,12 +123,15 @@ fn side<S: SearchSpace<Payload = ()>>(
     own: &S,
     other: &S,
     sh: &Shared,
+    dirty: &mut [u64],
     budget: &Budget,
 ) -> (End, u64) {
     let mine = sh.words[k];
     let start = sh.starts[k];
     let mut open = RadixQueue::default();
     open.push(own.heuristic(start, &()), 0.0, start);
+    // The start's word is written (closed) without a relaxation.
+    super::mark(dirty, start as usize);
     let mut expanded = 0u64;
     let (mut pops, mut f_other) = (0u64, 0.0f64);
     let stop = |end: End, expanded: u64| {
@@ -203,6 +206,7 @@ fn side<S: SearchSpace<Payload = ()>>(
                 return;
             }
             mine[y as usize].store(cand.to_bits(), Ordering::Relaxed);
+            super::mark(dirty, y as usize);
             open.push(cand + own.heuristic(y, &()), cand, y);
         });
     }
@@ -226,8 +230,9 @@ pub fn bidirectional<S: SearchSpace<Payload = ()> + Sync>(
     let n = forward.num_states();
     let mut fw = Words::zeroed(n);
     let mut bw = Words::zeroed(n);
+    let ((f_words, f_dirty), (b_words, b_dirty)) = (fw.parts(), bw.parts());
     let sh = Shared {
-        words: [atomic(&mut fw), atomic(&mut bw)],
+        words: [atomic(f_words), atomic(b_words)],
         starts: [start, goal],
         front: [Line(AtomicU64::new(0)), Line(AtomicU64::new(0))],
         best: Line(AtomicU64::new(f64::INFINITY.to_bits())),
@@ -242,8 +247,8 @@ pub fn bidirectional<S: SearchSpace<Payload = ()> + Sync>(
     let ends = std::thread::scope(|scope| {
         let back = std::thread::Builder::new()
             .name("plan-from-goal".into())
-            .spawn_scoped(scope, || side(1, backward, forward, &sh, budget));
-        let fore = side(0, forward, backward, &sh, budget);
+            .spawn_scoped(scope, || side(1, backward, forward, &sh, b_dirty, budget));
+        let fore = side(0, forward, backward, &sh, f_dirty, budget);
         let back = match back {
             Ok(h) => h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)),
             Err(_) => (End::Yielded, 0),

@@ -166,68 +166,128 @@ enum Book<P> {
 }
 
 /// A search's cost words, from and back to a per-thread spare. A large search's
-/// array is tens of MB: a fresh one is faulted in (and, as huge pages, compacted and
-/// zeroed by the kernel) page by page, and unmapped again when it is dropped, which
-/// costs more than clearing a reused one. Each planner thread keeps the two largest
-/// arrays it has used (a two-sided search takes two), each up to [`SPARE_MAX_BYTES`].
+/// array is tens of MB: a fresh one is faulted in page by page and unmapped again
+/// when it is dropped, which costs more than clearing a reused one. Each planner
+/// thread keeps the two largest arrays it has used (a two-sided search takes two),
+/// each up to [`SPARE_MAX_BYTES`].
+///
+/// Only the pages a search writes are ever touched: every write of a word marks
+/// its 4 KiB page in `dirty`, and reuse clears just those pages. So a search that
+/// stays in a corridor of a large map neither faults in nor clears the rest, and
+/// the process keeps only the pages its searches reached (a corner-to-corner A*
+/// reaches a band around the diagonal). The array is not advised onto huge pages
+/// for the same reason: a 2 MiB page would make 64 rows of a 4096-wide map
+/// resident for one cell.
 #[derive(Debug)]
-struct Words(Vec<u64>);
+struct Words {
+    /// Zero outside the dirty pages; as long as it was allocated.
+    buf: Vec<u64>,
+    /// The search's states: `buf[..n]`.
+    n: usize,
+    /// One bit per [`PAGE_WORDS`] words of `buf`.
+    dirty: Vec<u64>,
+}
+
+/// Words per dirty bit: one 4 KiB page.
+const PAGE_WORDS: usize = 512;
 
 /// Largest array a thread keeps for reuse: a 4096 x 4096 terrain's (128 MiB).
 const SPARE_MAX_BYTES: usize = 128 << 20;
 
+/// A kept array between searches: `Words` without its `Drop` (which refills the
+/// spares, and must not run again while the thread's spares are torn down).
+#[derive(Debug, Default)]
+struct Spare {
+    buf: Vec<u64>,
+    dirty: Vec<u64>,
+}
+
 thread_local! {
-    static SPARE: std::cell::RefCell<[Vec<u64>; 2]> =
-        const { std::cell::RefCell::new([Vec::new(), Vec::new()]) };
+    static SPARE: std::cell::RefCell<[Spare; 2]> =
+        const { std::cell::RefCell::new([Spare { buf: Vec::new(), dirty: Vec::new() }, Spare { buf: Vec::new(), dirty: Vec::new() }]) };
+}
+
+/// Marks the page of word `i` as written.
+#[inline(always)]
+fn mark(dirty: &mut [u64], i: usize) {
+    let p = i / PAGE_WORDS;
+    dirty[p / 64] |= 1 << (p % 64);
 }
 
 impl Words {
-    /// `n` zero words: the thread's smallest spare that is large enough, else a
-    /// fresh array.
+    /// `n` zero words: the thread's smallest spare that is large enough (with its
+    /// written pages cleared), else a fresh array.
     fn zeroed(n: usize) -> Self {
-        let mut v = SPARE.with(|s| {
+        let spare = SPARE.with(|s| {
             let mut s = s.borrow_mut();
             let fit = (0..2)
-                .filter(|&k| s[k].capacity() >= n)
-                .min_by_key(|&k| s[k].capacity());
-            fit.map(|k| std::mem::take(&mut s[k])).unwrap_or_default()
+                .filter(|&k| s[k].buf.len() >= n)
+                .min_by_key(|&k| s[k].buf.len());
+            fit.map(|k| std::mem::take(&mut s[k]))
         });
-        if v.capacity() >= n {
-            v.clear();
-            v.resize(n, 0);
-            Self(v)
-        } else {
-            Self(crate::hugepages::zeroed(n))
+        match spare {
+            Some(Spare { buf, dirty }) => {
+                let mut w = Self { buf, n, dirty };
+                w.clean();
+                w
+            }
+            None => Self {
+                buf: vec![0; n],
+                n,
+                dirty: vec![0; n.div_ceil(PAGE_WORDS).div_ceil(64)],
+            },
         }
+    }
+
+    /// Zeroes the written pages.
+    fn clean(&mut self) {
+        let len = self.buf.len();
+        for (k, bits) in self.dirty.iter_mut().enumerate() {
+            let mut b = std::mem::take(bits);
+            while b != 0 {
+                let p = k * 64 + b.trailing_zeros() as usize;
+                self.buf[p * PAGE_WORDS..((p + 1) * PAGE_WORDS).min(len)].fill(0);
+                b &= b - 1;
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn set(&mut self, i: usize, w: u64) {
+        self.buf[..self.n][i] = w;
+        mark(&mut self.dirty, i);
+    }
+
+    /// The words and the dirty map, for a writer that marks its own writes.
+    fn parts(&mut self) -> (&mut [u64], &mut [u64]) {
+        (&mut self.buf[..self.n], &mut self.dirty)
     }
 }
 
 impl Drop for Words {
     fn drop(&mut self) {
-        let v = std::mem::take(&mut self.0);
-        if v.capacity() * 8 <= SPARE_MAX_BYTES {
-            // `try_with`: a thread that is exiting has no spare left to fill.
-            let _ = SPARE.try_with(|s| {
-                let mut s = s.borrow_mut();
-                let k = usize::from(s[1].capacity() < s[0].capacity());
-                if s[k].capacity() < v.capacity() {
-                    s[k] = v;
-                }
-            });
+        if self.buf.len() * 8 > SPARE_MAX_BYTES {
+            return;
         }
+        let w = Spare {
+            buf: std::mem::take(&mut self.buf),
+            dirty: std::mem::take(&mut self.dirty),
+        };
+        // `try_with`: a thread that is exiting has no spare left to fill.
+        let _ = SPARE.try_with(|s| {
+            let mut s = s.borrow_mut();
+            let k = usize::from(s[1].buf.len() < s[0].buf.len());
+            if s[k].buf.len() < w.buf.len() {
+                s[k] = w;
+            }
+        });
     }
 }
 
 impl std::ops::Deref for Words {
     type Target = [u64];
     fn deref(&self) -> &[u64] {
-        &self.0
-    }
-}
-
-impl std::ops::DerefMut for Words {
-    fn deref_mut(&mut self) -> &mut [u64] {
-        &mut self.0
+        &self.buf[..self.n]
     }
 }
 
@@ -381,7 +441,7 @@ impl<P: Copy + Default> Store<P> for Dense<P> {
     #[inline]
     fn seed(&mut self, s: u32, payload: P) {
         let i = s as usize;
-        self.rec[i] = 0;
+        self.rec.set(i, 0);
         if let Some(p) = self.parent.get_mut(i) {
             *p = NO_PARENT;
         }
@@ -397,7 +457,8 @@ impl<P: Copy + Default> Store<P> for Dense<P> {
     }
     #[inline]
     fn close(&mut self, slot: usize) {
-        self.rec[slot] |= CLOSED_BIT;
+        // Its page is marked already: the state was seeded or relaxed.
+        self.rec.buf[slot] |= CLOSED_BIT;
     }
     #[inline]
     fn payload_at(&self, slot: usize) -> P {
@@ -423,7 +484,7 @@ impl<P: Copy + Default> Store<P> for Dense<P> {
         if w & CLOSED_BIT != 0 || (w != 0 && g.to_bits() >= w) {
             return false;
         }
-        self.rec[i] = g.to_bits();
+        self.rec.set(i, g.to_bits());
         if let Some(p) = self.parent.get_mut(i) {
             *p = parent;
         }
@@ -775,6 +836,29 @@ mod tests {
                 emit(self.n - 1, self.jump, ());
             }
         }
+    }
+
+    #[test]
+    fn reused_words_come_back_zero_and_only_written_pages_are_cleared() {
+        let n = 10 * PAGE_WORDS + 7;
+        let mut w = Words::zeroed(n);
+        for i in [0, 5, PAGE_WORDS, 3 * PAGE_WORDS + 1, n - 1] {
+            w.set(i, 42);
+        }
+        // Pages 0, 1, 3 and the last are marked; the others were never written.
+        assert_eq!(w.dirty[0], 0b1011 | 1 << 10);
+        let ptr = w.buf.as_ptr();
+        drop(w);
+        // The spare comes back (same allocation), clean, for any size that fits.
+        for m in [n, 2 * PAGE_WORDS, 1] {
+            let mut w = Words::zeroed(m);
+            assert_eq!(w.buf.as_ptr(), ptr);
+            assert_eq!(w.len(), m);
+            assert!(w.buf.iter().all(|&x| x == 0) && w.dirty.iter().all(|&d| d == 0));
+            w.set(m - 1, 7);
+        }
+        // Larger than the spare: a fresh array.
+        assert_ne!(Words::zeroed(n + PAGE_WORDS).buf.as_ptr(), ptr);
     }
 
     #[test]
