@@ -27,7 +27,7 @@ fn fractal(n: usize) -> Terrain {
 /// corner cell itself may be steeper than 30 degrees).
 fn endpoints(t: &Terrain) -> ((i64, i64), (i64, i64)) {
     let n = t.grid.rows().min(t.grid.cols());
-    let ok = |r: usize, c: usize| t.layers.slope_deg[t.grid.index(r, c)] <= 30.0;
+    let ok = |r: usize, c: usize| t.layers.slope_deg(t.grid.index(r, c)) <= 30.0;
     let s = (0..n)
         .find(|&i| ok(i, i))
         .expect("a traversable cell on the diagonal");
@@ -69,15 +69,22 @@ fn ours(t: &Terrain, h: H, two_sided: bool) -> f64 {
         .cost
 }
 
+/// Which cells pass the 30 degree limit, worked out once per terrain (outside the
+/// timing, so the peer reads a flat mask while ours tests the normals).
+fn passable(t: &Terrain) -> Vec<bool> {
+    (0..t.grid.len())
+        .map(|i| t.layers.slope_deg(i) <= 30.0)
+        .collect()
+}
+
 /// The same problem through `pathfinding`: 8-connected, no corner cutting, 30 deg.
-fn peer(t: &Terrain, h: H) -> f64 {
+fn peer(t: &Terrain, passable: &[bool], h: H) -> f64 {
     let g = &t.grid;
     let (rows, cols, s) = (g.rows() as i64, g.cols() as i64, g.cell_size());
     let z = g.heights();
     let n = &t.layers.normals;
-    let slope = &t.layers.slope_deg;
     let ok = |r: i64, c: i64| {
-        r >= 0 && c >= 0 && r < rows && c < cols && slope[(r * cols + c) as usize] <= 30.0
+        r >= 0 && c >= 0 && r < rows && c < cols && passable[(r * cols + c) as usize]
     };
     let (start, goal) = endpoints(t);
     let diag = s * std::f64::consts::SQRT_2;
@@ -134,9 +141,10 @@ fn bench(c: &mut Criterion) {
         ("fractal_2048", fractal(2048)),
     ];
     for (name, t) in &cases {
+        let mask = passable(t);
         // Same problem, same answer: checked here so the comparison is honest.
         for h in [H::Euclidean, H::Octile] {
-            let (a, b, two) = (ours(t, h, false), peer(t, h), ours(t, h, true));
+            let (a, b, two) = (ours(t, h, false), peer(t, &mask, h), ours(t, h, true));
             assert!(
                 (a - b).abs() <= 1e-9 * a && (a - two).abs() <= 1e-9 * a,
                 "{name} {h:?}: ours {a}, two-sided {two} vs pathfinding {b}"
@@ -157,7 +165,7 @@ fn bench(c: &mut Criterion) {
                 bch.iter(|| black_box(ours(t, h, true)))
             });
             g.bench_function(format!("pathfinding_astar_{label}"), |bch| {
-                bch.iter(|| black_box(peer(t, h)))
+                bch.iter(|| black_box(peer(t, &mask, h)))
             });
         }
         g.finish();

@@ -44,7 +44,7 @@ fn main() {
     // The traversable cells nearest the two corners along the diagonal, as in
     // `benches/grid_planners.rs` (a fractal's corner cell may be too steep).
     let n = terrain.grid.rows().min(terrain.grid.cols());
-    let ok = |i: usize| terrain.layers.slope_deg[terrain.grid.index(i, i)] <= 30.0;
+    let ok = |i: usize| terrain.layers.slope_deg(terrain.grid.index(i, i)) <= 30.0;
     let s = (0..n)
         .find(|&i| ok(i))
         .expect("a traversable diagonal cell") as i64;

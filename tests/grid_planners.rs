@@ -268,7 +268,7 @@ fn two_sided_search_agrees_with_the_one_sided_optimum() {
     }))
     .unwrap();
     let t = Terrain::new(spec.build(usize::MAX).unwrap());
-    let ok = |r: usize, c: usize| t.layers.slope_deg[t.grid.index(r, c)] <= 30.0;
+    let ok = |r: usize, c: usize| t.layers.slope_deg(t.grid.index(r, c)) <= 30.0;
     let cells: Vec<(i64, i64)> = (0..257 * 257)
         .step_by(2711)
         .map(|i| (i / 257, i % 257))

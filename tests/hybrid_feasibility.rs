@@ -99,7 +99,7 @@ fn thesis_terrain_paths_respect_every_limit() {
         let mut best = (f64::INFINITY, (r, c));
         for rr in r.saturating_sub(10)..(r + 11).min(g.rows()) {
             for cc in c.saturating_sub(10)..(c + 11).min(g.cols()) {
-                let s = t.layers.slope_deg[g.index(rr, cc)];
+                let s = t.layers.slope_deg(g.index(rr, cc));
                 if s < best.0 {
                     best = (s, (rr, cc));
                 }

@@ -53,7 +53,7 @@ fn the_benchmark_fractal_is_mostly_traversable_mars_like_ground() {
         .iter()
         .fold((f64::MAX, f64::MIN), |(a, b), &z| (a.min(z), b.max(z)));
     assert!(hi - lo > 10.0, "relief {}", hi - lo);
-    let mean_step = layers.step_m.iter().map(|&s| f64::from(s)).sum::<f64>() / g.len() as f64;
+    let mean_step = layers.step_m(&g).iter().map(|&s| f64::from(s)).sum::<f64>() / g.len() as f64;
     assert!(
         (0.05..0.5).contains(&mean_step),
         "mean neighbour step {mean_step}"

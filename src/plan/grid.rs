@@ -1,12 +1,12 @@
 //! The 8- or 4-connected grid of `reference-v1` as a [`SearchSpace`], and the grid
 //! planners built on the one engine: A*, Dijkstra, weighted A*, the thesis's A*.
 //!
-//! Memory per cell during a search: one 8 B word of cost and open/closed flag, no
-//! parent (paths walk back through the costs: the grid is reversible) and no
-//! payload, zero-initialised (only the pages a search touches are ever faulted in), plus
-//! the open list (proportional to the frontier), on top of the terrain's shared
-//! heights and layers (heights 8 B, normals 24 B, slope 8 B, step and roughness 4 B
-//! each: 48 B). The search reads heights and normals only.
+//! Memory per cell during a search: one 8 B word of cost and open/closed flag (two
+//! for a two-sided search), no parent (paths walk back through the costs: the grid
+//! is reversible) and no payload, zero-initialised (only the 4 KiB pages a search
+//! writes are ever faulted in or cleared), plus the open list (proportional to the
+//! frontier), on top of the terrain's shared heights (8 B) and normals (24 B), the
+//! only layers a search reads.
 
 use super::request::{Algorithm, Constraints, HeuristicKind};
 use super::search::{self, Budget, Outcome, SearchSpace, Settings, StopReason};
@@ -28,7 +28,7 @@ pub fn cell_verdict(terrain: &Terrain, max_slope_deg: f64, index: usize) -> Cell
     if terrain.grid.heights()[index].is_nan() {
         return CellVerdict::Missing;
     }
-    let slope = terrain.layers.slope_deg[index];
+    let slope = terrain.layers.slope_deg(index);
     if slope.is_nan() {
         CellVerdict::NoNormal
     } else if slope > max_slope_deg {
@@ -169,8 +169,6 @@ pub(crate) const MOVES: [(isize, isize); 8] = [
 pub struct GridSpace<'a> {
     z: &'a [f64],
     normals: &'a [[f64; 3]],
-    /// Only the thesis heuristic reads the slope layer.
-    slope: &'a [f64],
     rows: usize,
     cols: usize,
     /// `1 / cols`, so a state's row comes from a multiply instead of a division.
@@ -241,7 +239,6 @@ impl<'a> GridSpace<'a> {
         Self {
             z: grid.heights(),
             normals: &terrain.layers.normals,
-            slope: &terrain.layers.slope_deg,
             rows,
             cols,
             inv_cols: 1.0 / cols as f64,
@@ -310,7 +307,8 @@ impl SearchSpace for GridSpace<'_> {
             Heuristic::Thesis { alpha, beta, gamma } => {
                 let s = (self.d2[0]).sqrt();
                 let h_dist = s * (dr * dr + dc * dc).sqrt();
-                let h_normal = self.slope[i].to_radians();
+                // The cell's slope angle, as `Layers::slope_deg` gives it.
+                let h_normal = self.normals[i][2].acos().to_degrees().to_radians();
                 let h_elev = (self.z[i] - self.goal_z).abs();
                 return alpha * (h_dist - self.tol_m).max(0.0) + beta * h_normal + gamma * h_elev;
             }

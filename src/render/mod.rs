@@ -184,7 +184,7 @@ fn draw_terrain(canvas: &mut Canvas, terrain: &Terrain, layout: &Layout, limit: 
                 .get(i)
                 .copied()
                 .unwrap_or([f64::NAN; 3]);
-            let slope = terrain.layers.slope_deg.get(i).copied().unwrap_or(f64::NAN);
+            let slope = n[2].acos().to_degrees();
             let colour = if slope.is_nan() || n[2].is_nan() {
                 MISSING
             } else {

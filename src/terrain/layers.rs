@@ -11,12 +11,16 @@
 //! 4096 x 4096 that saves 128 MiB per terrain, and millimetre-scale values do not
 //! need 16 digits.
 //!
-//! All four layers come out of one pass over the 3 x 3 neighbourhoods, row-parallel,
-//! so a large terrain is read from memory once.
+//! Normals are computed when the terrain is built (every planner reads them); slope
+//! is `acos(n.z)` of a normal, on demand; step and roughness come out of one pass
+//! over the 3 x 3 neighbourhoods, row-parallel, the first time anything asks for
+//! them. A terrain that is only planned on holds 32 B per cell (heights and
+//! normals), not 48.
 
 use super::Grid;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::sync::OnceLock;
 use utoipa::ToSchema;
 
 /// The default roughness window: the 3 x 3 neighbourhood the other layers use.
@@ -26,20 +30,61 @@ pub const DEFAULT_ROUGHNESS_WINDOW: usize = 3;
 pub const MAX_ROUGHNESS_WINDOW: usize = 31;
 
 /// Layers derived from a [`Grid`]. A cell without a defined value has NaN entries.
+///
+/// Only the normals are computed up front (the planners need them; 24 B per cell).
+/// Slope is derived from a normal on demand, and step and roughness (what the
+/// terrain statistics and limits ask about, never a plan) are computed on first use,
+/// so a terrain held for planning costs heights and normals only: 32 B per cell.
 #[derive(Debug, Clone)]
 pub struct Layers {
     /// Unit surface normals `normalize(-dz/dx, -dz/dy, 1)`, one per cell.
     pub normals: Vec<[f64; 3]>,
-    /// Slope angle `acos(n.z)` in degrees, NaN where the normal is undefined.
-    pub slope_deg: Vec<f64>,
-    /// Largest `|dz|` to an 8-neighbour with a height, metres; NaN where the cell
-    /// is missing or has no neighbour with a height.
-    pub step_m: Vec<f32>,
-    /// RMS residual of the least-squares plane through the cells with heights in the
-    /// `roughness_window` x `roughness_window` window, metres; NaN where missing.
-    pub roughness_m: Vec<f32>,
+    wheel: OnceLock<Wheel>,
     /// Side of the roughness window in cells (odd).
     pub roughness_window: usize,
+}
+
+/// What a wheel meets: step height and roughness, f32 per cell.
+#[derive(Debug, Clone)]
+struct Wheel {
+    step_m: Vec<f32>,
+    roughness_m: Vec<f32>,
+}
+
+/// The unit normals of every cell, row-parallel.
+fn normals(grid: &Grid) -> Vec<[f64; 3]> {
+    let (rows, cols, s) = (grid.rows(), grid.cols(), grid.cell_size());
+    let z = grid.heights();
+    // Every cell is written below, so the zeroed allocation needs no NaN pre-fill.
+    let mut normals = crate::hugepages::zeroed::<[f64; 3]>(rows * cols);
+    normals
+        .par_chunks_mut(cols)
+        .enumerate()
+        .for_each(|(r, row)| {
+            let at = |rr: isize, c: isize| -> Option<f64> {
+                (rr >= 0 && (rr as usize) < rows && c >= 0 && (c as usize) < cols)
+                    .then(|| z[rr as usize * cols + c as usize])
+                    .and_then(some)
+            };
+            let ri = r as isize;
+            for (c, n) in row.iter_mut().enumerate() {
+                let here = z[r * cols + c];
+                let ci = c as isize;
+                let d = (!here.is_nan()).then(|| {
+                    let dx = derivative(at(ri, ci - 1), here, at(ri, ci + 1), s);
+                    let dy = derivative(at(ri - 1, ci), here, at(ri + 1, ci), s);
+                    dx.zip(dy)
+                });
+                *n = match d.flatten() {
+                    Some((dx, dy)) => {
+                        let norm = (dx * dx + dy * dy + 1.0).sqrt();
+                        [-dx / norm, -dy / norm, 1.0 / norm]
+                    }
+                    None => [f64::NAN; 3],
+                };
+            }
+        });
+    normals
 }
 
 /// How layers are computed.
@@ -192,32 +237,23 @@ fn full_window_roughness(w: &[[f64; 3]; 3], here: f64) -> f32 {
     (ss.max(0.0) * (1.0 / 9.0)).sqrt() as f32
 }
 
-impl Layers {
-    /// Computes every layer with the default configuration.
-    pub fn compute(grid: &Grid) -> Self {
-        Self::compute_with(grid, &LayerConfig::default())
-    }
-
-    /// Computes every layer; a roughness window other than 3 x 3 takes a second pass.
-    pub fn compute_with(grid: &Grid, config: &LayerConfig) -> Self {
+impl Wheel {
+    /// Step and roughness in one pass over the 3 x 3 neighbourhoods, row-parallel; a
+    /// roughness window other than 3 x 3 takes a second pass.
+    fn compute(grid: &Grid, roughness_window: usize) -> Self {
         let (rows, cols, s) = (grid.rows(), grid.cols(), grid.cell_size());
         let z = grid.heights();
         let n = rows * cols;
         // Zeroed allocations come straight from the allocator's zero pages; every
-        // cell is written below, so no NaN pre-fill pass over ~700 MB is needed
-        // for a 4096 x 4096 terrain.
-        let mut normals = crate::hugepages::zeroed::<[f64; 3]>(n);
-        let mut slope_deg = crate::hugepages::zeroed::<f64>(n);
+        // cell is written below, so no NaN pre-fill pass is needed.
         let mut step_m = crate::hugepages::zeroed::<f32>(n);
         let mut roughness_m = crate::hugepages::zeroed::<f32>(n);
-        let fused_roughness = config.roughness_window == 3;
-        normals
+        let fused_roughness = roughness_window == 3;
+        step_m
             .par_chunks_mut(cols)
-            .zip(slope_deg.par_chunks_mut(cols))
-            .zip(step_m.par_chunks_mut(cols))
             .zip(roughness_m.par_chunks_mut(cols))
             .enumerate()
-            .for_each(|(r, (((n_row, s_row), st_row), ro_row))| {
+            .for_each(|(r, (st_row, ro_row))| {
                 // The three rows around r, NaN beyond the edges.
                 let row_at = |rr: isize| -> Option<&[f64]> {
                     (rr >= 0 && (rr as usize) < rows)
@@ -238,8 +274,6 @@ impl Layers {
                 for c in 0..cols {
                     let here = here_row[c];
                     if here.is_nan() {
-                        n_row[c] = [f64::NAN; 3];
-                        s_row[c] = f64::NAN;
                         st_row[c] = f32::NAN;
                         ro_row[c] = f32::NAN;
                         continue;
@@ -256,12 +290,6 @@ impl Layers {
                         let any = b[0] + b[1] + b[2] + m[0] + m[2] + a[0] + a[1] + a[2];
                         // A sum of finite values is NaN only if one of them is.
                         if !any.is_nan() {
-                            let dx = (m[2] - m[0]) / (2.0 * s);
-                            let dy = (a[1] - b[1]) / (2.0 * s);
-                            let norm = (dx * dx + dy * dy + 1.0).sqrt();
-                            let nz = 1.0 / norm;
-                            n_row[c] = [-dx / norm, -dy / norm, nz];
-                            s_row[c] = nz.acos().to_degrees();
                             let w = [[b[0], b[1], b[2]], [m[0], here, m[2]], [a[0], a[1], a[2]]];
                             let mut step = 0.0f64;
                             for (dr, wr) in w.iter().enumerate() {
@@ -291,17 +319,6 @@ impl Layers {
                         ],
                         [get(above, ci - 1), get(above, ci), get(above, ci + 1)],
                     ];
-                    let dx = derivative(some(w[1][0]), here, some(w[1][2]), s);
-                    let dy = derivative(some(w[0][1]), here, some(w[2][1]), s);
-                    if let (Some(dx), Some(dy)) = (dx, dy) {
-                        let norm = (dx * dx + dy * dy + 1.0).sqrt();
-                        let nz = 1.0 / norm;
-                        n_row[c] = [-dx / norm, -dy / norm, nz];
-                        s_row[c] = nz.acos().to_degrees();
-                    } else {
-                        n_row[c] = [f64::NAN; 3];
-                        s_row[c] = f64::NAN;
-                    }
                     let mut step = f64::NAN;
                     let mut full = true;
                     for (dr, wr) in w.iter().enumerate() {
@@ -340,15 +357,56 @@ impl Layers {
                 }
             });
         if !fused_roughness {
-            roughness_m = roughness(grid, config.roughness_window);
+            roughness_m = roughness(grid, roughness_window);
         }
         Self {
-            normals,
-            slope_deg,
             step_m,
             roughness_m,
+        }
+    }
+}
+
+impl Layers {
+    /// Computes the layers with the default configuration.
+    pub fn compute(grid: &Grid) -> Self {
+        Self::compute_with(grid, &LayerConfig::default())
+    }
+
+    /// Computes the normals now; step and roughness wait for their first reader.
+    pub fn compute_with(grid: &Grid, config: &LayerConfig) -> Self {
+        Self {
+            normals: normals(grid),
+            wheel: OnceLock::new(),
             roughness_window: config.roughness_window,
         }
+    }
+
+    /// Slope angle `acos(n.z)` of a cell in degrees, NaN where the normal is
+    /// undefined. Computed from the normal rather than stored: it is one `acos`,
+    /// and 8 B per cell less for every terrain held.
+    #[inline]
+    pub fn slope_deg(&self, index: usize) -> f64 {
+        self.normals[index][2].acos().to_degrees()
+    }
+
+    /// Largest `|dz|` to an 8-neighbour with a height, metres, per cell; NaN where
+    /// the cell is missing or has no neighbour with a height. `grid` is the one the
+    /// layers were computed from; the first call computes the layer.
+    pub fn step_m(&self, grid: &Grid) -> &[f32] {
+        &self.wheel(grid).step_m
+    }
+
+    /// RMS residual of the least-squares plane through the cells with heights in the
+    /// `roughness_window` x `roughness_window` window, metres, per cell; NaN where
+    /// missing. As [`Layers::step_m`], computed on first use.
+    pub fn roughness_m(&self, grid: &Grid) -> &[f32] {
+        &self.wheel(grid).roughness_m
+    }
+
+    fn wheel(&self, grid: &Grid) -> &Wheel {
+        debug_assert_eq!(grid.len(), self.normals.len(), "the layers' own grid");
+        self.wheel
+            .get_or_init(|| Wheel::compute(grid, self.roughness_window))
     }
 
     /// Why a cell is or is not traversable under `limits`: the first reason that
@@ -357,7 +415,7 @@ impl Layers {
         if grid.heights()[index].is_nan() {
             return Verdict::Missing;
         }
-        let slope = self.slope_deg[index];
+        let slope = self.slope_deg(index);
         if slope.is_nan() {
             return Verdict::NoNormal;
         }
@@ -365,12 +423,14 @@ impl Layers {
             return Verdict::TooSteep;
         }
         if let Some(max) = limits.max_step_m
-            && (self.step_m[index].is_nan() || f64::from(self.step_m[index]) > max)
+            && let step = self.step_m(grid)[index]
+            && (step.is_nan() || f64::from(step) > max)
         {
             return Verdict::StepTooHigh;
         }
         if let Some(max) = limits.max_roughness_m
-            && (self.roughness_m[index].is_nan() || f64::from(self.roughness_m[index]) > max)
+            && let rough = self.roughness_m(grid)[index]
+            && (rough.is_nan() || f64::from(rough) > max)
         {
             return Verdict::TooRough;
         }
@@ -412,11 +472,10 @@ impl Layers {
     }
 
     /// Heap bytes held by the layers, for the registry's memory budget.
+    /// Step and roughness count whether or not they have been computed yet: a
+    /// terrain's budget must cover what a reader can make it hold.
     pub fn heap_bytes(&self) -> usize {
-        self.normals.len() * std::mem::size_of::<[f64; 3]>()
-            + self.slope_deg.len() * 8
-            + self.step_m.len() * 4
-            + self.roughness_m.len() * 4
+        self.normals.len() * (std::mem::size_of::<[f64; 3]>() + 2 * 4)
     }
 }
 
@@ -491,7 +550,7 @@ mod tests {
         let g = Grid::from_fn(5, 6, 0.7, [0.0, 0.0], |x, _| 0.5 * x).unwrap();
         let l = Layers::compute(&g);
         let expected = 0.5f64.atan().to_degrees();
-        for (i, s) in l.slope_deg.iter().enumerate() {
+        for (i, s) in (0..g.len()).map(|i| (i, l.slope_deg(i))) {
             assert!((s - expected).abs() < 1e-9, "cell {i}: {s}");
             let n = l.normals[i];
             assert!((n[0] + 0.5 / 1.25f64.sqrt()).abs() < 1e-12);
@@ -513,23 +572,23 @@ mod tests {
             );
             for i in 0..g.len() {
                 let (r, c) = g.cell_of(i);
-                assert!((l.slope_deg[i] - 0.5f64.atan().to_degrees()).abs() < 1e-9);
+                assert!((l.slope_deg(i) - 0.5f64.atan().to_degrees()).abs() < 1e-9);
                 assert!(
-                    l.roughness_m[i].abs() < 1e-6,
+                    l.roughness_m(&g)[i].abs() < 1e-6,
                     "window {window}: {}",
-                    l.roughness_m[i]
+                    l.roughness_m(&g)[i]
                 );
                 // Interior cells have the (+x, -y) diagonal; the south-west corner
                 // only has (0, +y) at 0.5 * 0.4 = 0.2 m.
                 if r > 0 && r < 6 && c > 0 && c < 8 {
                     assert!(
-                        (f64::from(l.step_m[i]) - 0.35).abs() < 1e-6,
+                        (f64::from(l.step_m(&g)[i]) - 0.35).abs() < 1e-6,
                         "{}",
-                        l.step_m[i]
+                        l.step_m(&g)[i]
                     );
                 }
             }
-            assert!((f64::from(l.step_m[0]) - 0.2).abs() < 1e-6);
+            assert!((f64::from(l.step_m(&g)[0]) - 0.2).abs() < 1e-6);
         }
     }
 
@@ -548,7 +607,7 @@ mod tests {
         for r in 0..4 {
             for c in 0..6 {
                 let expected = if c == 2 || c == 3 { 0.25 } else { 0.0 };
-                assert_eq!(l.step_m[g.index(r, c)], expected, "({r}, {c})");
+                assert_eq!(l.step_m(&g)[g.index(r, c)], expected, "({r}, {c})");
             }
         }
     }
@@ -564,19 +623,19 @@ mod tests {
         let l = Layers::compute(&g);
         let expected = h * 8f64.sqrt() / 9.0;
         assert!(
-            (f64::from(l.roughness_m[4]) - expected).abs() < 1e-6,
+            (f64::from(l.roughness_m(&g)[4]) - expected).abs() < 1e-6,
             "{}",
-            l.roughness_m[4]
+            l.roughness_m(&g)[4]
         );
         // The generic window code agrees with the fused 3 x 3 pass everywhere,
         // including the corners where the window is clipped.
         let generic = roughness(&g, 3);
-        for (i, (a, b)) in generic.iter().zip(&l.roughness_m).enumerate() {
+        for (i, (a, b)) in generic.iter().zip(l.roughness_m(&g)).enumerate() {
             assert!((a - b).abs() < 1e-6, "cell {i}");
         }
         // Corner (0,0): points (0,0,0) (1,0,0) (0,1,0) (1,1,h) relative; the best
         // plane through a 2 x 2 square leaves residuals +-h/4: RMS h/4.
-        assert!((f64::from(l.roughness_m[0]) - h / 4.0).abs() < 1e-6);
+        assert!((f64::from(l.roughness_m(&g)[0]) - h / 4.0).abs() < 1e-6);
     }
 
     #[test]
@@ -587,14 +646,14 @@ mod tests {
         let g = Grid::new(2, 3, 1.0, [0.0; 2], vec![0.0, 1.0, nan, 0.0, nan, 5.0]).unwrap();
         let l = Layers::compute(&g);
         // (0,1): dx = (1 - 0)/1, dy: down missing, up (1,1) missing -> none -> NaN.
-        assert!(l.slope_deg[1].is_nan());
-        assert!(l.slope_deg[5].is_nan());
+        assert!(l.slope_deg(1).is_nan());
+        assert!(l.slope_deg(5).is_nan());
         // (0,0): dx = (1-0)/1 = 1, dy = (0-0)/1 = 0 -> 45 deg.
-        assert!((l.slope_deg[0] - 45.0).abs() < 1e-9);
-        assert!(l.slope_deg[2].is_nan());
-        assert!(l.step_m[2].is_nan() && l.roughness_m[2].is_nan());
+        assert!((l.slope_deg(0) - 45.0).abs() < 1e-9);
+        assert!(l.slope_deg(2).is_nan());
+        assert!(l.step_m(&g)[2].is_nan() && l.roughness_m(&g)[2].is_nan());
         // (1,2) = 5 has one neighbour with a height, (0,1) = 1: step 4.
-        assert_eq!(l.step_m[5], 4.0);
+        assert_eq!(l.step_m(&g)[5], 4.0);
     }
 
     #[test]
@@ -675,12 +734,30 @@ mod tests {
                         "{rows}x{cols} cell {i}"
                     );
                 }
-                let (a, b) = (l.slope_deg[i], slope[i]);
+                let (a, b) = (l.slope_deg(i), slope[i]);
                 assert!(a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()));
                 // Roughness is defined exactly where the height is.
-                assert_eq!(l.roughness_m[i].is_nan(), g.heights()[i].is_nan());
+                assert_eq!(l.roughness_m(&g)[i].is_nan(), g.heights()[i].is_nan());
             }
         }
+    }
+
+    #[test]
+    fn step_and_roughness_wait_for_their_first_reader() {
+        let g = Grid::from_fn(6, 5, 0.5, [0.0, 0.0], |x, y| 0.2 * x * y).unwrap();
+        let l = Layers::compute(&g);
+        assert!(l.wheel.get().is_none(), "a plan never needs them");
+        // The budget counts them from the start: 24 B of normal + 8 B of wheel layers.
+        assert_eq!(l.heap_bytes(), g.len() * 32);
+        let step = l.step_m(&g).to_vec();
+        assert!(l.wheel.get().is_some());
+        assert_eq!(l.roughness_m(&g).len(), g.len());
+        // Computed once: the second read is the same allocation.
+        assert_eq!(
+            l.step_m(&g).as_ptr(),
+            l.wheel.get().unwrap().step_m.as_ptr()
+        );
+        assert_eq!(l.step_m(&g), &step[..]);
     }
 
     #[test]

@@ -116,6 +116,7 @@ impl TerrainStats {
         let g = &t.grid;
         let l = &t.layers;
         let z = g.heights();
+        let (step, rough) = (l.step_m(g), l.roughness_m(g));
         let acc = (0..g.len())
             .into_par_iter()
             .fold(Acc::new, |mut a, i| {
@@ -127,18 +128,18 @@ impl TerrainStats {
                 a.hi = a.hi.max(h);
                 a.sum += h;
                 a.n += 1;
-                let s = l.slope_deg[i];
+                let s = l.slope_deg(i);
                 if s.is_nan() {
                     a.undefined += 1;
                 } else {
                     let b = ((s / SLOPE_BIN_DEG) as usize).min(SLOPE_BINS - 1);
                     a.bins[b] += 1;
                 }
-                let st = f64::from(l.step_m[i]);
+                let st = f64::from(step[i]);
                 if st > a.step_max {
                     a.step_max = st;
                 }
-                let ro = l.roughness_m[i];
+                let ro = rough[i];
                 if !ro.is_nan() {
                     a.rough_sum += f64::from(ro);
                     a.rough_n += 1;

@@ -184,7 +184,7 @@ impl Check {
             let mut nrm = [0.0; 3];
             for &(c, w) in &cells {
                 let z = t.grid.heights()[c];
-                let slope = t.layers.slope_deg[c];
+                let slope = t.layers.slope_deg(c);
                 if z.is_nan() || slope.is_nan() || slope > self.max_slope_deg {
                     return Err(format!(
                         "edge {a:?}->{b:?} touches cell {c} (z {z}, slope {slope})"

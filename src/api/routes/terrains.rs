@@ -267,14 +267,14 @@ pub async fn get_layer(
         let recomputed;
         let values: Box<dyn Iterator<Item = f64> + '_> = match layer_name.as_str() {
             "height" => Box::new(g.heights().iter().copied()),
-            "slope" => Box::new(l.slope_deg.iter().copied()),
-            "step" => Box::new(l.step_m.iter().map(|&v| f64::from(v))),
+            "slope" => Box::new((0..g.len()).map(|i| l.slope_deg(i))),
+            "step" => Box::new(l.step_m(g).iter().map(|&v| f64::from(v))),
             "roughness" => match window {
                 Some(w) if w != l.roughness_window => {
                     recomputed = roughness(g, w);
                     Box::new(recomputed.iter().map(|&v| f64::from(v)))
                 }
-                _ => Box::new(l.roughness_m.iter().map(|&v| f64::from(v))),
+                _ => Box::new(l.roughness_m(g).iter().map(|&v| f64::from(v))),
             },
             _ => Box::new(l.normals.iter().flatten().copied()),
         };

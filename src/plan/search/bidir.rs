@@ -229,7 +229,7 @@ pub fn bidirectional<S: SearchSpace<Payload = ()> + Sync>(
     );
     let n = forward.num_states();
     let mut fw = Words::zeroed(n);
-    let mut bw = Words::zeroed(n);
+    let mut bw = Words::zeroed_as(n, 1);
     let ((f_words, f_dirty), (b_words, b_dirty)) = (fw.parts(), bw.parts());
     let sh = Shared {
         words: [atomic(f_words), atomic(b_words)],

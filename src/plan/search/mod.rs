@@ -186,6 +186,10 @@ struct Words {
     n: usize,
     /// One bit per [`PAGE_WORDS`] words of `buf`.
     dirty: Vec<u64>,
+    /// Which array of a search this is (0, or 1 for the goal side of a two-sided
+    /// search): a reused array goes back to the same role, so each side rewrites
+    /// the pages it wrote last time instead of spreading over the other's.
+    role: u8,
 }
 
 /// Words per dirty bit: one 4 KiB page.
@@ -200,11 +204,18 @@ const SPARE_MAX_BYTES: usize = 128 << 20;
 struct Spare {
     buf: Vec<u64>,
     dirty: Vec<u64>,
+    role: u8,
 }
+
+const EMPTY_SPARE: Spare = Spare {
+    buf: Vec::new(),
+    dirty: Vec::new(),
+    role: 0,
+};
 
 thread_local! {
     static SPARE: std::cell::RefCell<[Spare; 2]> =
-        const { std::cell::RefCell::new([Spare { buf: Vec::new(), dirty: Vec::new() }, Spare { buf: Vec::new(), dirty: Vec::new() }]) };
+        const { std::cell::RefCell::new([EMPTY_SPARE, EMPTY_SPARE]) };
 }
 
 /// Marks the page of word `i` as written.
@@ -215,19 +226,25 @@ fn mark(dirty: &mut [u64], i: usize) {
 }
 
 impl Words {
-    /// `n` zero words: the thread's smallest spare that is large enough (with its
-    /// written pages cleared), else a fresh array.
-    fn zeroed(n: usize) -> Self {
+    /// `n` zero words: the thread's spare of the same `role` if it is large
+    /// enough, else its smallest that is (with the written pages cleared), else a
+    /// fresh array.
+    fn zeroed_as(n: usize, role: u8) -> Self {
         let spare = SPARE.with(|s| {
             let mut s = s.borrow_mut();
             let fit = (0..2)
                 .filter(|&k| s[k].buf.len() >= n)
-                .min_by_key(|&k| s[k].buf.len());
+                .min_by_key(|&k| (s[k].role != role, s[k].buf.len()));
             fit.map(|k| std::mem::take(&mut s[k]))
         });
         match spare {
-            Some(Spare { buf, dirty }) => {
-                let mut w = Self { buf, n, dirty };
+            Some(Spare { buf, dirty, .. }) => {
+                let mut w = Self {
+                    buf,
+                    n,
+                    dirty,
+                    role,
+                };
                 w.clean();
                 w
             }
@@ -235,8 +252,13 @@ impl Words {
                 buf: vec![0; n],
                 n,
                 dirty: vec![0; n.div_ceil(PAGE_WORDS).div_ceil(64)],
+                role,
             },
         }
+    }
+
+    fn zeroed(n: usize) -> Self {
+        Self::zeroed_as(n, 0)
     }
 
     /// Zeroes the written pages.
@@ -272,12 +294,18 @@ impl Drop for Words {
         let w = Spare {
             buf: std::mem::take(&mut self.buf),
             dirty: std::mem::take(&mut self.dirty),
+            role: self.role,
         };
         // `try_with`: a thread that is exiting has no spare left to fill.
         let _ = SPARE.try_with(|s| {
             let mut s = s.borrow_mut();
-            let k = usize::from(s[1].buf.len() < s[0].buf.len());
-            if s[k].buf.len() < w.buf.len() {
+            // Replace the spare of the same role where this one is no smaller,
+            // else the smaller spare.
+            let len = |k: usize| s[k].buf.len();
+            let k = (0..2)
+                .find(|&k| s[k].role == w.role && len(k) > 0 && len(k) <= w.buf.len())
+                .unwrap_or(usize::from(len(1) < len(0)));
+            if len(k) <= w.buf.len() {
                 s[k] = w;
             }
         });
@@ -859,6 +887,15 @@ mod tests {
         }
         // Larger than the spare: a fresh array.
         assert_ne!(Words::zeroed(n + PAGE_WORDS).buf.as_ptr(), ptr);
+        // Two arrays of one size come back each to its own role, in either order.
+        let (a, b) = (Words::zeroed_as(n, 0), Words::zeroed_as(n, 1));
+        let (pa, pb) = (a.buf.as_ptr(), b.buf.as_ptr());
+        drop(b);
+        drop(a);
+        for _ in 0..3 {
+            let (b, a) = (Words::zeroed_as(n, 1), Words::zeroed_as(n, 0));
+            assert_eq!((a.buf.as_ptr(), b.buf.as_ptr()), (pa, pb));
+        }
     }
 
     #[test]
