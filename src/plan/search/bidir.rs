@@ -142,7 +142,7 @@ fn side<S: SearchSpace<Payload = ()>>(
         if sh.done.load(Ordering::Relaxed) {
             return (End::Yielded, expanded);
         }
-        let Some(x) = open.pop() else {
+        let Some((key, x)) = open.pop_entry() else {
             return stop(End::Exhausted, expanded);
         };
         let w = mine[x as usize].load(Ordering::Relaxed);
@@ -151,7 +151,8 @@ fn side<S: SearchSpace<Payload = ()>>(
         }
         mine[x as usize].store(w | CLOSED_BIT, Ordering::Relaxed);
         let g = f64::from_bits(w);
-        let key = g + own.heuristic(x, &());
+        // The first entry of a state to come off is its latest: key = g + h(x).
+        let key = f64::from_bits(key);
         pops += 1;
         if pops % PUBLISH_EVERY == 0 {
             // Release: every cost written so far is visible to whoever reads this key.
@@ -174,7 +175,8 @@ fn side<S: SearchSpace<Payload = ()>>(
         if key >= l {
             return stop(End::Proved, expanded);
         }
-        if g - other.heuristic(x, &()) + f_other >= l {
+        // h' >= 0, so only where g + F' reaches L can the other side's bound prune.
+        if g + f_other >= l && g - other.heuristic(x, &()) + f_other >= l {
             continue; // pruned: no path through `x` beats `L`
         }
         if let Some(next) = open.peek() {

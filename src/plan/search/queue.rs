@@ -69,8 +69,21 @@ impl OpenList for QuadHeap {
 
     #[inline]
     fn pop(&mut self) -> Option<u32> {
+        self.pop_entry().map(|e| e.1)
+    }
+
+    #[inline]
+    fn peek(&self) -> Option<u32> {
+        self.heap.first().map(|e| e.1)
+    }
+}
+
+impl QuadHeap {
+    /// The smallest entry, key (as bits) and state.
+    #[inline]
+    fn pop_entry(&mut self) -> Option<(u64, u32)> {
         let h = &mut self.heap;
-        let top = h.first()?.1;
+        let top = *h.first()?;
         let last = h.pop().expect("non-empty");
         let n = h.len();
         if n == 0 {
@@ -98,11 +111,6 @@ impl OpenList for QuadHeap {
         }
         h[i] = last;
         Some(top)
-    }
-
-    #[inline]
-    fn peek(&self) -> Option<u32> {
-        self.heap.first().map(|e| e.1)
     }
 }
 
@@ -168,7 +176,21 @@ impl OpenList for RadixQueue {
 
     #[inline]
     fn pop(&mut self) -> Option<u32> {
-        let top = self.near.pop()?;
+        self.pop_entry().map(|e| e.1)
+    }
+
+    #[inline]
+    fn peek(&self) -> Option<u32> {
+        self.near.peek()
+    }
+}
+
+impl RadixQueue {
+    /// The smallest entry, key (as f64 bits) and state: [`OpenList::pop`] with the
+    /// key it was queued under.
+    #[inline]
+    pub fn pop_entry(&mut self) -> Option<(u64, u32)> {
+        let top = self.near.pop_entry()?;
         self.len -= 1;
         // Refill at once rather than on the next pop, so `peek` always knows the
         // next state. Keys pushed later with high bits below the new `last` land in
@@ -180,13 +202,6 @@ impl OpenList for RadixQueue {
         Some(top)
     }
 
-    #[inline]
-    fn peek(&self) -> Option<u32> {
-        self.near.peek()
-    }
-}
-
-impl RadixQueue {
     /// Moves the lowest non-empty level down: its smallest high bits become `last`
     /// and the entries that share them go to level 0.
     fn refill(&mut self) {
