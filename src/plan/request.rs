@@ -88,8 +88,10 @@ pub struct PlannerSpec {
     /// Grid planners: search from both ends at once, on two threads (default false).
     /// The cost is the same optimum; where several paths are equally cheap, which one
     /// comes back may change from run to run. It runs where the one-sided search
-    /// would be exact (`dijkstra`, `astar` with a consistent heuristic, weight 1, no
-    /// goal tolerance); `stats.bidirectional` says whether it did.
+    /// would be exact with a consistent heuristic (`dijkstra`, `astar` other than
+    /// `manhattan` on 8 neighbours, `thesis-astar` with alpha <= 1 and beta = gamma
+    /// = 0), weight 1 and no goal tolerance; `stats.bidirectional` says whether it
+    /// did. Worth it on large grids (about 1.5x at 2048^2).
     pub bidirectional: bool,
     // --- RRT family (`rrt`, `rrt-star`, `informed-rrt-star`, `theta-rrt`); grid
     // planners ignore these. Defaults are the thesis's RRT inputs.

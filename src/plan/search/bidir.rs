@@ -5,18 +5,17 @@
 //! the same costs), with three additions, after the symmetric pruning of NBA*
 //! (Pijls and Post, 2009):
 //!
-//! - every state a side takes off its open list or gives a cost is checked against
-//!   the other side's cost for it: their sum is a path, and the cheapest, `L`, is kept;
-//! - a side publishes the key of each state it takes off its open list (`F`);
+//! - every state a side takes off its open list is checked against the other side's
+//!   cost for it: their sum is a path, and the cheapest, `L`, is kept;
+//! - every 64 pops a side publishes the key it just took off its open list (`F`);
 //! - a popped state `x` is not expanded when `g(x) + h(x) >= L` or
 //!   `g(x) - h'(x) + F' >= L` (`h'` and `F'` the other side's heuristic and key): no
 //!   path through `x` can then beat `L`.
 //!
 //! A side stops the pair when it takes its own goal off the list, when its keys
 //! reach `L`, or when its list runs dry; `L` is then the optimum. Why this holds
-//! with the two sides running at any relative speed (or one after the other, when
-//! the pool has no idle thread: the first side is then plain A*), see
-//! `ARCHITECTURE.md`. In short: a state is pruned only on a key the other side
+//! with the two sides running at any relative speed (or the start's side alone,
+//! when no thread can be started: it is then plain A*), see `ARCHITECTURE.md`. In short: a state is pruned only on a key the other side
 //! really took off its list, published with release ordering after the costs it had
 //! written, and read with acquire before the pruning side looks up the other's cost
 //! of that state; so each pruning that could hide an optimal path points at an
