@@ -274,6 +274,10 @@ struct ServeArgs {
     /// Largest terrain upload in bytes (text formats of a 4096 x 4096 grid need ~300 MiB).
     #[arg(long, env = "ROVER_PLANNER_MAX_TERRAIN_BODY_BYTES", default_value_t = DEFAULT_MAX_TERRAIN_BODY_BYTES)]
     max_terrain_body_bytes: usize,
+    /// Requests served at once; more get 429 with `Retry-After` (health, readiness
+    /// and metrics are exempt).
+    #[arg(long, env = "ROVER_PLANNER_MAX_CONCURRENT_REQUESTS", default_value_t = crate::config::DEFAULT_MAX_CONCURRENT_REQUESTS, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    max_concurrent_requests: usize,
     /// Memory budget of the terrain cache in bytes (heights plus layers); least
     /// recently used terrains are evicted beyond it and reloaded from the data dir.
     #[arg(long, env = "ROVER_PLANNER_MAX_TERRAIN_CACHE_BYTES", default_value_t = crate::jobs::terrains::DEFAULT_CACHE_BYTES)]
@@ -372,6 +376,7 @@ fn serve(args: ServeArgs) -> ExitCode {
         data_dir: args.data_dir.clone(),
         max_body_bytes: args.max_body_bytes,
         max_terrain_body_bytes: args.max_terrain_body_bytes,
+        max_concurrent_requests: args.max_concurrent_requests,
         api_keys,
         drain_timeout: Duration::from_millis(args.drain_timeout_ms),
         body_timeout: Duration::from_millis(args.body_timeout_ms),

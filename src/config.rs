@@ -20,6 +20,8 @@ pub struct Settings {
     pub body_timeout: std::time::Duration,
     /// Largest terrain upload (`POST /v1/terrains`), bytes.
     pub max_terrain_body_bytes: usize,
+    /// Requests served at once; more get 429 (health, readiness, metrics exempt).
+    pub max_concurrent_requests: usize,
     pub service: ServiceConfig,
 }
 
@@ -31,6 +33,10 @@ pub const DEFAULT_MAX_BODY_BYTES: usize = 80 * 1024 * 1024;
 /// about 19 bytes a cell, 300 MiB).
 pub const DEFAULT_MAX_TERRAIN_BODY_BYTES: usize = 384 * 1024 * 1024;
 
+/// Default bound on requests in flight: far above what the load test keeps open
+/// at 1,500 jobs/s (tens), low enough that their responses fit in memory.
+pub const DEFAULT_MAX_CONCURRENT_REQUESTS: usize = 512;
+
 impl Default for Settings {
     fn default() -> Self {
         Self {
@@ -41,6 +47,7 @@ impl Default for Settings {
             drain_timeout: std::time::Duration::from_secs(30),
             body_timeout: std::time::Duration::from_secs(30),
             max_terrain_body_bytes: DEFAULT_MAX_TERRAIN_BODY_BYTES,
+            max_concurrent_requests: DEFAULT_MAX_CONCURRENT_REQUESTS,
             service: ServiceConfig::default(),
         }
     }

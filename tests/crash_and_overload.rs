@@ -171,6 +171,85 @@ async fn overload_gets_202_or_429_and_every_202_completes() {
     server.child.wait().unwrap();
 }
 
+/// Requests past `--max-concurrent-requests` get 429 with `Retry-After` at once;
+/// health stays answerable; the permits come back when the slow requests end.
+#[tokio::test]
+async fn requests_past_the_concurrency_bound_get_429() {
+    use std::io::Write;
+    let dir = tempfile::tempdir().unwrap();
+    let mut server = start(dir.path(), &["--max-concurrent-requests", "2"]);
+    let addr = server.base.strip_prefix("http://").unwrap().to_string();
+    // Two submissions whose bodies never finish arriving hold both permits.
+    let slow: Vec<std::net::TcpStream> = (0..2)
+        .map(|_| {
+            let mut s = std::net::TcpStream::connect(&addr).unwrap();
+            write!(
+                s,
+                "POST /v1/jobs HTTP/1.1\r\nhost: x\r\ncontent-type: application/json\r\ncontent-length: 1000\r\n\r\n{{\"terrain\""
+            )
+            .unwrap();
+            s
+        })
+        .collect();
+    let client = reqwest::Client::new();
+    let mut refused = None;
+    for _ in 0..100 {
+        let res = client
+            .get(format!("{}/v1/jobs", server.base))
+            .send()
+            .await
+            .unwrap();
+        if res.status() == 429 {
+            refused = Some(res);
+            break;
+        }
+        // The slow requests may not have reached the server yet.
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    let res = refused.expect("a third request was refused");
+    assert_eq!(res.headers()["retry-after"], "1");
+    assert_eq!(res.headers()["content-type"], "application/problem+json");
+    let p: Value = res.json().await.unwrap();
+    assert!(
+        p["type"].as_str().unwrap().ends_with("too-many-requests"),
+        "{p}"
+    );
+    assert!(
+        p["detail"]
+            .as_str()
+            .unwrap()
+            .contains("max_concurrent_requests"),
+        "{p}"
+    );
+    // Health is exempt.
+    let h = client
+        .get(format!("{}/healthz", server.base))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(h.status(), 200);
+    // The clients give up: their permits come back.
+    drop(slow);
+    let mut ok = false;
+    for _ in 0..100 {
+        if client
+            .get(format!("{}/v1/jobs", server.base))
+            .send()
+            .await
+            .unwrap()
+            .status()
+            == 200
+        {
+            ok = true;
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    assert!(ok, "the bound never freed");
+    server.child.kill().unwrap();
+    server.child.wait().unwrap();
+}
+
 #[tokio::test]
 async fn sigterm_drains_and_queued_jobs_run_after_restart() {
     let dir = tempfile::tempdir().unwrap();

@@ -3,6 +3,7 @@
 
 pub mod auth;
 pub mod error;
+pub mod limit;
 pub mod router;
 pub mod routes;
 pub mod startup;
@@ -21,6 +22,9 @@ pub struct AppState {
     pub body_timeout: std::time::Duration,
     /// Largest terrain upload accepted, bytes.
     pub max_terrain_body_bytes: usize,
+    /// Permits for requests in flight (`limit.rs`), `max_concurrent_requests` of them.
+    pub in_flight: std::sync::Arc<tokio::sync::Semaphore>,
+    pub max_concurrent_requests: usize,
 }
 
 pub use router::{openapi_json, router};

@@ -129,6 +129,10 @@ pub fn router(state: AppState) -> Router {
         .merge(SwaggerUi::new("/docs").config(Config::new(["/openapi.json"])))
         .fallback(not_found)
         .layer(RequestBodyTimeoutLayer::new(state.body_timeout))
+        .layer(axum::middleware::from_fn_with_state(
+            state.clone(),
+            super::limit::concurrency,
+        ))
         .layer(PropagateRequestIdLayer::x_request_id())
         .layer(TraceLayer::new_for_http().make_span_with(|req: &Request<_>| {
             let id = req

@@ -32,6 +32,10 @@ impl Application {
                 api_keys: settings.api_keys.clone(),
                 body_timeout: settings.body_timeout,
                 max_terrain_body_bytes: settings.max_terrain_body_bytes,
+                in_flight: std::sync::Arc::new(tokio::sync::Semaphore::new(
+                    settings.max_concurrent_requests,
+                )),
+                max_concurrent_requests: settings.max_concurrent_requests,
             },
             drain_timeout: settings.drain_timeout,
         })
