@@ -267,15 +267,25 @@ fn case() -> impl Strategy<Value = Case> {
     case_in(2..11)
 }
 
-/// Random cases with `sizes` rows and columns.
+/// White-noise cases with `sizes` rows and columns.
 fn case_in(sizes: std::ops::Range<usize>) -> impl Strategy<Value = Case> {
-    (sizes.clone(), sizes).prop_flat_map(|(rows, cols)| {
-        let n = rows * cols;
+    cases_with(sizes, white_noise)
+}
+
+/// Rolling ground cases, `sizes` cells a side.
+fn rolling_case_in(sizes: std::ops::Range<usize>) -> impl Strategy<Value = Case> {
+    cases_with(sizes, rolling)
+}
+
+/// Random cases with `sizes` rows and columns and heights from `heights`; limits,
+/// cost weight, connectivity and endpoints drawn the same way for every terrain.
+fn cases_with(
+    sizes: std::ops::Range<usize>,
+    heights: fn(usize, usize) -> BoxedStrategy<Vec<f64>>,
+) -> impl Strategy<Value = Case> {
+    (sizes.clone(), sizes).prop_flat_map(move |(rows, cols)| {
         (
-            prop::collection::vec(
-                prop_oneof![9 => (-3.0f64..3.0).prop_map(Some), 1 => Just(None)],
-                n,
-            ),
+            heights(rows, cols),
             0.3f64..2.0,
             15.0f64..75.0,
             prop_oneof![Just(None), (0.2f64..2.5).prop_map(Some)],
@@ -288,7 +298,7 @@ fn case_in(sizes: std::ops::Range<usize>) -> impl Strategy<Value = Case> {
                     rows,
                     cols,
                     s,
-                    z: z.into_iter().map(|h| h.unwrap_or(f64::NAN)).collect(),
+                    z,
                     max_slope,
                     max_step,
                     k,
@@ -298,6 +308,46 @@ fn case_in(sizes: std::ops::Range<usize>) -> impl Strategy<Value = Case> {
                 },
             )
     })
+}
+
+/// Independent heights in [-3, 3] m, one in ten missing.
+fn white_noise(rows: usize, cols: usize) -> BoxedStrategy<Vec<f64>> {
+    prop::collection::vec(
+        prop_oneof![9 => (-3.0f64..3.0).prop_map(Some), 1 => Just(None)],
+        rows * cols,
+    )
+    .prop_map(|z| z.into_iter().map(|h| h.unwrap_or(f64::NAN)).collect())
+    .boxed()
+}
+
+/// Rolling ground (two waves plus noise) with 6 % holes: unlike [`white_noise`],
+/// wide enough open ground that long paths exist.
+fn rolling(rows: usize, cols: usize) -> BoxedStrategy<Vec<f64>> {
+    (
+        (
+            0.0f64..3.0,
+            0.05f64..0.5,
+            0.0f64..3.0,
+            0.05f64..0.5,
+            0.0f64..0.3,
+        ),
+        prop::collection::vec((0.0f64..1.0, 0.0f64..1.0), rows * cols),
+    )
+        .prop_map(move |((a, fa, b, fb, noise), cells)| {
+            cells
+                .iter()
+                .enumerate()
+                .map(|(i, &(u, hole))| {
+                    let (r, q) = ((i / cols) as f64, (i % cols) as f64);
+                    if hole < 0.06 {
+                        f64::NAN
+                    } else {
+                        a * (fa * r).sin() + b * (fb * q + 1.0).cos() + noise * (u - 0.5)
+                    }
+                })
+                .collect()
+        })
+        .boxed()
 }
 
 proptest! {
@@ -361,67 +411,6 @@ proptest! {
             (w, g) => prop_assert!(false, "oracle {w:?} vs library {g:?}"),
         }
     }
-}
-
-/// Rolling ground (two waves plus noise) with holes, `sizes` cells a side: unlike
-/// [`case`]'s white noise, wide enough open ground that long paths exist.
-fn rolling_case_in(sizes: std::ops::Range<usize>) -> impl Strategy<Value = Case> {
-    (sizes.clone(), sizes).prop_flat_map(|(rows, cols)| {
-        let n = rows * cols;
-        (
-            (
-                0.0f64..3.0,
-                0.05f64..0.5,
-                0.0f64..3.0,
-                0.05f64..0.5,
-                0.0f64..0.3,
-            ),
-            prop::collection::vec((0.0f64..1.0, 0.0f64..1.0), n),
-            0.3f64..2.0,
-            15.0f64..75.0,
-            prop_oneof![Just(None), (0.2f64..2.5).prop_map(Some)],
-            0.0f64..3.0,
-            prop_oneof![Just(4u8), Just(8u8)],
-            (0..rows, 0..cols, 0..rows, 0..cols),
-        )
-            .prop_map(
-                move |(
-                    (a, fa, b, fb, noise),
-                    cells,
-                    s,
-                    max_slope,
-                    max_step,
-                    k,
-                    conn,
-                    (sr, sc, gr, gc),
-                )| {
-                    let z = cells
-                        .iter()
-                        .enumerate()
-                        .map(|(i, &(u, hole))| {
-                            let (r, q) = ((i / cols) as f64, (i % cols) as f64);
-                            if hole < 0.06 {
-                                f64::NAN
-                            } else {
-                                a * (fa * r).sin() + b * (fb * q + 1.0).cos() + noise * (u - 0.5)
-                            }
-                        })
-                        .collect();
-                    Case {
-                        rows,
-                        cols,
-                        s,
-                        z,
-                        max_slope,
-                        max_step,
-                        k,
-                        conn,
-                        start: (sr, sc),
-                        goal: (gr, gc),
-                    }
-                },
-            )
-    })
 }
 
 proptest! {

@@ -11,6 +11,7 @@
 use super::request::{Algorithm, Constraints, HeuristicKind};
 use super::search::{self, Budget, Outcome, SearchSpace, Settings, StopReason};
 use crate::terrain::Terrain;
+use crate::terrain::layers::slope_deg_of;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -308,7 +309,7 @@ impl SearchSpace for GridSpace<'_> {
                 let s = (self.d2[0]).sqrt();
                 let h_dist = s * (dr * dr + dc * dc).sqrt();
                 // The cell's slope angle, as `Layers::slope_deg` gives it.
-                let h_normal = self.normals[i][2].acos().to_degrees().to_radians();
+                let h_normal = slope_deg_of(self.normals[i][2]).to_radians();
                 let h_elev = (self.z[i] - self.goal_z).abs();
                 return alpha * (h_dist - self.tol_m).max(0.0) + beta * h_normal + gamma * h_elev;
             }
@@ -396,7 +397,7 @@ impl SearchSpace for GridSpace<'_> {
 /// is the scaling to degrees). Found by bisection over the bit patterns of [0, 1],
 /// which order like the values; infinity when no slope passes.
 pub(crate) fn min_normal_z(max_slope_deg: f64) -> f64 {
-    let passes = |nz: f64| nz.acos().to_degrees() <= max_slope_deg;
+    let passes = |nz: f64| slope_deg_of(nz) <= max_slope_deg;
     if !passes(1.0) {
         return f64::INFINITY;
     }

@@ -184,7 +184,7 @@ fn draw_terrain(canvas: &mut Canvas, terrain: &Terrain, layout: &Layout, limit: 
                 .get(i)
                 .copied()
                 .unwrap_or([f64::NAN; 3]);
-            let slope = n[2].acos().to_degrees();
+            let slope = crate::terrain::layers::slope_deg_of(n[2]);
             let colour = if slope.is_nan() || n[2].is_nan() {
                 MISSING
             } else {

@@ -51,6 +51,14 @@ struct Wheel {
     roughness_m: Vec<f32>,
 }
 
+/// The slope angle of a unit normal with z component `nz`, in degrees (NaN for a
+/// NaN normal): the cost model's `acos(n.z)`, the one definition every slope test
+/// and display uses.
+#[inline]
+pub fn slope_deg_of(nz: f64) -> f64 {
+    nz.acos().to_degrees()
+}
+
 /// The unit normals of every cell, row-parallel.
 fn normals(grid: &Grid) -> Vec<[f64; 3]> {
     let (rows, cols, s) = (grid.rows(), grid.cols(), grid.cell_size());
@@ -386,7 +394,7 @@ impl Layers {
     /// and 8 B per cell less for every terrain held.
     #[inline]
     pub fn slope_deg(&self, index: usize) -> f64 {
-        self.normals[index][2].acos().to_degrees()
+        slope_deg_of(self.normals[index][2])
     }
 
     /// Largest `|dz|` to an 8-neighbour with a height, metres, per cell; NaN where
