@@ -193,7 +193,9 @@ async fn requests_past_the_concurrency_bound_get_429() {
         .collect();
     let client = reqwest::Client::new();
     let mut refused = None;
-    for _ in 0..100 {
+    // Up to 10 s: with the rest of the suite on two cores, the slow connections can
+    // take seconds to be accepted.
+    for _ in 0..500 {
         let res = client
             .get(format!("{}/v1/jobs", server.base))
             .send()

@@ -333,6 +333,15 @@ impl SearchSpace for GridSpace<'_> {
         dr * dr + dc * dc <= self.tol2_cells
     }
 
+    /// A diagonal move's length times 2 + 2k: its cost on level ground (the
+    /// normals' `1 - dot` is at most 2) plus the heuristic's drop across it (at most
+    /// the move's length for every distance heuristic). Steep moves cost more and
+    /// overflow the ring now and then.
+    fn key_span(&self) -> Option<f64> {
+        let span = self.d2[7].sqrt() * (2.0 + 2.0 * self.k.max(0.0));
+        (span > 0.0 && span.is_finite()).then_some(span)
+    }
+
     /// `reference-v1` is symmetric, and so is its arithmetic here bit for bit: the
     /// reverse move sees `-dz` (same square), the same length and the same products
     /// in the dot (multiplication commutes exactly), and the same cells to pass.

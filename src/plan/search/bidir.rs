@@ -25,7 +25,7 @@
 //! Ties between equally cheap paths may fall either way from run to run (which side
 //! meets the other first depends on timing); the cost does not.
 
-use super::queue::{OpenList, RadixQueue};
+use super::queue::{BucketQueue, KeyedList, RadixQueue};
 use super::{
     Book, Budget, CLOSED_BIT, Outcome, POLL_EVERY, Report, SearchSpace, StopReason, Words, rec_g,
 };
@@ -117,17 +117,17 @@ enum End {
 }
 
 /// One side: A* from `starts[k]` over `own`, pruning against the other side.
-fn side<S: SearchSpace<Payload = ()>>(
+fn side<S: SearchSpace<Payload = ()>, Q: KeyedList>(
     k: usize,
     own: &S,
     other: &S,
     sh: &Shared,
     dirty: &mut [u64],
     budget: &Budget,
+    mut open: Q,
 ) -> (End, u64) {
     let mine = sh.words[k];
     let start = sh.starts[k];
-    let mut open = RadixQueue::default();
     open.push(own.heuristic(start, &()), 0.0, start);
     // The start's word is written (closed) without a relaxation.
     super::mark(dirty, start as usize);
@@ -246,10 +246,15 @@ pub fn bidirectional<S: SearchSpace<Payload = ()> + Sync>(
     // would wait for that job to finish.
     // Where no thread can be had, the start's side runs alone: plain A*.
     let ends = std::thread::scope(|scope| {
+        // Each side's open list, as the one-sided search would choose it.
+        let run = |k: usize, own: &S, other: &S, dirty: &mut [u64]| match own.key_span() {
+            Some(span) => side(k, own, other, &sh, dirty, budget, BucketQueue::new(span)),
+            None => side(k, own, other, &sh, dirty, budget, RadixQueue::default()),
+        };
         let back = std::thread::Builder::new()
             .name("plan-from-goal".into())
-            .spawn_scoped(scope, || side(1, backward, forward, &sh, b_dirty, budget));
-        let fore = side(0, forward, backward, &sh, f_dirty, budget);
+            .spawn_scoped(scope, move || run(1, backward, forward, b_dirty));
+        let fore = run(0, forward, backward, f_dirty);
         let back = match back {
             Ok(h) => h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)),
             Err(_) => (End::Yielded, 0),

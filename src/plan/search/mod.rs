@@ -10,7 +10,7 @@
 pub mod bidir;
 pub mod queue;
 
-use queue::{HeapQueue, OpenList, RadixQueue};
+use queue::{BucketQueue, HeapQueue, OpenList, RadixQueue};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering as AtomicOrdering};
 use std::time::Instant;
@@ -63,6 +63,16 @@ pub trait SearchSpace {
     /// from the goal through the expanded neighbours whose cost plus the move's
     /// equals the current cost exactly. Default false: parents are stored.
     const REVERSIBLE: bool = false;
+
+    /// About how far above the smallest open key a newly queued key can land: an
+    /// edge's cost plus the heuristic's drop across it, so with a consistent
+    /// heuristic every open key lies within this of the smallest. Where a space
+    /// can say, the monotone open list is a ring of buckets this wide in all
+    /// ([`queue::BucketQueue`]); a key beyond it is still ordered exactly, only
+    /// later moved. Default `None`: a radix heap, which needs no bound.
+    fn key_span(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// Asks the CPU to start loading the cache line of `slice[i]` (nothing if `i` is
@@ -727,11 +737,14 @@ pub fn best_first<S: SearchSpace>(
     // for none of the opt-in items.
     let (p, st, b) = (start_payload, settings, budget);
     let radix = settings.consistent && settings.weight == 1.0;
-    match (S::SPARSE, radix) {
-        (false, true) => run::<S, _, Dense<_>>(space, start, p, st, b, RadixQueue::default()),
-        (false, false) => run::<S, _, Dense<_>>(space, start, p, st, b, HeapQueue::default()),
-        (true, true) => run::<S, _, Sparse<_>>(space, start, p, st, b, RadixQueue::default()),
-        (true, false) => run::<S, _, Sparse<_>>(space, start, p, st, b, HeapQueue::default()),
+    match (S::SPARSE, radix, space.key_span()) {
+        (false, true, Some(span)) => {
+            run::<S, _, Dense<_>>(space, start, p, st, b, BucketQueue::new(span))
+        }
+        (false, true, None) => run::<S, _, Dense<_>>(space, start, p, st, b, RadixQueue::default()),
+        (false, false, _) => run::<S, _, Dense<_>>(space, start, p, st, b, HeapQueue::default()),
+        (true, true, _) => run::<S, _, Sparse<_>>(space, start, p, st, b, RadixQueue::default()),
+        (true, false, _) => run::<S, _, Sparse<_>>(space, start, p, st, b, HeapQueue::default()),
     }
 }
 

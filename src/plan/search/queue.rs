@@ -26,6 +26,13 @@ pub trait OpenList {
     }
 }
 
+/// A monotone open list that gives back the key an entry was queued under, which
+/// the two-sided search publishes as its front.
+pub trait KeyedList: OpenList {
+    /// The smallest entry: its key (as f64 bits) and state.
+    fn pop_entry(&mut self) -> Option<(u64, u32)>;
+}
+
 /// Four-ary min-heap over `(key, state)` with f64 keys as their bits (order-preserving
 /// for non-negative values): exact order for any keys, and the next state is
 /// always known ([`OpenList::peek`]), which lets the engine prefetch it. Four
@@ -185,11 +192,9 @@ impl OpenList for RadixQueue {
     }
 }
 
-impl RadixQueue {
-    /// The smallest entry, key (as f64 bits) and state: [`OpenList::pop`] with the
-    /// key it was queued under.
+impl KeyedList for RadixQueue {
     #[inline]
-    pub fn pop_entry(&mut self) -> Option<(u64, u32)> {
+    fn pop_entry(&mut self) -> Option<(u64, u32)> {
         let top = self.near.pop_entry()?;
         self.len -= 1;
         // Refill at once rather than on the next pop, so `peek` always knows the
@@ -201,7 +206,9 @@ impl RadixQueue {
         }
         Some(top)
     }
+}
 
+impl RadixQueue {
     /// Moves the lowest non-empty level down: its smallest high bits become `last`
     /// and the entries that share them go to level 0.
     fn refill(&mut self) {
@@ -230,6 +237,219 @@ impl RadixQueue {
         if self.buckets[i].is_empty() {
             self.buckets[i] = moved;
         }
+    }
+}
+
+/// Buckets in a [`BucketQueue`]'s ring. Their width is the space's key span over
+/// this, so a bucket holds a few entries on the grids measured (about 2 at 2048^2)
+/// and the ring's heads take 64 KiB.
+const RING: usize = 1 << 14;
+const NIL: u32 = u32::MAX;
+
+/// One ring entry; `next` links the entries of a bucket (or the free list).
+#[derive(Clone, Copy)]
+struct Node {
+    key: u64,
+    state: u32,
+    next: u32,
+}
+
+/// Monotone priority queue for spaces that bound how far above the smallest open key
+/// a new key can land ([`super::SearchSpace::key_span`]): a ring of fixed-width
+/// buckets over the next `span` of keys (Dial's buckets), whose current bucket is a
+/// [`QuadHeap`] on the exact keys. Each entry is written once into its bucket and
+/// moved once into the heap, where a radix heap moves it once per level it falls
+/// through (~5 times on the 2048^2 bench). The order stays exact, ties included:
+/// buckets are a monotone function of the key and are emptied in order, and a key
+/// at or below the current bucket (rounding in g + h) joins the heap. Keys past the
+/// ring (an edge dearer than the span assumed) wait in an overflow list, moved into
+/// the ring when the ring reaches them.
+pub struct BucketQueue {
+    /// Buckets per unit key.
+    scale: f64,
+    /// The bucket `near` holds; every queued key's bucket is at least this.
+    cur: u64,
+    near: QuadHeap,
+    /// First node of each ring bucket, for buckets `cur + 1 .. cur + RING`.
+    heads: Vec<u32>,
+    /// Bit set where a ring bucket is non-empty.
+    bits: Vec<u64>,
+    nodes: Vec<Node>,
+    free: u32,
+    overflow: Vec<(u64, u32)>,
+    overflow_min: u64,
+    len: usize,
+}
+
+/// Buckets beyond any finite key of interest; infinite and NaN keys share it (and the
+/// heap orders them by their bits, as [`RadixQueue`] does).
+const LAST_BUCKET: u64 = 1 << 62;
+
+impl BucketQueue {
+    /// A queue for keys that land at most about `span` above the smallest queued one.
+    pub fn new(span: f64) -> Self {
+        debug_assert!(span > 0.0 && span.is_finite());
+        Self {
+            scale: RING as f64 / span,
+            cur: 0,
+            near: QuadHeap::default(),
+            heads: vec![NIL; RING],
+            bits: vec![0; RING / 64],
+            nodes: Vec::new(),
+            free: NIL,
+            overflow: Vec::new(),
+            overflow_min: u64::MAX,
+            len: 0,
+        }
+    }
+
+    #[inline]
+    fn bucket(&self, key: u64) -> u64 {
+        let x = f64::from_bits(key) * self.scale;
+        // `as` truncates, a monotone map; NaN fails the comparison.
+        if x < LAST_BUCKET as f64 {
+            x as u64
+        } else {
+            LAST_BUCKET
+        }
+    }
+
+    /// Files an entry under its bucket `b > cur`.
+    #[inline]
+    fn file(&mut self, b: u64, key: u64, state: u32) {
+        if b - self.cur >= RING as u64 {
+            self.overflow.push((key, state));
+            self.overflow_min = self.overflow_min.min(b);
+            return;
+        }
+        let slot = (b as usize) & (RING - 1);
+        let node = Node {
+            key,
+            state,
+            next: self.heads[slot],
+        };
+        let at = if self.free != NIL {
+            let at = self.free;
+            self.free = self.nodes[at as usize].next;
+            self.nodes[at as usize] = node;
+            at
+        } else {
+            self.nodes.push(node);
+            (self.nodes.len() - 1) as u32
+        };
+        self.heads[slot] = at;
+        self.bits[slot / 64] |= 1 << (slot % 64);
+    }
+
+    /// Moves ring bucket `b` (which must be `cur`) into the heap.
+    fn take(&mut self, b: u64) {
+        let slot = (b as usize) & (RING - 1);
+        let mut at = std::mem::replace(&mut self.heads[slot], NIL);
+        self.bits[slot / 64] &= !(1 << (slot % 64));
+        while at != NIL {
+            let n = self.nodes[at as usize];
+            self.near.push_bits(n.key, n.state);
+            self.nodes[at as usize].next = self.free;
+            self.free = at;
+            at = n.next;
+        }
+    }
+
+    /// The first non-empty ring bucket after `cur`.
+    fn next_in_ring(&self) -> Option<u64> {
+        let words = RING / 64;
+        let here = (self.cur as usize) & (RING - 1);
+        let from = (here + 1) & (RING - 1);
+        let (w0, b0) = (from / 64, from % 64);
+        for step in 0..=words {
+            let w = (w0 + step) % words;
+            let mut word = self.bits[w];
+            if step == 0 {
+                word &= !0u64 << b0;
+            }
+            if word != 0 {
+                let slot = w * 64 + word.trailing_zeros() as usize;
+                let ahead = (slot + RING - here) & (RING - 1);
+                return Some(self.cur + ahead as u64);
+            }
+        }
+        None
+    }
+
+    /// Makes the next non-empty bucket current and fills the heap from it.
+    fn advance(&mut self) {
+        let ring = self.next_in_ring();
+        if self.overflow.is_empty() || ring.is_some_and(|b| b < self.overflow_min) {
+            if let Some(b) = ring {
+                self.cur = b;
+                self.take(b);
+            }
+            return;
+        }
+        // The overflow's lowest bucket comes first. Every ring bucket is at or after
+        // it and within RING of it, so the ring stays valid around the new `cur`.
+        let b = self.overflow_min;
+        self.cur = b;
+        if ring == Some(b) {
+            self.take(b);
+        }
+        let mut rest = std::mem::take(&mut self.overflow);
+        self.overflow_min = u64::MAX;
+        for (key, state) in rest.drain(..) {
+            let kb = self.bucket(key);
+            if kb <= b {
+                self.near.push_bits(key, state);
+            } else {
+                self.file(kb, key, state);
+            }
+        }
+        if self.overflow.is_empty() {
+            self.overflow = rest;
+        }
+    }
+}
+
+impl KeyedList for BucketQueue {
+    #[inline]
+    fn pop_entry(&mut self) -> Option<(u64, u32)> {
+        let top = self.near.pop_entry()?;
+        self.len -= 1;
+        // Refill at once, so `peek` always knows the next state.
+        if self.near.is_empty() && self.len > 0 {
+            self.advance();
+        }
+        Some(top)
+    }
+}
+
+impl OpenList for BucketQueue {
+    #[inline]
+    fn push(&mut self, f: f64, _g: f64, state: u32) {
+        debug_assert!(f >= 0.0 || f.is_nan());
+        let key = f.to_bits();
+        let b = self.bucket(key);
+        if self.len == 0 {
+            self.cur = b;
+        }
+        if b <= self.cur {
+            self.near.push_bits(key, state);
+        } else {
+            self.file(b, key, state);
+        }
+        self.len += 1;
+        if self.near.is_empty() {
+            self.advance();
+        }
+    }
+
+    #[inline]
+    fn pop(&mut self) -> Option<u32> {
+        self.pop_entry().map(|e| e.1)
+    }
+
+    #[inline]
+    fn peek(&self) -> Option<u32> {
+        self.near.peek()
     }
 }
 
@@ -293,12 +513,22 @@ mod tests {
         fn radix_queue_pops_monotone_keys_in_order(steps in prop::collection::vec((0u8..4, 0.0f64..100.0), 1..400)) {
             pops_in_order(RadixQueue::default(), &steps, true)?;
         }
+
+        /// The same for the bucket ring, with spans from far narrower than the keys'
+        /// (most entries overflow) to far wider (a few buckets hold everything).
+        #[test]
+        fn bucket_queue_pops_monotone_keys_in_order(
+            steps in prop::collection::vec((0u8..4, 0.0f64..100.0), 1..400),
+            span in prop::sample::select(vec![1e-3, 0.5, 30.0, 1e4]),
+        ) {
+            pops_in_order(BucketQueue::new(span), &steps, true)?;
+        }
     }
 
     /// Replays `steps` on `q`: op 0 pops (when anything is queued), any other op
-    /// pushes `x`, or with `monotone` the last popped key plus `x`. Every pop must
-    /// return the smallest queued key, `peek` must name it, and the queue must
-    /// drain in order.
+    /// pushes `x`, or with `monotone` the last popped key plus `x` (op 3: minus a
+    /// hair). Every pop must return the smallest queued key, `peek` must name it,
+    /// and the queue must drain in order.
     fn pops_in_order(
         mut q: impl OpenList,
         steps: &[(u8, f64)],
@@ -318,7 +548,12 @@ mod tests {
                 prop_assert_eq!(keys[got as usize], want);
                 last = want;
             } else {
-                let k = if monotone { last + x } else { x };
+                let k = match (monotone, op) {
+                    (false, _) => x,
+                    // A hair below the last key taken, as rounding in g + h gives.
+                    (true, 3) => (last - x * 1e-13).max(0.0),
+                    (true, _) => last + x,
+                };
                 q.push(k, k, keys.len() as u32);
                 keys.push(k);
                 reference.push(k);
