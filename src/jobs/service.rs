@@ -7,7 +7,7 @@ use super::metrics::{AlgorithmLabel, Metrics, StatusLabel};
 use super::problem::Problem;
 use super::queue::FairQueue;
 use super::request::JobRequest;
-use super::store::{Store, StoredJob};
+use super::store::{Final, Store, StoredJob};
 use super::terrain_owners::{Revoked, TerrainOwners};
 use super::terrains::{
     DEFAULT_CACHE_BYTES, RegistryConfig, StoreError, TerrainInfo, TerrainRegistry,
@@ -18,13 +18,13 @@ use crate::plan::{self, Budget, PlanError, StopReason};
 use crate::rover::{self, SimulationSettings};
 use crate::terrain::io::{Format, ImportError, ImportErrorKind, ImportOptions};
 use crate::terrain::{Grid, Terrain, TerrainError, TerrainSpec};
-use parking_lot::Mutex;
+use parking_lot::{Condvar, Mutex};
 use serde_json::value::RawValue;
 use std::collections::{HashMap, HashSet};
 use std::num::NonZeroUsize;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Weak};
+use std::sync::{Arc, Weak, mpsc};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use tokio::sync::Notify;
 use uuid::Uuid;
@@ -104,6 +104,8 @@ struct Inner {
     active: Mutex<HashMap<Uuid, Active>>,
     queue: Mutex<FairQueue>,
     pool: rayon::ThreadPool,
+    /// Jobs queued and not yet taken by a planner thread.
+    tickets: Arc<Tickets>,
     terrains: TerrainRegistry,
     /// Which keys may use which stored terrains.
     owners: TerrainOwners,
@@ -114,6 +116,71 @@ struct Inner {
     idempotency_in_flight: Mutex<HashSet<(String, String)>>,
     draining: AtomicBool,
     metrics: Metrics,
+    /// Final states of run jobs, on their way to the committer thread.
+    finals: mpsc::Sender<(Uuid, Final)>,
+}
+
+/// Most final states the committer puts in one transaction.
+const MAX_COMMIT_BATCH: usize = 256;
+
+/// Runs waiting for a planner thread, as a count: each `enqueue` adds one and wakes
+/// a thread, which takes one and runs the queue's head. Each planner thread of the
+/// rayon pool blocks here for its whole life, rather than going back to rayon
+/// between jobs: rayon's idle threads spin and yield before they sleep, and with
+/// jobs arriving every few hundred microseconds that spinning cost each job as
+/// much CPU again as its plan (0.5-0.8 ms per job on the planner threads, against
+/// 0.26 ms planning alone, on the 2-core load test).
+#[derive(Default)]
+struct Tickets {
+    /// (waiting runs, closed)
+    state: Mutex<(usize, bool)>,
+    ready: Condvar,
+}
+
+impl Tickets {
+    fn add(&self) {
+        self.state.lock().0 += 1;
+        self.ready.notify_one();
+    }
+
+    /// Blocks for a run; `false` once the service is gone.
+    fn take(&self) -> bool {
+        let mut s = self.state.lock();
+        while s.0 == 0 && !s.1 {
+            self.ready.wait(&mut s);
+        }
+        if s.1 {
+            return false;
+        }
+        s.0 -= 1;
+        true
+    }
+
+    fn close(&self) {
+        self.state.lock().1 = true;
+        self.ready.notify_all();
+    }
+}
+
+impl Drop for Inner {
+    fn drop(&mut self) {
+        self.tickets.close();
+    }
+}
+
+impl Inner {
+    /// Forgets a job whose final state is committed, and wakes its waiters.
+    fn retire(&self, id: &Uuid, status: &str) {
+        self.metrics
+            .finished
+            .get_or_create(&StatusLabel {
+                status: status.into(),
+            })
+            .inc();
+        if let Some(a) = self.active.lock().remove(id) {
+            a.done.notify_waiters();
+        }
+    }
 }
 
 /// Cheap to clone; all clones share one service.
@@ -323,6 +390,22 @@ fn run_prepared(
     Ok(JobResult { plan, simulation })
 }
 
+/// Niceness of the planner threads: above the async threads that answer requests,
+/// so on a busy machine a submission or a poll is not queued behind a plan.
+/// Planning still gets every cycle the requests leave.
+const PLANNER_NICE: i32 = 10;
+
+/// Gives the calling thread [`PLANNER_NICE`] (Linux's niceness is per thread); a
+/// no-op elsewhere, or where the system refuses.
+fn lower_priority() {
+    #[cfg(target_os = "linux")]
+    // SAFETY: plain system calls on the calling thread's own id, no memory passed.
+    unsafe {
+        let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
+        libc::setpriority(libc::PRIO_PROCESS, tid, PLANNER_NICE);
+    }
+}
+
 /// Runs one request to completion without a server (`rover-planner plan`). Stored
 /// terrains are not reachable from here.
 pub fn run_once(req: &JobRequest, config: &ServiceConfig) -> Result<JobResult, Problem> {
@@ -366,6 +449,7 @@ impl Service {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(config.workers.max(1))
             .thread_name(|i| format!("planner-{i}"))
+            .start_handler(|_| lower_priority())
             .build()
             .map_err(|e| format!("cannot start the planner pool: {e}"))?;
         let terrains = TerrainRegistry::new(RegistryConfig {
@@ -373,6 +457,8 @@ impl Service {
             dir: config.data_dir.as_ref().map(|d| d.join("terrains")),
         });
         let owners = TerrainOwners::new(config.data_dir.as_ref().map(|d| d.join("terrains")));
+        let (finals, to_commit) = mpsc::channel();
+        let tickets = Arc::new(Tickets::default());
         let svc = Self {
             inner: Arc::new(Inner {
                 queue: Mutex::new(FairQueue::new(config.queue_capacity)),
@@ -380,14 +466,26 @@ impl Service {
                 store,
                 active: Mutex::new(HashMap::new()),
                 pool,
+                tickets: tickets.clone(),
                 terrains,
                 owners,
                 inline: Mutex::new(lru::LruCache::new(NonZeroUsize::new(16).expect("16 > 0"))),
                 idempotency_in_flight: Mutex::new(HashSet::new()),
                 draining: AtomicBool::new(false),
                 metrics: Metrics::default(),
+                finals,
             }),
         };
+        svc.start_committer(to_commit);
+        for _ in 0..svc.inner.pool.current_num_threads() {
+            let (weak, tickets) = (Arc::downgrade(&svc.inner), tickets.clone());
+            svc.inner.pool.spawn(move || {
+                while tickets.take() {
+                    let Some(inner) = weak.upgrade() else { return };
+                    Service { inner }.run_next();
+                }
+            });
+        }
         svc.recover();
         svc.start_janitor();
         Ok(svc)
@@ -436,6 +534,52 @@ impl Service {
                 }
             }
         }
+    }
+
+    /// Commits the final states of run jobs, as many as have arrived in one
+    /// transaction, then retires them from memory. A planner thread hands its
+    /// result over and takes the next job; under load the results of many jobs
+    /// share a commit. A job reads `running` until its result is durable, so no
+    /// client sees a result the store could still lose, and a crash before the
+    /// commit leaves it queued in the store, to run again.
+    fn start_committer(&self, to_commit: mpsc::Receiver<(Uuid, Final)>) {
+        let weak: Weak<Inner> = Arc::downgrade(&self.inner);
+        std::thread::Builder::new()
+            .name("job-commit".into())
+            .spawn(move || {
+                let (mut ids, mut rows) = (Vec::new(), Vec::new());
+                // Ends when the service, and with it the sender, is gone.
+                while let Ok(first) = to_commit.recv() {
+                    let mut next = Some(first);
+                    while let Some((id, row)) = next {
+                        ids.push(id);
+                        rows.push(row);
+                        next = if rows.len() < MAX_COMMIT_BATCH {
+                            to_commit.try_recv().ok()
+                        } else {
+                            None
+                        };
+                    }
+                    let Some(inner) = weak.upgrade() else { return };
+                    if inner.store.finish_many(&rows).is_err() {
+                        // One at a time, so one bad row cannot hold back the others.
+                        for r in &rows {
+                            let _ = inner.store.finish(
+                                &r.id,
+                                r.status,
+                                r.started_ms,
+                                r.finished_ms,
+                                r.result.as_deref(),
+                                r.error.as_deref(),
+                            );
+                        }
+                    }
+                    for (id, row) in ids.drain(..).zip(rows.drain(..)) {
+                        inner.retire(&id, row.status);
+                    }
+                }
+            })
+            .expect("the committer thread starts");
     }
 
     /// Deletes finished jobs past their TTL, once a minute, while the service lives.
@@ -639,10 +783,7 @@ impl Service {
         );
         self.inner.metrics.queue_depth.set(queue.len() as i64);
         drop(queue);
-        let inner = self.inner.clone();
-        self.inner
-            .pool
-            .spawn_fifo(move || Service { inner }.run_next());
+        self.inner.tickets.add();
         true
     }
 
@@ -856,9 +997,20 @@ impl Service {
         m.latency_seconds
             .get_or_create(&label)
             .observe((finished - created_ms).max(0) as f64 / 1e3);
-        let (result, error) = (result.as_deref(), error.as_deref());
-        self.finish(&id, status, Some(started), finished, result, error);
+        let row = Final {
+            id: id.to_string(),
+            status: status.as_str(),
+            started_ms: Some(started),
+            finished_ms: finished,
+            result,
+            error,
+        };
         m.running.dec();
+        if let Err(mpsc::SendError((id, row))) = self.inner.finals.send((id, row)) {
+            // No committer (it cannot have stopped while the service lives): commit here.
+            let (result, error) = (row.result.as_deref(), row.error.as_deref());
+            self.finish(&id, status, Some(started), finished, result, error);
+        }
     }
 
     /// Commits a final state, then retires the active record and wakes waiters.
@@ -875,16 +1027,7 @@ impl Service {
             self.inner
                 .store
                 .finish(&id.to_string(), status.as_str(), started, at, result, error);
-        self.inner
-            .metrics
-            .finished
-            .get_or_create(&StatusLabel {
-                status: status.as_str().into(),
-            })
-            .inc();
-        if let Some(a) = self.inner.active.lock().remove(id) {
-            a.done.notify_waiters();
-        }
+        self.inner.retire(id, status.as_str());
     }
 
     fn view_of_row(row: StoredJob, with_result: bool) -> JobView {

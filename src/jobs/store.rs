@@ -5,6 +5,7 @@
 use parking_lot::Mutex;
 use rusqlite::{Connection, OptionalExtension, params};
 use std::path::Path;
+use std::sync::mpsc::RecvTimeoutError;
 
 /// One row of the `jobs` table.
 #[derive(Debug, Clone, PartialEq)]
@@ -26,9 +27,25 @@ pub struct StoredJob {
     pub algorithm: String,
 }
 
+/// A job's final state, as [`Store::finish_many`] commits it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Final {
+    pub id: String,
+    pub status: &'static str,
+    pub started_ms: Option<i64>,
+    pub finished_ms: i64,
+    pub result: Option<String>,
+    pub error: Option<String>,
+}
+
 pub struct Store {
     conn: Mutex<Connection>,
+    /// Dropped with the store, which ends the checkpoint thread.
+    _checkpoints: Option<std::sync::mpsc::Sender<()>>,
 }
+
+/// How often the checkpoint thread copies the WAL back into the database.
+const CHECKPOINT_EVERY: std::time::Duration = std::time::Duration::from_millis(100);
 
 pub type StoreResult<T> = Result<T, rusqlite::Error>;
 
@@ -86,9 +103,30 @@ impl Store {
         conn.pragma_update(None, "journal_mode", "WAL")?;
         conn.pragma_update(None, "synchronous", "NORMAL")?;
         conn.busy_timeout(std::time::Duration::from_secs(5))?;
+        // Checkpoints (copying the WAL back into the database, with an fsync) run on
+        // a thread of their own, so no submission waits inside the commit that
+        // crosses the WAL's threshold for a checkpoint of thousands of pages. Under
+        // steady writes the WAL seldom starts over between two of them (new frames
+        // land while one runs), so the threshold stays as the WAL's bound: at
+        // 10,000 pages (~40 MB) a commit restarts the log, with little left to copy.
+        conn.pragma_update(None, "wal_autocheckpoint", 10_000)?;
         conn.execute_batch(SCHEMA)?;
+        let checkpoints = Connection::open(dir.join("jobs.sqlite3"))?;
+        let (stop, stopped) = std::sync::mpsc::channel::<()>();
+        let checkpointer = move || {
+            // PASSIVE: copies what it can without waiting for, or blocking, anyone.
+            let pragma = "PRAGMA wal_checkpoint(PASSIVE)";
+            while let Err(RecvTimeoutError::Timeout) = stopped.recv_timeout(CHECKPOINT_EVERY) {
+                let _ = checkpoints.query_row(pragma, [], |_| Ok(()));
+            }
+        };
+        std::thread::Builder::new()
+            .name("job-checkpoint".into())
+            .spawn(checkpointer)
+            .map_err(|e| rusqlite::Error::InvalidPath(format!("checkpoint thread: {e}").into()))?;
         Ok(Self {
             conn: Mutex::new(conn),
+            _checkpoints: Some(stop),
         })
     }
 
@@ -98,6 +136,7 @@ impl Store {
         conn.execute_batch(SCHEMA)?;
         Ok(Self {
             conn: Mutex::new(conn),
+            _checkpoints: None,
         })
     }
 
@@ -169,6 +208,29 @@ impl Store {
         )?
         .execute(params![id, status, started_ms, finished_ms, result, error])?;
         Ok(())
+    }
+
+    /// Commits many final states in one transaction: the pages they share (the
+    /// table's and the indexes' leaves) go to the WAL once, not once per job.
+    pub fn finish_many(&self, rows: &[Final]) -> StoreResult<()> {
+        let mut c = self.conn.lock();
+        let tx = c.transaction()?;
+        {
+            let mut st = tx.prepare_cached(
+                "UPDATE jobs SET status = ?2, started_ms = COALESCE(?3, started_ms), finished_ms = ?4, result = ?5, error = ?6 WHERE id = ?1",
+            )?;
+            for r in rows {
+                st.execute(params![
+                    r.id,
+                    r.status,
+                    r.started_ms,
+                    r.finished_ms,
+                    r.result,
+                    r.error
+                ])?;
+            }
+        }
+        tx.commit()
     }
 
     pub fn get(&self, id: &str) -> StoreResult<Option<StoredJob>> {
@@ -284,6 +346,48 @@ mod tests {
         assert_eq!(s.list("b", None, None, 10).unwrap().len(), 0);
         assert_eq!(s.purge_finished_before(301).unwrap(), 1);
         assert!(s.get("j0").unwrap().is_none());
+    }
+
+    /// One transaction of final states: all of them are there after reopening, and
+    /// the WAL is copied back while the store is open (the checkpoint thread).
+    #[test]
+    fn batched_final_states_survive_reopening_and_are_checkpointed() {
+        let dir = tempfile::tempdir().unwrap();
+        let rows: Vec<Final> = (0..40)
+            .map(|i| Final {
+                id: format!("j{i}"),
+                status: if i % 2 == 0 { "succeeded" } else { "failed" },
+                started_ms: Some(10 + i),
+                finished_ms: 20 + i,
+                result: (i % 2 == 0).then(|| format!("{{\"i\":{i}}}")),
+                error: (i % 2 == 1).then(|| "{}".to_string()),
+            })
+            .collect();
+        {
+            let s = Store::open(dir.path()).unwrap();
+            for i in 0..40 {
+                s.insert(&job(&format!("j{i}"), i), None).unwrap();
+            }
+            s.finish_many(&rows).unwrap();
+            // Wait for a checkpoint: the database file takes the committed pages.
+            let db = dir.path().join("jobs.sqlite3");
+            let t0 = std::time::Instant::now();
+            while std::fs::metadata(&db).unwrap().len() < 4 * 4096 {
+                assert!(t0.elapsed().as_secs() < 10, "no checkpoint within 10 s");
+                std::thread::sleep(CHECKPOINT_EVERY);
+            }
+        }
+        let s = Store::open(dir.path()).unwrap();
+        assert!(s.unfinished().unwrap().is_empty());
+        for r in &rows {
+            let j = s.get(&r.id).unwrap().unwrap();
+            assert_eq!(j.status, r.status);
+            assert_eq!(
+                (j.started_ms, j.finished_ms),
+                (r.started_ms, Some(r.finished_ms))
+            );
+            assert_eq!((&j.result, &j.error), (&r.result, &r.error));
+        }
     }
 
     #[test]
