@@ -1,11 +1,15 @@
 //! Times the load test's thesis scenario mix inside one process: per scenario, the
 //! plan (search and path products) and its result's JSON, with no HTTP or store.
 //!
-//! cargo run --release --example mix_timing [runs]
+//! cargo run --release --example mix_timing [runs]   (VERBOSE=1: one line per job)
+
+#[path = "../loadtest/scenario.rs"]
+mod scenario;
 
 use rover_planner::jobs::JobRequest;
 use rover_planner::plan::{self, Budget};
 use rover_planner::terrain::Terrain;
+use scenario::{MIX_LEN, scenario};
 use std::time::Instant;
 
 fn main() {
@@ -13,25 +17,10 @@ fn main() {
         .nth(1)
         .and_then(|a| a.parse().ok())
         .unwrap_or(200);
-    let corners = [
-        ((0, 0), (99, 99)),
-        ((99, 99), (0, 0)),
-        ((0, 99), (99, 0)),
-        ((10, 5), (90, 95)),
-    ];
     let mut total = (0.0, 0.0, 0usize, 0u64);
     let mut terrain: Option<Terrain> = None;
-    for i in 0..48u64 {
-        let (s, g) = corners[(i % 4) as usize];
-        let slope = [30.0, 35.0, 30.0, 32.0][((i / 4) % 4) as usize];
-        let k = [1.0, 0.0, 2.0][((i / 16) % 3) as usize];
-        let body = serde_json::json!({
-            "terrain": {"generator": "thesis"},
-            "start": {"row": s.0, "col": s.1},
-            "goal": {"row": g.0, "col": g.1},
-            "constraints": {"max_slope_deg": slope},
-            "cost": {"normal_weight": k}
-        });
+    for i in 0..MIX_LEN {
+        let body = scenario(i);
         let req = JobRequest::from_json(&serde_json::to_vec(&body).unwrap())
             .ok()
             .unwrap();
@@ -64,10 +53,10 @@ fn main() {
         }
     }
     println!(
-        "mean over the 48: plan {:.1} us, json {:.1} us, {} B, {} expanded",
-        total.0 / 48.0 * 1e6,
-        total.1 / 48.0 * 1e6,
-        total.2 / 48,
-        total.3 / 48
+        "mean over the {MIX_LEN} jobs of the mix: plan {:.1} us, json {:.1} us, {} B, {} expanded",
+        total.0 / MIX_LEN as f64 * 1e6,
+        total.1 / MIX_LEN as f64 * 1e6,
+        total.2 / MIX_LEN as usize,
+        total.3 / MIX_LEN
     );
 }

@@ -13,8 +13,11 @@
 //!
 //! cargo run --release --example loadtest -- --url http://127.0.0.1:8080 --rate 1000 --duration-s 20
 
+mod scenario;
+
 use hdrhistogram::Histogram;
-use serde_json::{Value, json};
+use scenario::{MIX_LEN, scenario};
+use serde_json::Value;
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime};
 use tokio::sync::Mutex;
@@ -53,27 +56,6 @@ fn args() -> Args {
     a
 }
 
-/// The thesis scenario mix: the thesis preset with the corner-to-corner mission and
-/// its variants (reverse direction, other corners, slope limits 25-35, k 0-2).
-fn scenario(i: u64) -> Value {
-    let corners = [
-        ((0, 0), (99, 99)),
-        ((99, 99), (0, 0)),
-        ((0, 99), (99, 0)),
-        ((10, 5), (90, 95)),
-    ];
-    let (s, g) = corners[(i % 4) as usize];
-    let slope = [30.0, 35.0, 30.0, 32.0][((i / 4) % 4) as usize];
-    let k = [1.0, 0.0, 2.0][((i / 16) % 3) as usize];
-    json!({
-        "terrain": {"generator": "thesis"},
-        "start": {"row": s.0, "col": s.1},
-        "goal": {"row": g.0, "col": g.1},
-        "constraints": {"max_slope_deg": slope},
-        "cost": {"normal_weight": k}
-    })
-}
-
 #[derive(Default)]
 struct Tally {
     accepted: u64,
@@ -99,10 +81,10 @@ async fn main() {
     let tally = Arc::new(Mutex::new(Tally::default()));
     let total = (a.rate * a.duration_s) as u64;
     let fetch_slots = Arc::new(tokio::sync::Semaphore::new(a.fetch_concurrency.max(1)));
-    // The mix repeats every 48 jobs: serialise each body once, so the generator's
-    // own CPU (it shares the machine with the server) goes to sending, not to JSON.
+    // The mix repeats: serialise each body once, so the generator's own CPU (it
+    // shares the machine with the server) goes to sending, not to JSON.
     let bodies: Arc<Vec<Vec<u8>>> = Arc::new(
-        (0..48)
+        (0..MIX_LEN)
             .map(|i| serde_json::to_vec(&scenario(i)).expect("JSON"))
             .collect(),
     );
@@ -124,7 +106,7 @@ async fn main() {
             tally.clone(),
         );
         let poll = Duration::from_millis(a.poll_ms);
-        let body = bodies[(i % 48) as usize].clone();
+        let body = bodies[(i % MIX_LEN) as usize].clone();
         let fetch_slots = fetch_slots.clone();
         tasks.push(tokio::spawn(async move {
             let res = client

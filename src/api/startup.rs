@@ -4,6 +4,7 @@
 use super::{AppState, router};
 use crate::config::Settings;
 use crate::jobs::Service;
+use axum::serve::ListenerExt;
 use std::net::SocketAddr;
 use tokio::net::TcpListener;
 
@@ -66,7 +67,16 @@ impl Application {
             tracing::info!("shutting down: draining");
             let _ = tokio::task::spawn_blocking(move || svc.drain(std::time::Duration::ZERO)).await;
         };
-        let served = axum::serve(self.listener, router(self.state))
+        // No Nagle: a response whose head and body leave in two writes must not
+        // wait for the client's delayed ACK (up to 40 ms on Linux) before the body
+        // goes out. (hyper mostly writes both at once; the load test's figures did
+        // not move with this.)
+        let listener = self.listener.tap_io(|tcp| {
+            if let Err(e) = tcp.set_nodelay(true) {
+                tracing::debug!("cannot set TCP_NODELAY on a connection: {e}");
+            }
+        });
+        let served = axum::serve(listener, router(self.state))
             .with_graceful_shutdown(signal)
             .await;
         let finished = tokio::task::spawn_blocking(move || service.drain(drain))
