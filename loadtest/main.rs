@@ -77,6 +77,9 @@ async fn main() {
         .build()
         .unwrap();
     let submit_h = Arc::new(Mutex::new(Histogram::<u64>::new(3).unwrap()));
+    // How late the generator itself starts each request (its share of the latency
+    // when it and the server share the cores).
+    let lag_h = Arc::new(Mutex::new(Histogram::<u64>::new(3).unwrap()));
     let done_h = Arc::new(Mutex::new(Histogram::<u64>::new(3).unwrap()));
     let tally = Arc::new(Mutex::new(Tally::default()));
     let total = (a.rate * a.duration_s) as u64;
@@ -98,6 +101,7 @@ async fn main() {
         let scheduled_wall = wall0 + interval.mul_f64(i as f64);
         let offset_us = interval.mul_f64(i as f64).as_micros() as u64;
         tokio::time::sleep_until(scheduled.into()).await;
+        let lag = lag_h.clone();
         let (client, url, sh, dh, tally) = (
             client.clone(),
             a.url.clone(),
@@ -109,6 +113,10 @@ async fn main() {
         let body = bodies[(i % MIX_LEN) as usize].clone();
         let fetch_slots = fetch_slots.clone();
         tasks.push(tokio::spawn(async move {
+            lag.lock()
+                .await
+                .record(scheduled.elapsed().as_micros() as u64)
+                .ok();
             let res = client
                 .post(format!("{url}/v1/jobs"))
                 .header("content-type", "application/json")
@@ -212,6 +220,7 @@ async fn main() {
     let wall = t0.elapsed().as_secs_f64();
     let t = tally.lock().await;
     let sh = submit_h.lock().await;
+    let lag = lag_h.lock().await;
     let dh = done_h.lock().await;
     let ms = |h: &Histogram<u64>, q: f64| h.value_at_quantile(q) as f64 / 1000.0;
     println!(
@@ -246,6 +255,13 @@ async fn main() {
         ms(&sh, 0.9),
         ms(&sh, 0.99),
         sh.max() as f64 / 1000.0
+    );
+    println!(
+        "generator start lag ms: p50 {:.2} p90 {:.2} p99 {:.2} max {:.2} (part of the submit latency)",
+        ms(&lag, 0.5),
+        ms(&lag, 0.9),
+        ms(&lag, 0.99),
+        lag.max() as f64 / 1000.0
     );
     println!(
         "submit-to-done ms: p50 {:.2} p90 {:.2} p99 {:.2} max {:.2} (poll interval {} ms)",
