@@ -126,10 +126,9 @@ const MAX_COMMIT_BATCH: usize = 256;
 /// Runs waiting for a planner thread, as a count: each `enqueue` adds one and wakes
 /// a thread, which takes one and runs the queue's head. Each planner thread of the
 /// rayon pool blocks here for its whole life, rather than going back to rayon
-/// between jobs: rayon's idle threads spin and yield before they sleep, and with
-/// jobs arriving every few hundred microseconds that spinning cost each job as
-/// much CPU again as its plan (0.5-0.8 ms per job on the planner threads, against
-/// 0.26 ms planning alone, on the 2-core load test).
+/// between jobs: rayon's idle threads spin and yield before they sleep, which on
+/// the 2-core load test at 200 jobs/s cost the planner threads 0.80 ms of CPU a
+/// job, against 0.60 ms waiting here.
 #[derive(Default)]
 struct Tickets {
     /// (waiting runs, closed)
@@ -564,14 +563,7 @@ impl Service {
                     if inner.store.finish_many(&rows).is_err() {
                         // One at a time, so one bad row cannot hold back the others.
                         for r in &rows {
-                            let _ = inner.store.finish(
-                                &r.id,
-                                r.status,
-                                r.started_ms,
-                                r.finished_ms,
-                                r.result.as_deref(),
-                                r.error.as_deref(),
-                            );
+                            let _ = inner.store.finish_many(std::slice::from_ref(r));
                         }
                     }
                     for (id, row) in ids.drain(..).zip(rows.drain(..)) {

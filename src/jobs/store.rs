@@ -72,6 +72,9 @@ CREATE INDEX IF NOT EXISTS jobs_status ON jobs(status);
 CREATE UNIQUE INDEX IF NOT EXISTS jobs_idem ON jobs(owner, idem_key) WHERE idem_key IS NOT NULL;
 ";
 
+/// A job's final state; its start time where it started (else the one stored).
+const FINISH: &str = "UPDATE jobs SET status = ?2, started_ms = COALESCE(?3, started_ms), finished_ms = ?4, result = ?5, error = ?6 WHERE id = ?1";
+
 const COLS: &str = "id, owner, status, priority, created_ms, started_ms, finished_ms, deadline_ms, request, result, error, terrain_id, algorithm";
 
 fn row(r: &rusqlite::Row<'_>) -> rusqlite::Result<StoredJob> {
@@ -203,10 +206,14 @@ impl Store {
         error: Option<&str>,
     ) -> StoreResult<()> {
         let c = self.conn.lock();
-        c.prepare_cached(
-            "UPDATE jobs SET status = ?2, started_ms = COALESCE(?3, started_ms), finished_ms = ?4, result = ?5, error = ?6 WHERE id = ?1",
-        )?
-        .execute(params![id, status, started_ms, finished_ms, result, error])?;
+        c.prepare_cached(FINISH)?.execute(params![
+            id,
+            status,
+            started_ms,
+            finished_ms,
+            result,
+            error
+        ])?;
         Ok(())
     }
 
@@ -216,9 +223,7 @@ impl Store {
         let mut c = self.conn.lock();
         let tx = c.transaction()?;
         {
-            let mut st = tx.prepare_cached(
-                "UPDATE jobs SET status = ?2, started_ms = COALESCE(?3, started_ms), finished_ms = ?4, result = ?5, error = ?6 WHERE id = ?1",
-            )?;
+            let mut st = tx.prepare_cached(FINISH)?;
             for r in rows {
                 st.execute(params![
                     r.id,
