@@ -111,8 +111,10 @@ impl Store {
         // crosses the WAL's threshold for a checkpoint of thousands of pages. Under
         // steady writes the WAL seldom starts over between two of them (new frames
         // land while one runs), so the threshold stays as the WAL's bound: at
-        // 10,000 pages (~40 MB) a commit restarts the log, with little left to copy.
-        conn.pragma_update(None, "wal_autocheckpoint", 10_000)?;
+        // 2,000 pages (~8 MB) a commit restarts the log, with little left to copy.
+        // (At 10,000 the p99 submit latency at 1,050 jobs/s was 19-23 ms, against
+        // 15-18 ms at 2,000, in three interleaved pairs of load runs.)
+        conn.pragma_update(None, "wal_autocheckpoint", 2_000)?;
         conn.execute_batch(SCHEMA)?;
         let checkpoints = Connection::open(dir.join("jobs.sqlite3"))?;
         let (stop, stopped) = std::sync::mpsc::channel::<()>();
