@@ -249,26 +249,24 @@ async fn main() {
         t.last_done_us as f64 / 1e6,
         done as f64 / (t.last_done_us.max(1) as f64 / 1e6)
     );
+    // The same four quantiles for every latency reported.
+    let quantiles = |h: &Histogram<u64>| {
+        format!(
+            "p50 {:.2} p90 {:.2} p99 {:.2} max {:.2}",
+            ms(h, 0.5),
+            ms(h, 0.9),
+            ms(h, 0.99),
+            h.max() as f64 / 1000.0
+        )
+    };
+    println!("submit latency ms: {}", quantiles(&sh));
     println!(
-        "submit latency ms: p50 {:.2} p90 {:.2} p99 {:.2} max {:.2}",
-        ms(&sh, 0.5),
-        ms(&sh, 0.9),
-        ms(&sh, 0.99),
-        sh.max() as f64 / 1000.0
+        "generator start lag ms: {} (part of the submit latency)",
+        quantiles(&lag)
     );
     println!(
-        "generator start lag ms: p50 {:.2} p90 {:.2} p99 {:.2} max {:.2} (part of the submit latency)",
-        ms(&lag, 0.5),
-        ms(&lag, 0.9),
-        ms(&lag, 0.99),
-        lag.max() as f64 / 1000.0
-    );
-    println!(
-        "submit-to-done ms: p50 {:.2} p90 {:.2} p99 {:.2} max {:.2} (poll interval {} ms)",
-        ms(&dh, 0.5),
-        ms(&dh, 0.9),
-        ms(&dh, 0.99),
-        dh.max() as f64 / 1000.0,
+        "submit-to-done ms: {} (poll interval {} ms)",
+        quantiles(&dh),
         a.poll_ms
     );
     if t.lost > 0 || t.accepted != t.succeeded + t.failed {
