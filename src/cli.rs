@@ -282,6 +282,10 @@ struct ServeArgs {
     /// recently used terrains are evicted beyond it and reloaded from the data dir.
     #[arg(long, env = "ROVER_PLANNER_MAX_TERRAIN_CACHE_BYTES", default_value_t = crate::jobs::terrains::DEFAULT_CACHE_BYTES)]
     max_terrain_cache_bytes: usize,
+    /// Bound on the job store's write-ahead log in bytes: it starts over whenever
+    /// writes pause, and at this size at the latest (holding writes for a few ms).
+    #[arg(long, env = "ROVER_PLANNER_MAX_WAL_BYTES", default_value_t = crate::jobs::store::DEFAULT_MAX_WAL_BYTES)]
+    max_wal_bytes: u64,
     #[command(flatten)]
     limits: Limits,
 }
@@ -370,6 +374,7 @@ fn serve(args: ServeArgs) -> ExitCode {
     service.result_ttl = Duration::from_secs(args.result_ttl_s);
     service.max_deadline = Duration::from_millis(args.max_deadline_ms);
     service.terrain_cache_bytes = args.max_terrain_cache_bytes;
+    service.max_wal_bytes = args.max_wal_bytes;
     service.data_dir = Some(args.data_dir.clone());
     let settings = Settings {
         addr: args.addr.clone(),

@@ -52,6 +52,8 @@ pub struct ServiceConfig {
     /// Durable state: the job store and stored terrains (`<data_dir>/terrains`).
     /// `None` keeps everything in memory (tests, `plan`).
     pub data_dir: Option<PathBuf>,
+    /// Bound on the job store's write-ahead log, bytes (see `store::WalKeeper`).
+    pub max_wal_bytes: u64,
 }
 
 impl Default for ServiceConfig {
@@ -66,6 +68,7 @@ impl Default for ServiceConfig {
             terrain_cache_bytes: DEFAULT_CACHE_BYTES,
             max_job_memory: DEFAULT_MAX_JOB_MEMORY,
             data_dir: None,
+            max_wal_bytes: crate::jobs::store::DEFAULT_MAX_WAL_BYTES,
         }
     }
 }
@@ -441,7 +444,7 @@ impl Service {
     /// were queued or running when the process last stopped.
     pub fn new(config: ServiceConfig) -> Result<Self, String> {
         let store = match &config.data_dir {
-            Some(dir) => Store::open(dir),
+            Some(dir) => Store::open_with(dir, config.max_wal_bytes),
             None => Store::open_in_memory(),
         }
         .map_err(|e| format!("cannot open the job store: {e}"))?;

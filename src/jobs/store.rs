@@ -47,6 +47,67 @@ pub struct Store {
 /// How often the checkpoint thread copies the WAL back into the database.
 const CHECKPOINT_EVERY: std::time::Duration = std::time::Duration::from_millis(100);
 
+/// Default bound on the WAL: 256 MiB, about 5 s of writes at 1,050 jobs/s of the
+/// thesis mix (13 pages a job). A restart at the bound held writers for 1.5-8 ms
+/// here; smaller bounds mean more of them.
+pub const DEFAULT_MAX_WAL_BYTES: u64 = 256 << 20;
+
+/// SQLite's own busy handler sleeps 1, 2, 5, 10 ... ms between tries; the locks
+/// here are held for well under a millisecond, so try again every 50 us, for 5 s.
+fn brief_waits(tries: i32) -> bool {
+    std::thread::sleep(std::time::Duration::from_micros(50));
+    tries < 100_000
+}
+
+/// Runs one checkpoint in `mode`: (busy, frames in the WAL, frames copied back).
+fn checkpoint(c: &Connection, mode: &str) -> StoreResult<(i64, i64, i64)> {
+    c.query_row(&format!("PRAGMA wal_checkpoint({mode})"), [], |r| {
+        Ok((r.get(0)?, r.get(1)?, r.get(2)?))
+    })
+}
+
+/// When the checkpoint thread starts the WAL over. SQLite starts a log over only
+/// once every frame in it is copied back, so a restart holds writers off for the
+/// last copy and its fsyncs, and submissions wait that long. Copying alone does
+/// not (PASSIVE checkpoints run beside the writer), and readers look only at the
+/// frames not yet copied, so a long WAL costs disk, not time. Hence: restart when
+/// writes pause (nothing left to copy, nobody waiting) or when the WAL reaches its
+/// bound. (Restarting at 2,000 pages, as SQLite's own checkpoint did, held writers
+/// 5-14 ms five times a second at 1,050 jobs/s: a p99 submit latency of 15-20 ms
+/// instead of 6-10.)
+#[derive(Debug)]
+struct WalKeeper {
+    max_frames: i64,
+    last_log: i64,
+    /// The WAL length at the last restart: it stays put until the next commit.
+    restarted_at: Option<i64>,
+}
+
+impl WalKeeper {
+    fn new(max_frames: i64) -> Self {
+        Self {
+            max_frames,
+            last_log: -1,
+            restarted_at: None,
+        }
+    }
+
+    /// After a pass that found `log` frames, `copied` of them copied back:
+    /// whether to restart the WAL now.
+    fn after_pass(&mut self, log: i64, copied: i64) -> bool {
+        let paused = log == self.last_log;
+        self.last_log = log;
+        if log <= 0 || self.restarted_at == Some(log) {
+            return false;
+        }
+        (paused && copied == log) || log >= self.max_frames
+    }
+
+    fn restarted(&mut self, log: i64) {
+        self.restarted_at = Some(log);
+    }
+}
+
 pub type StoreResult<T> = Result<T, rusqlite::Error>;
 
 const SCHEMA: &str = "
@@ -96,8 +157,14 @@ fn row(r: &rusqlite::Row<'_>) -> rusqlite::Result<StoredJob> {
 }
 
 impl Store {
-    /// Opens (or creates) `<dir>/jobs.sqlite3`.
+    /// Opens (or creates) `<dir>/jobs.sqlite3` with the default WAL bound.
     pub fn open(dir: &Path) -> StoreResult<Self> {
+        Self::open_with(dir, DEFAULT_MAX_WAL_BYTES)
+    }
+
+    /// Opens (or creates) `<dir>/jobs.sqlite3`; the WAL starts over once it holds
+    /// `max_wal_bytes`, or sooner whenever writes pause (see [`WalKeeper`]).
+    pub fn open_with(dir: &Path, max_wal_bytes: u64) -> StoreResult<Self> {
         std::fs::create_dir_all(dir)
             .map_err(|e| rusqlite::Error::InvalidPath(format!("{}: {e}", dir.display()).into()))?;
         let conn = Connection::open(dir.join("jobs.sqlite3"))?;
@@ -105,24 +172,46 @@ impl Store {
         // the call returns); only an OS crash can lose the last commits.
         conn.pragma_update(None, "journal_mode", "WAL")?;
         conn.pragma_update(None, "synchronous", "NORMAL")?;
-        conn.busy_timeout(std::time::Duration::from_secs(5))?;
-        // Checkpoints (copying the WAL back into the database, with an fsync) run on
-        // a thread of their own, so no submission waits inside the commit that
-        // crosses the WAL's threshold for a checkpoint of thousands of pages. Under
-        // steady writes the WAL seldom starts over between two of them (new frames
-        // land while one runs), so the threshold stays as the WAL's bound: at
-        // 2,000 pages (~8 MB) a commit restarts the log, with little left to copy.
-        // (At 10,000 the p99 submit latency at 1,050 jobs/s was 19-23 ms, against
-        // 15-18 ms at 2,000, in three interleaved pairs of load runs.)
-        conn.pragma_update(None, "wal_autocheckpoint", 2_000)?;
+        conn.busy_handler(Some(brief_waits))?;
         conn.execute_batch(SCHEMA)?;
+        let page: i64 = conn.query_row("PRAGMA page_size", [], |r| r.get(0))?;
+        let max_frames = (max_wal_bytes / page.max(512) as u64).clamp(64, i64::MAX as u64) as i64;
+        // Checkpoints run on a thread of their own (below). SQLite's own, run inside
+        // the commit that crosses its threshold, is only the backstop should that
+        // thread fall behind: it held every submission behind two fsyncs.
+        conn.pragma_update(
+            None,
+            "wal_autocheckpoint",
+            max_frames.saturating_add(max_frames / 4),
+        )?;
         let checkpoints = Connection::open(dir.join("jobs.sqlite3"))?;
+        checkpoints.busy_handler(Some(brief_waits))?;
+        let db = std::fs::File::open(dir.join("jobs.sqlite3"))
+            .map_err(|e| rusqlite::Error::InvalidPath(format!("{}: {e}", dir.display()).into()))?;
         let (stop, stopped) = std::sync::mpsc::channel::<()>();
         let checkpointer = move || {
-            // PASSIVE: copies what it can without waiting for, or blocking, anyone.
-            let pragma = "PRAGMA wal_checkpoint(PASSIVE)";
+            let mut keeper = WalKeeper::new(max_frames);
             while let Err(RecvTimeoutError::Timeout) = stopped.recv_timeout(CHECKPOINT_EVERY) {
-                let _ = checkpoints.query_row(pragma, [], |_| Ok(()));
+                // PASSIVE copies what it can without waiting for, or blocking, anyone.
+                let Ok((_, log, copied)) = checkpoint(&checkpoints, "PASSIVE") else {
+                    continue;
+                };
+                // A PASSIVE pass syncs the WAL but syncs the database only when it
+                // copied the whole WAL, which under steady writes it never does:
+                // the copied pages would pile up for the restart's fsync to write
+                // (85 ms for 300 MB here), with writers held off.
+                if copied > 0 {
+                    let _ = db.sync_data();
+                }
+                if keeper.after_pass(log, copied) {
+                    // What landed during the first pass, then the short remainder with
+                    // writers held off, so that the next commit starts the log over.
+                    let _ = checkpoint(&checkpoints, "PASSIVE");
+                    let _ = db.sync_data();
+                    if let Ok((0, _, _)) = checkpoint(&checkpoints, "RESTART") {
+                        keeper.restarted(log);
+                    }
+                }
             }
         };
         std::thread::Builder::new()
@@ -395,6 +484,62 @@ mod tests {
             );
             assert_eq!((&j.result, &j.error), (&r.result, &r.error));
         }
+    }
+
+    #[test]
+    fn the_wal_restarts_when_writes_pause_or_at_its_bound() {
+        let mut k = WalKeeper::new(1_000);
+        // Growing under writes: no restart below the bound, one at it.
+        assert!(!k.after_pass(100, 40));
+        assert!(!k.after_pass(400, 390));
+        assert!(k.after_pass(1_000, 900));
+        k.restarted(1_000);
+        // The log keeps its length until the next commit: no second restart.
+        assert!(!k.after_pass(1_000, 1_000));
+        // New commits start it over; a pause with everything copied restarts it.
+        assert!(!k.after_pass(30, 30));
+        assert!(k.after_pass(30, 30));
+        // A pause with frames still to copy (a reader held them) waits.
+        let mut k = WalKeeper::new(1_000);
+        assert!(!k.after_pass(50, 20));
+        assert!(!k.after_pass(50, 20));
+        assert!(!k.after_pass(0, 0));
+        assert!(!k.after_pass(0, 0));
+    }
+
+    /// Frames in the WAL since it last started over, as a checkpoint reports them.
+    fn wal_frames(dir: &Path) -> i64 {
+        let c = Connection::open(dir.join("jobs.sqlite3")).unwrap();
+        checkpoint(&c, "PASSIVE").unwrap().1
+    }
+
+    #[test]
+    fn steady_writes_keep_the_wal_near_its_bound_and_a_pause_restarts_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let bound = 64 * 4096;
+        let s = Store::open_with(dir.path(), bound).unwrap();
+        let wal = dir.path().join("jobs.sqlite3-wal");
+        let (mut longest, mut written) = (0, 0);
+        let t0 = std::time::Instant::now();
+        let mut i = 0;
+        while t0.elapsed() < std::time::Duration::from_millis(1_500) {
+            s.insert(&job(&format!("j{i}"), i), None).unwrap();
+            i += 1;
+            written += 4 * 4096;
+            longest = longest.max(std::fs::metadata(&wal).map_or(0, |m| m.len()));
+            std::thread::sleep(std::time::Duration::from_micros(500));
+        }
+        // Without restarts the file would hold every frame written (four pages a
+        // row at least); with them it stays within a few passes' worth of frames.
+        assert!(
+            longest < written / 3,
+            "WAL reached {longest} B for {written} B written"
+        );
+        // Writes pause: the WAL starts over at the next commit.
+        std::thread::sleep(CHECKPOINT_EVERY * 5);
+        s.insert(&job("last", i), None).unwrap();
+        assert!(wal_frames(dir.path()) < 20);
+        assert!(s.get("j0").unwrap().is_some() && s.get("last").unwrap().is_some());
     }
 
     #[test]
