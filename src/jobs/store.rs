@@ -175,7 +175,8 @@ impl Store {
         conn.busy_handler(Some(brief_waits))?;
         conn.execute_batch(SCHEMA)?;
         let page: i64 = conn.query_row("PRAGMA page_size", [], |r| r.get(0))?;
-        let max_frames = (max_wal_bytes / page.max(512) as u64).clamp(64, i64::MAX as u64) as i64;
+        // SQLite takes the backstop's threshold as a C int.
+        let max_frames = (max_wal_bytes / page.max(512) as u64).clamp(64, 1 << 30) as i64;
         // Checkpoints run on a thread of their own (below). SQLite's own, run inside
         // the commit that crosses its threshold, is only the backstop should that
         // thread fall behind: it held every submission behind two fsyncs.
