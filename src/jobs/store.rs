@@ -192,6 +192,7 @@ impl Store {
         let (stop, stopped) = std::sync::mpsc::channel::<()>();
         let checkpointer = move || {
             let mut keeper = WalKeeper::new(max_frames);
+            let mut synced = 0;
             while let Err(RecvTimeoutError::Timeout) = stopped.recv_timeout(CHECKPOINT_EVERY) {
                 // PASSIVE copies what it can without waiting for, or blocking, anyone.
                 let Ok((_, log, copied)) = checkpoint(&checkpoints, "PASSIVE") else {
@@ -201,8 +202,10 @@ impl Store {
                 // copied the whole WAL, which under steady writes it never does:
                 // the copied pages would pile up for the restart's fsync to write
                 // (85 ms for 300 MB here), with writers held off.
-                if copied > 0 {
+                // (`copied` counts from the WAL's start: a change means new pages.)
+                if copied > 0 && copied != synced {
                     let _ = db.sync_data();
+                    synced = copied;
                 }
                 if keeper.after_pass(log, copied) {
                     // What landed during the first pass, then the short remainder with
