@@ -66,19 +66,19 @@ fn checkpoint(c: &Connection, mode: &str) -> StoreResult<(i64, i64, i64)> {
     })
 }
 
-/// When the checkpoint thread starts the WAL over. SQLite starts a log over only
-/// once every frame in it is copied back, so a restart holds writers off for the
-/// last copy and its fsyncs, and submissions wait that long. Copying alone does
-/// not (PASSIVE checkpoints run beside the writer), and readers look only at the
-/// frames not yet copied, so a long WAL costs disk, not time. Hence: restart when
-/// writes pause (nothing left to copy, nobody waiting) or when the WAL reaches its
-/// bound. (Restarting at 2,000 pages, as SQLite's own checkpoint did, held writers
+/// When the checkpoint thread starts the WAL over. SQLite starts a log over at
+/// the first commit after a checkpoint has copied every frame back; when writes
+/// pause, the thread's next PASSIVE pass does that by itself. Under steady writes
+/// no pass ever catches up, so at its bound the thread runs a RESTART checkpoint,
+/// which holds writers off for the last copy and its fsyncs (1.5-8 ms here), and
+/// submissions wait that long. Until then a long WAL costs disk, not time: copying
+/// runs beside the writer, and readers look only at the frames not yet copied.
+/// (Restarting at 2,000 pages, as SQLite's own checkpoint did, held writers
 /// 5-14 ms five times a second at 1,050 jobs/s: a p99 submit latency of 15-20 ms
-/// instead of 6-10.)
+/// instead of 6-12.)
 #[derive(Debug)]
 struct WalKeeper {
     max_frames: i64,
-    last_log: i64,
     /// The WAL length at the last restart: it stays put until the next commit.
     restarted_at: Option<i64>,
 }
@@ -87,20 +87,13 @@ impl WalKeeper {
     fn new(max_frames: i64) -> Self {
         Self {
             max_frames,
-            last_log: -1,
             restarted_at: None,
         }
     }
 
-    /// After a pass that found `log` frames, `copied` of them copied back:
-    /// whether to restart the WAL now.
-    fn after_pass(&mut self, log: i64, copied: i64) -> bool {
-        let paused = log == self.last_log;
-        self.last_log = log;
-        if log <= 0 || self.restarted_at == Some(log) {
-            return false;
-        }
-        (paused && copied == log) || log >= self.max_frames
+    /// After a pass that found `log` frames: whether to restart the WAL now.
+    fn after_pass(&mut self, log: i64) -> bool {
+        log >= self.max_frames && self.restarted_at != Some(log)
     }
 
     fn restarted(&mut self, log: i64) {
@@ -207,13 +200,13 @@ impl Store {
                     let _ = db.sync_data();
                     synced = copied;
                 }
-                if keeper.after_pass(log, copied) {
+                if keeper.after_pass(log) {
                     // What landed during the first pass, then the short remainder with
                     // writers held off, so that the next commit starts the log over.
                     let _ = checkpoint(&checkpoints, "PASSIVE");
                     let _ = db.sync_data();
-                    if let Ok((0, _, _)) = checkpoint(&checkpoints, "RESTART") {
-                        keeper.restarted(log);
+                    if let Ok((0, now, _)) = checkpoint(&checkpoints, "RESTART") {
+                        keeper.restarted(now);
                     }
                 }
             }
@@ -491,24 +484,17 @@ mod tests {
     }
 
     #[test]
-    fn the_wal_restarts_when_writes_pause_or_at_its_bound() {
+    fn the_wal_restarts_once_at_its_bound() {
         let mut k = WalKeeper::new(1_000);
-        // Growing under writes: no restart below the bound, one at it.
-        assert!(!k.after_pass(100, 40));
-        assert!(!k.after_pass(400, 390));
-        assert!(k.after_pass(1_000, 900));
-        k.restarted(1_000);
+        assert!(!k.after_pass(100));
+        assert!(!k.after_pass(999));
+        assert!(k.after_pass(1_000));
+        k.restarted(1_020);
         // The log keeps its length until the next commit: no second restart.
-        assert!(!k.after_pass(1_000, 1_000));
-        // New commits start it over; a pause with everything copied restarts it.
-        assert!(!k.after_pass(30, 30));
-        assert!(k.after_pass(30, 30));
-        // A pause with frames still to copy (a reader held them) waits.
-        let mut k = WalKeeper::new(1_000);
-        assert!(!k.after_pass(50, 20));
-        assert!(!k.after_pass(50, 20));
-        assert!(!k.after_pass(0, 0));
-        assert!(!k.after_pass(0, 0));
+        assert!(!k.after_pass(1_020));
+        // Commits start it over, and it grows to the bound again.
+        assert!(!k.after_pass(30));
+        assert!(k.after_pass(1_500));
     }
 
     /// Frames in the WAL since it last started over, as a checkpoint reports them.
@@ -518,10 +504,9 @@ mod tests {
     }
 
     #[test]
-    fn steady_writes_keep_the_wal_near_its_bound_and_a_pause_restarts_it() {
+    fn steady_writes_keep_the_wal_near_its_bound() {
         let dir = tempfile::tempdir().unwrap();
-        let bound = 64 * 4096;
-        let s = Store::open_with(dir.path(), bound).unwrap();
+        let s = Store::open_with(dir.path(), 64 * 4096).unwrap();
         let wal = dir.path().join("jobs.sqlite3-wal");
         let (mut longest, mut written) = (0, 0);
         let t0 = std::time::Instant::now();
@@ -539,9 +524,21 @@ mod tests {
             longest < written / 3,
             "WAL reached {longest} B for {written} B written"
         );
-        // Writes pause: the WAL starts over at the next commit.
+        assert!(s.get("j0").unwrap().is_some());
+    }
+
+    #[test]
+    fn a_pause_in_writes_restarts_the_wal() {
+        let dir = tempfile::tempdir().unwrap();
+        // A bound no test reaches: only the pause can start the log over (50 rows
+        // write some 200 frames).
+        let s = Store::open_with(dir.path(), 1 << 40).unwrap();
+        for i in 0..50 {
+            s.insert(&job(&format!("j{i}"), i), None).unwrap();
+        }
+        // (Looking at the WAL here would checkpoint it, and end the test's point.)
         std::thread::sleep(CHECKPOINT_EVERY * 5);
-        s.insert(&job("last", i), None).unwrap();
+        s.insert(&job("last", 50), None).unwrap();
         assert!(wal_frames(dir.path()) < 20);
         assert!(s.get("j0").unwrap().is_some() && s.get("last").unwrap().is_some());
     }
