@@ -59,6 +59,11 @@ fn brief_waits(tries: i32) -> bool {
     tries < 100_000
 }
 
+/// A file-system failure as the store's error type.
+fn io_error(what: &dyn std::fmt::Display, e: std::io::Error) -> rusqlite::Error {
+    rusqlite::Error::InvalidPath(format!("{what}: {e}").into())
+}
+
 /// Runs one checkpoint in `mode`: (busy, frames in the WAL, frames copied back).
 fn checkpoint(c: &Connection, mode: &str) -> StoreResult<(i64, i64, i64)> {
     c.query_row(&format!("PRAGMA wal_checkpoint({mode})"), [], |r| {
@@ -158,9 +163,9 @@ impl Store {
     /// Opens (or creates) `<dir>/jobs.sqlite3`; the WAL starts over once it holds
     /// `max_wal_bytes`, or sooner whenever writes pause (see [`WalKeeper`]).
     pub fn open_with(dir: &Path, max_wal_bytes: u64) -> StoreResult<Self> {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| rusqlite::Error::InvalidPath(format!("{}: {e}", dir.display()).into()))?;
-        let conn = Connection::open(dir.join("jobs.sqlite3"))?;
+        std::fs::create_dir_all(dir).map_err(|e| io_error(&dir.display(), e))?;
+        let path = dir.join("jobs.sqlite3");
+        let conn = Connection::open(&path)?;
         // WAL + NORMAL: a commit survives a process crash (the WAL is written before
         // the call returns); only an OS crash can lose the last commits.
         conn.pragma_update(None, "journal_mode", "WAL")?;
@@ -178,33 +183,33 @@ impl Store {
             "wal_autocheckpoint",
             max_frames.saturating_add(max_frames / 4),
         )?;
-        let checkpoints = Connection::open(dir.join("jobs.sqlite3"))?;
+        let checkpoints = Connection::open(&path)?;
         checkpoints.busy_handler(Some(brief_waits))?;
-        let db = std::fs::File::open(dir.join("jobs.sqlite3"))
-            .map_err(|e| rusqlite::Error::InvalidPath(format!("{}: {e}", dir.display()).into()))?;
+        let db = std::fs::File::open(&path).map_err(|e| io_error(&path.display(), e))?;
         let (stop, stopped) = std::sync::mpsc::channel::<()>();
         let checkpointer = move || {
             let mut keeper = WalKeeper::new(max_frames);
+            // A PASSIVE pass copies what it can without waiting for, or blocking,
+            // anyone. It syncs the WAL, but the database only when it copied the
+            // whole WAL, which under steady writes it never does: the copied pages
+            // would pile up for the restart's fsync to write (84 ms for 300 MB
+            // here), with writers held off. So the database is synced here after
+            // each pass that copied new pages (`copied` counts from the WAL's start).
             let mut synced = 0;
-            while let Err(RecvTimeoutError::Timeout) = stopped.recv_timeout(CHECKPOINT_EVERY) {
-                // PASSIVE copies what it can without waiting for, or blocking, anyone.
-                let Ok((_, log, copied)) = checkpoint(&checkpoints, "PASSIVE") else {
-                    continue;
-                };
-                // A PASSIVE pass syncs the WAL but syncs the database only when it
-                // copied the whole WAL, which under steady writes it never does:
-                // the copied pages would pile up for the restart's fsync to write
-                // (85 ms for 300 MB here), with writers held off.
-                // (`copied` counts from the WAL's start: a change means new pages.)
+            let mut pass = || {
+                let (_, log, copied) = checkpoint(&checkpoints, "PASSIVE")?;
                 if copied > 0 && copied != synced {
                     let _ = db.sync_data();
                     synced = copied;
                 }
+                StoreResult::Ok(log)
+            };
+            while let Err(RecvTimeoutError::Timeout) = stopped.recv_timeout(CHECKPOINT_EVERY) {
+                let Ok(log) = pass() else { continue };
                 if keeper.after_pass(log) {
                     // What landed during the first pass, then the short remainder with
                     // writers held off, so that the next commit starts the log over.
-                    let _ = checkpoint(&checkpoints, "PASSIVE");
-                    let _ = db.sync_data();
+                    let _ = pass();
                     if let Ok((0, now, _)) = checkpoint(&checkpoints, "RESTART") {
                         keeper.restarted(now);
                     }
@@ -214,7 +219,7 @@ impl Store {
         std::thread::Builder::new()
             .name("job-checkpoint".into())
             .spawn(checkpointer)
-            .map_err(|e| rusqlite::Error::InvalidPath(format!("checkpoint thread: {e}").into()))?;
+            .map_err(|e| io_error(&"checkpoint thread", e))?;
         Ok(Self {
             conn: Mutex::new(conn),
             _checkpoints: Some(stop),
