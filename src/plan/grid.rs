@@ -9,7 +9,7 @@
 //! only layers a search reads.
 
 use super::request::{Algorithm, Constraints, HeuristicKind};
-use super::search::{self, Budget, Outcome, SearchSpace, Settings, StopReason};
+use super::search::{self, Budget, EveryMove, Outcome, SearchSpace, Settings, StopReason, Visit};
 use crate::terrain::Terrain;
 use crate::terrain::layers::slope_deg_of;
 use serde::{Deserialize, Serialize};
@@ -270,31 +270,10 @@ impl<'a> GridSpace<'a> {
         self.normals[j][2] >= self.min_nz
     }
 
-    /// Row and column of a state. `(i + 0.5) / cols` lies at least `0.5 / cols`
-    /// inside its row's interval, far beyond f64 rounding for any u32 state, so the
-    /// truncated product is the exact row.
+    /// The heuristic of cell `i` at row `r`, column `c`.
     #[inline(always)]
-    fn rc(&self, i: usize) -> (usize, usize) {
-        let r = ((i as f64 + 0.5) * self.inv_cols) as usize;
-        (r, i - r * self.cols)
-    }
-}
-
-impl SearchSpace for GridSpace<'_> {
-    type Payload = ();
-
-    fn num_states(&self) -> usize {
-        self.z.len()
-    }
-
-    #[inline(always)]
-    fn heuristic(&self, state: u32, _: &()) -> f64 {
-        let i = state as usize;
-        let (r, c) = self.rc(i);
-        let (dr, dc) = (
-            (r as f64 - self.goal_rc.0).abs(),
-            (c as f64 - self.goal_rc.1).abs(),
-        );
+    fn heuristic_at(&self, r: f64, c: f64, i: usize) -> f64 {
+        let (dr, dc) = ((r - self.goal_rc.0).abs(), (c - self.goal_rc.1).abs());
         let h = match self.heuristic {
             Heuristic::Zero => return 0.0,
             Heuristic::Kind(kind, s) => match kind {
@@ -317,6 +296,30 @@ impl SearchSpace for GridSpace<'_> {
         // With a goal tolerance, any goal cell is up to tol closer: h - tol stays
         // admissible and consistent (it is a distance minus a constant, floored at 0).
         (h - self.tol_m).max(0.0)
+    }
+
+    /// Row and column of a state. `(i + 0.5) / cols` lies at least `0.5 / cols`
+    /// inside its row's interval, far beyond f64 rounding for any u32 state, so the
+    /// truncated product is the exact row.
+    #[inline(always)]
+    fn rc(&self, i: usize) -> (usize, usize) {
+        let r = ((i as f64 + 0.5) * self.inv_cols) as usize;
+        (r, i - r * self.cols)
+    }
+}
+
+impl SearchSpace for GridSpace<'_> {
+    type Payload = ();
+
+    fn num_states(&self) -> usize {
+        self.z.len()
+    }
+
+    #[inline(always)]
+    fn heuristic(&self, state: u32, _: &()) -> f64 {
+        let i = state as usize;
+        let (r, c) = self.rc(i);
+        self.heuristic_at(r as f64, c as f64, i)
     }
 
     #[inline]
@@ -364,38 +367,72 @@ impl SearchSpace for GridSpace<'_> {
 
     #[inline]
     fn expand(&self, state: u32, _: &(), emit: &mut impl FnMut(u32, f64, ())) {
+        self.expand_into(state, &(), &mut EveryMove(emit));
+    }
+
+    /// Interior cells (all but the border) take a branch-free path: all eight
+    /// moves' costs are computed at once (the compiler vectorises them) and handed
+    /// over with a mask of the moves that exist, so the visitor can test them all
+    /// against its records without a branch per neighbour. Which neighbours are
+    /// open, closed or passable is what a branch per move could never predict.
+    #[inline]
+    fn expand_into(&self, state: u32, _: &(), v: &mut impl Visit<()>) {
         let i = state as usize;
         let (r, c) = self.rc(i);
-        let interior = r > 0 && c > 0 && r + 1 < self.rows && c + 1 < self.cols;
+        let (za, na) = (self.z[i], self.normals[i]);
+        let cost = |m: usize, j: usize| {
+            let dz = self.z[j] - za;
+            let nb = self.normals[j];
+            let dot = na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2];
+            let ok = dz.abs() <= self.max_step;
+            (
+                ok,
+                (self.d2[m] + dz * dz).sqrt() * (1.0 + self.k * (1.0 - dot)),
+            )
+        };
+        if r > 0 && c > 0 && r + 1 < self.rows && c + 1 < self.cols {
+            let mut next = [0u32; 8];
+            let mut step = [0.0f64; 8];
+            let (mut pass, mut low) = (0u32, 0u32);
+            for m in 0..8 {
+                let j = (i as isize + self.offsets[m]) as usize;
+                next[m] = j as u32;
+                let (ok, c) = cost(m, j);
+                step[m] = c;
+                pass |= u32::from(self.passable(j)) << m;
+                low |= u32::from(ok) << m;
+            }
+            // No corner cutting: a diagonal needs both its orthogonal cells passable.
+            let b = |k: u32| (pass >> k) & 1;
+            let corners =
+                (b(0) & b(1)) | (b(2) & b(1)) << 1 | (b(0) & b(3)) << 2 | (b(2) & b(3)) << 3;
+            let moves = if self.nmoves == 8 { 0xFF } else { 0x0F };
+            let valid = pass & low & (0x0F | corners << 4) & moves;
+            let (rf, cf) = (r as f64, c as f64);
+            v.offer_eight(&next, &step, valid as u8, (), |m| {
+                let (dr, dc) = MOVES[m];
+                self.heuristic_at(rf + dr as f64, cf + dc as f64, next[m] as usize)
+            });
+            return;
+        }
         let mut pass = [false; 8];
         for (m, ok) in pass.iter_mut().enumerate().take(self.nmoves) {
-            if interior {
-                *ok = self.passable((i as isize + self.offsets[m]) as usize);
-            } else {
-                let (dr, dc) = MOVES[m];
-                let (nr, nc) = (r as isize + dr, c as isize + dc);
-                *ok = nr >= 0
-                    && nc >= 0
-                    && (nr as usize) < self.rows
-                    && (nc as usize) < self.cols
-                    && self.passable(nr as usize * self.cols + nc as usize);
-            }
+            let (dr, dc) = MOVES[m];
+            let (nr, nc) = (r as isize + dr, c as isize + dc);
+            *ok = nr >= 0
+                && nc >= 0
+                && (nr as usize) < self.rows
+                && (nc as usize) < self.cols
+                && self.passable(nr as usize * self.cols + nc as usize);
         }
-        let (za, na) = (self.z[i], self.normals[i]);
         for m in 0..self.nmoves {
-            // No corner cutting: both orthogonal cells of a diagonal must be passable.
             if !pass[m] || (m >= 4 && !(pass[CORNERS[m].0] && pass[CORNERS[m].1])) {
                 continue;
             }
             let j = (i as isize + self.offsets[m]) as usize;
-            let dz = self.z[j] - za;
-            if dz.abs() > self.max_step {
-                continue;
+            if let (true, c) = cost(m, j) {
+                v.offer(j as u32, c, ());
             }
-            let nb = self.normals[j];
-            let dot = na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2];
-            let cost = (self.d2[m] + dz * dz).sqrt() * (1.0 + self.k * (1.0 - dot));
-            emit(j as u32, cost, ());
         }
     }
 }

@@ -27,7 +27,8 @@
 
 use super::queue::{BucketQueue, KeyedList, RadixQueue};
 use super::{
-    Book, Budget, CLOSED_BIT, Outcome, POLL_EVERY, Report, SearchSpace, StopReason, Words, rec_g,
+    Book, Budget, CLOSED_BIT, Outcome, POLL_EVERY, Report, SearchSpace, StopReason, Visit, Words,
+    improves, rec_g,
 };
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -198,18 +199,63 @@ fn side<S: SearchSpace<Payload = ()>, Q: KeyedList>(
                 return stop(End::Stopped(StopReason::ExpansionLimit), expanded);
             }
         }
-        own.expand(x, &(), &mut |y, step, ()| {
-            let cand = g + step;
-            let wy = mine[y as usize].load(Ordering::Relaxed);
-            // Non-negative f64s order as their bits; the start is closed first, so
-            // a 0 here is unseen.
-            if wy & CLOSED_BIT != 0 || (wy != 0 && cand.to_bits() >= wy) {
-                return;
-            }
-            mine[y as usize].store(cand.to_bits(), Ordering::Relaxed);
-            super::mark(dirty, y as usize);
-            open.push(cand + own.heuristic(y, &()), cand, y);
-        });
+        own.expand_into(
+            x,
+            &(),
+            &mut SideRelax {
+                own,
+                mine,
+                dirty,
+                open: &mut open,
+                g,
+            },
+        );
+    }
+}
+
+/// One side's visitor for an expansion at cost `g`, over its own cost words.
+struct SideRelax<'a, S, Q> {
+    own: &'a S,
+    mine: &'a [AtomicU64],
+    dirty: &'a mut [u64],
+    open: &'a mut Q,
+    g: f64,
+}
+
+impl<S: SearchSpace<Payload = ()>, Q: KeyedList> Visit<()> for SideRelax<'_, S, Q> {
+    #[inline(always)]
+    fn offer(&mut self, y: u32, step: f64, (): ()) {
+        self.relax(y, step, |own| own.heuristic(y, &()));
+    }
+
+    #[inline(always)]
+    fn offer_eight(
+        &mut self,
+        next: &[u32; 8],
+        step: &[f64; 8],
+        valid: u8,
+        (): (),
+        h: impl Fn(usize) -> f64,
+    ) {
+        let mut better = 0u8;
+        for m in 0..8 {
+            let w = self.mine[next[m] as usize].load(Ordering::Relaxed);
+            better |= u8::from(improves(w, self.g + step[m])) << m;
+        }
+        super::each_bit(valid & better, |m| self.relax(next[m], step[m], |_| h(m)));
+    }
+}
+
+impl<S: SearchSpace<Payload = ()>, Q: KeyedList> SideRelax<'_, S, Q> {
+    #[inline(always)]
+    fn relax(&mut self, y: u32, step: f64, h: impl FnOnce(&S) -> f64) {
+        let cand = self.g + step;
+        if !improves(self.mine[y as usize].load(Ordering::Relaxed), cand) {
+            return;
+        }
+        self.mine[y as usize].store(cand.to_bits(), Ordering::Relaxed);
+        super::mark(self.dirty, y as usize);
+        self.open.push(cand + h(self.own), cand, y);
     }
 }
 

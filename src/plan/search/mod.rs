@@ -37,6 +37,13 @@ pub trait SearchSpace {
         emit: &mut impl FnMut(u32, f64, Self::Payload),
     );
 
+    /// As [`SearchSpace::expand`], to a visitor that may take several moves at
+    /// once ([`Visit::offer_eight`]). Default: each move on its own.
+    #[inline(always)]
+    fn expand_into(&self, state: u32, payload: &Self::Payload, v: &mut impl Visit<Self::Payload>) {
+        self.expand(state, payload, &mut |j, step, p| v.offer(j, step, p));
+    }
+
     /// Opt-in: keep bookkeeping for reached states only. True when a search is
     /// expected to reach few of the `num_states()` states, as in SE(2), where 72
     /// heading bins over 147k cells make 10.6M states of which a plan touches
@@ -72,6 +79,51 @@ pub trait SearchSpace {
     /// later moved. Default `None`: a radix heap, which needs no bound.
     fn key_span(&self) -> Option<f64> {
         None
+    }
+}
+
+/// What a search does with the moves out of a state ([`SearchSpace::expand_into`]).
+pub trait Visit<P> {
+    /// A move to `next` of cost `step`.
+    fn offer(&mut self, next: u32, step: f64, payload: P);
+
+    /// Eight moves at once, those with bit m of `valid` set: `next[m]` at cost
+    /// `step[m]` (the others' entries are to be ignored), with `h(m)` the
+    /// heuristic of `next[m]` as [`SearchSpace::heuristic`] gives it, cheaper. A
+    /// visitor that can test its records for all eight without a branch each
+    /// overrides this.
+    #[inline(always)]
+    fn offer_eight(
+        &mut self,
+        next: &[u32; 8],
+        step: &[f64; 8],
+        valid: u8,
+        payload: P,
+        h: impl Fn(usize) -> f64,
+    ) where
+        P: Copy,
+    {
+        let _ = h;
+        each_bit(valid, |m| self.offer(next[m], step[m], payload));
+    }
+}
+
+/// Calls `f` with the index of every set bit of `bits`, lowest first.
+#[inline(always)]
+pub(crate) fn each_bit(mut bits: u8, mut f: impl FnMut(usize)) {
+    while bits != 0 {
+        f(bits.trailing_zeros() as usize);
+        bits &= bits - 1;
+    }
+}
+
+/// A visitor that takes every move: a plain `emit` callback.
+pub(crate) struct EveryMove<F>(pub F);
+
+impl<P, F: FnMut(u32, f64, P)> Visit<P> for EveryMove<F> {
+    #[inline(always)]
+    fn offer(&mut self, next: u32, step: f64, payload: P) {
+        (self.0)(next, step, payload)
     }
 }
 
@@ -339,6 +391,14 @@ const CLOSED: u8 = 2;
 /// bit is free.
 const CLOSED_BIT: u64 = 1 << 63;
 
+/// Whether cost `g` would improve a state whose word is `w`, without a branch.
+/// Non-negative f64s order as their bits; the start is closed before anything is
+/// relaxed, so a 0 here is unseen.
+#[inline(always)]
+fn improves(w: u64, g: f64) -> bool {
+    (w & CLOSED_BIT == 0) & ((w == 0) | (g.to_bits() < w))
+}
+
 #[inline(always)]
 fn rec_g(w: u64) -> f64 {
     f64::from_bits(w & !CLOSED_BIT)
@@ -444,6 +504,11 @@ trait Store<P: Copy + Default> {
     /// Records `g` for `s` unless `s` is closed or already has a cost <= `g`. True
     /// when recorded.
     fn relax(&mut self, s: u32, g: f64, parent: u32, payload: P) -> bool;
+    /// False only where [`Store::relax`] with cost `g` would refuse.
+    #[inline(always)]
+    fn wants(&self, _s: u32, _g: f64) -> bool {
+        true
+    }
     fn into_book(self) -> Book<P>;
     /// See [`SearchSpace::prefetch`].
     #[inline(always)]
@@ -516,10 +581,7 @@ impl<P: Copy + Default> Store<P> for Dense<P> {
     #[inline]
     fn relax(&mut self, s: u32, g: f64, parent: u32, payload: P) -> bool {
         let i = s as usize;
-        let w = self.rec[i];
-        // Non-negative f64s order as their bits. The start is closed before anything
-        // is relaxed, so a 0 here is unseen.
-        if w & CLOSED_BIT != 0 || (w != 0 && g.to_bits() >= w) {
+        if !improves(self.rec[i], g) {
             return false;
         }
         self.rec.set(i, g.to_bits());
@@ -528,6 +590,10 @@ impl<P: Copy + Default> Store<P> for Dense<P> {
         }
         self.payload[i] = payload;
         true
+    }
+    #[inline(always)]
+    fn wants(&self, s: u32, g: f64) -> bool {
+        improves(self.rec[s as usize], g)
     }
     #[inline(always)]
     fn prefetch(&self, s: u32) {
@@ -748,6 +814,62 @@ pub fn best_first<S: SearchSpace>(
     }
 }
 
+/// The engine's visitor for one expansion of `from` (cost `g`): relaxes each move
+/// it is offered and queues the states whose cost fell.
+struct Relax<'a, S, St, Q> {
+    space: &'a S,
+    store: &'a mut St,
+    open: &'a mut Q,
+    from: u32,
+    g: f64,
+    weight: f64,
+    /// GOAL_ON_GENERATION: the goal state and cost that ended the search.
+    shot: &'a mut Option<(u32, f64)>,
+}
+
+impl<S: SearchSpace, St: Store<S::Payload>, Q: OpenList> Visit<S::Payload> for Relax<'_, S, St, Q> {
+    #[inline(always)]
+    fn offer(&mut self, next: u32, step: f64, p: S::Payload) {
+        self.relax(next, step, p, |space| space.heuristic(next, &p));
+    }
+
+    #[inline(always)]
+    fn offer_eight(
+        &mut self,
+        next: &[u32; 8],
+        step: &[f64; 8],
+        valid: u8,
+        p: S::Payload,
+        h: impl Fn(usize) -> f64,
+    ) {
+        let mut better = 0u8;
+        for m in 0..8 {
+            better |= u8::from(self.store.wants(next[m], self.g + step[m])) << m;
+        }
+        each_bit(valid & better, |m| {
+            self.relax(next[m], step[m], p, |_| h(m))
+        });
+    }
+}
+
+impl<S: SearchSpace, St: Store<S::Payload>, Q: OpenList> Relax<'_, S, St, Q> {
+    #[inline(always)]
+    fn relax(&mut self, next: u32, step: f64, p: S::Payload, h: impl FnOnce(&S) -> f64) {
+        if S::GOAL_ON_GENERATION && self.shot.is_some() {
+            return;
+        }
+        let cand = self.g + step;
+        if self.store.relax(next, cand, self.from, p) {
+            if S::GOAL_ON_GENERATION && self.space.is_goal(next) {
+                *self.shot = Some((next, cand));
+                return;
+            }
+            self.open
+                .push(cand + self.weight * h(self.space), cand, next);
+        }
+    }
+}
+
 fn run<S: SearchSpace, Q: OpenList, St: Store<S::Payload>>(
     space: &S,
     start: u32,
@@ -819,19 +941,19 @@ fn run<S: SearchSpace, Q: OpenList, St: Store<S::Payload>>(
             break Outcome::Stopped(StopReason::ExpansionLimit);
         }
         let here = store.payload_at(slot);
-        space.expand(state, &here, &mut |next, step, p| {
-            if S::GOAL_ON_GENERATION && shot.is_some() {
-                return;
-            }
-            let cand = gs + step;
-            if store.relax(next, cand, state, p) {
-                if S::GOAL_ON_GENERATION && space.is_goal(next) {
-                    shot = Some((next, cand));
-                    return;
-                }
-                open.push(cand + w * space.heuristic(next, &p), cand, next);
-            }
-        });
+        space.expand_into(
+            state,
+            &here,
+            &mut Relax {
+                space,
+                store: &mut store,
+                open: &mut open,
+                from: state,
+                g: gs,
+                weight: w,
+                shot: &mut shot,
+            },
+        );
         if S::GOAL_ON_GENERATION
             && let Some((goal, cost)) = shot
         {
