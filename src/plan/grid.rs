@@ -371,10 +371,10 @@ impl SearchSpace for GridSpace<'_> {
     }
 
     /// Interior cells (all but the border) take a branch-free path: all eight
-    /// moves' costs are computed at once (the compiler vectorises them) and handed
-    /// over with a mask of the moves that exist, so the visitor can test them all
-    /// against its records without a branch per neighbour. Which neighbours are
-    /// open, closed or passable is what a branch per move could never predict.
+    /// moves' costs are computed at once and handed over with a mask of the moves
+    /// that exist, so the visitor can test them all against its records without a
+    /// branch per neighbour. Which neighbours are open, closed or passable is what
+    /// a branch per move mispredicts (512^2: ~10 % faster, see the README).
     #[inline]
     fn expand_into(&self, state: u32, _: &(), v: &mut impl Visit<()>) {
         let i = state as usize;

@@ -237,11 +237,12 @@ impl<S: SearchSpace<Payload = ()>, Q: KeyedList> Visit<()> for SideRelax<'_, S, 
         (): (),
         h: impl Fn(usize) -> f64,
     ) {
-        let mut better = 0u8;
-        for m in 0..8 {
-            let w = self.mine[next[m] as usize].load(Ordering::Relaxed);
-            better |= u8::from(improves(w, self.g + step[m])) << m;
-        }
+        let better = super::mask8(|m| {
+            improves(
+                self.mine[next[m] as usize].load(Ordering::Relaxed),
+                self.g + step[m],
+            )
+        });
         super::each_bit(valid & better, |m| self.relax(next[m], step[m], |_| h(m)));
     }
 }

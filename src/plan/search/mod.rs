@@ -99,13 +99,18 @@ pub trait Visit<P> {
         step: &[f64; 8],
         valid: u8,
         payload: P,
-        h: impl Fn(usize) -> f64,
+        _h: impl Fn(usize) -> f64,
     ) where
         P: Copy,
     {
-        let _ = h;
         each_bit(valid, |m| self.offer(next[m], step[m], payload));
     }
+}
+
+/// The mask of the `m` in 0..8 where `f(m)` holds, computed without a branch.
+#[inline(always)]
+pub(crate) fn mask8(mut f: impl FnMut(usize) -> bool) -> u8 {
+    (0..8).fold(0, |bits, m| bits | u8::from(f(m)) << m)
 }
 
 /// Calls `f` with the index of every set bit of `bits`, lowest first.
@@ -842,10 +847,7 @@ impl<S: SearchSpace, St: Store<S::Payload>, Q: OpenList> Visit<S::Payload> for R
         p: S::Payload,
         h: impl Fn(usize) -> f64,
     ) {
-        let mut better = 0u8;
-        for m in 0..8 {
-            better |= u8::from(self.store.wants(next[m], self.g + step[m])) << m;
-        }
+        let better = mask8(|m| self.store.wants(next[m], self.g + step[m]));
         each_bit(valid & better, |m| {
             self.relax(next[m], step[m], p, |_| h(m))
         });
