@@ -69,20 +69,29 @@ fn ours(t: &Terrain, h: H, two_sided: bool) -> f64 {
         .cost
 }
 
-/// Which cells pass the 30 degree limit, worked out once per terrain (outside the
-/// timing, so the peer reads a flat mask while ours tests the normals).
-fn passable(t: &Terrain) -> Vec<bool> {
-    (0..t.grid.len())
-        .map(|i| t.layers.slope_deg(i) <= 30.0)
-        .collect()
+/// What the peer reads, worked out once per terrain outside the timing: which cells
+/// pass the 30 degree limit (a flat mask, while ours tests the normals) and the
+/// unit normals as plain triples (ours derives n_z from the surface records).
+struct PeerInput {
+    passable: Vec<bool>,
+    normals: Vec<[f64; 3]>,
+}
+
+fn peer_input(t: &Terrain) -> PeerInput {
+    PeerInput {
+        passable: (0..t.grid.len())
+            .map(|i| t.layers.slope_deg(i) <= 30.0)
+            .collect(),
+        normals: t.layers.normals().collect(),
+    }
 }
 
 /// The same problem through `pathfinding`: 8-connected, no corner cutting, 30 deg.
-fn peer(t: &Terrain, passable: &[bool], h: H) -> f64 {
+fn peer(t: &Terrain, input: &PeerInput, h: H) -> f64 {
+    let (passable, n) = (&input.passable, &input.normals);
     let g = &t.grid;
     let (rows, cols, s) = (g.rows() as i64, g.cols() as i64, g.cell_size());
     let z = g.heights();
-    let n = &t.layers.normals;
     let ok = |r: i64, c: i64| {
         r >= 0 && c >= 0 && r < rows && c < cols && passable[(r * cols + c) as usize]
     };
@@ -141,7 +150,7 @@ fn bench(c: &mut Criterion) {
         ("fractal_2048", fractal(2048)),
     ];
     for (name, t) in &cases {
-        let mask = passable(t);
+        let mask = peer_input(t);
         // Same problem, same answer: checked here so the comparison is honest.
         for h in [H::Euclidean, H::Octile] {
             let (a, b, two) = (ours(t, h, false), peer(t, &mask, h), ours(t, h, true));

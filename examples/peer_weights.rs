@@ -24,8 +24,7 @@ fn main() {
     let ok = |i: usize| terrain.layers.slope_deg(i) <= 30.0;
     let weights: Vec<u8> = terrain
         .layers
-        .normals
-        .iter()
+        .normals()
         .enumerate()
         .flat_map(|(i, n)| {
             let w = if ok(i) {

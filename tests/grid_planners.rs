@@ -306,7 +306,7 @@ fn two_sided_search_agrees_with_the_one_sided_optimum() {
                         assert!(dr <= 1 && dc <= 1 && dr + dc > 0);
                         let d = g.cell_size() * if dr + dc == 2 { 2f64.sqrt() } else { 1.0 };
                         let dz = g.heights()[j] - g.heights()[i];
-                        let (na, nb) = (t.layers.normals[i], t.layers.normals[j]);
+                        let (na, nb) = (t.layers.normal(i), t.layers.normal(j));
                         let dot = na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2];
                         sum += (d * d + dz * dz).sqrt() * (2.0 - dot);
                     }

@@ -5,13 +5,13 @@
 //! for a two-sided search), no parent (paths walk back through the costs: the grid
 //! is reversible) and no payload, zero-initialised (only the 4 KiB pages a search
 //! writes are ever faulted in or cleared), plus the open list (proportional to the
-//! frontier), on top of the terrain's shared heights (8 B) and normals (24 B), the
-//! only layers a search reads.
+//! frontier), on top of the terrain's shared heights (8 B) and surface records
+//! (`[n_x, n_y, z]`, 24 B); a search reads only the records.
 
 use super::request::{Algorithm, Constraints, HeuristicKind};
 use super::search::{self, Budget, EveryMove, Outcome, SearchSpace, Settings, StopReason, Visit};
 use crate::terrain::Terrain;
-use crate::terrain::layers::slope_deg_of;
+use crate::terrain::layers::{nz_of, slope_deg_of};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -164,12 +164,12 @@ pub(crate) const MOVES: [(isize, isize); 8] = [
 ];
 
 /// The grid as a search space, for one problem. Nothing is precomputed per problem:
-/// passability is read off the terrain's shared normals (NaN for missing cells and
-/// cells without a normal, so one comparison covers every cell verdict), so a short
-/// search on a large map costs only what it touches.
+/// passability is read off the terrain's shared surface records (a NaN normal for
+/// missing cells and cells without a normal, so one comparison covers every cell
+/// verdict), so a short search on a large map costs only what it touches.
 pub struct GridSpace<'a> {
-    z: &'a [f64],
-    normals: &'a [[f64; 3]],
+    /// `[n_x, n_y, z]` per cell: [`crate::terrain::layers::Layers::surface`].
+    surf: &'a [[f64; 3]],
     rows: usize,
     cols: usize,
     /// `1 / cols`, so a state's row comes from a multiply instead of a division.
@@ -238,8 +238,7 @@ impl<'a> GridSpace<'a> {
         let goal = grid.index(p.goal.0, p.goal.1);
         let tol_cells = p.goal_tolerance_m / s;
         Self {
-            z: grid.heights(),
-            normals: &terrain.layers.normals,
+            surf: terrain.layers.surface(),
             rows,
             cols,
             inv_cols: 1.0 / cols as f64,
@@ -262,12 +261,16 @@ impl<'a> GridSpace<'a> {
         }
     }
 
-    /// Exactly `slope_deg <= max_slope_deg` (see [`min_normal_z`]), read off the
-    /// normal the move's cost needs anyway; false for NaN: missing cells and cells
-    /// without a normal.
+    /// Exactly `slope_deg <= max_slope_deg` (see [`min_normal_z`]) for a cell whose
+    /// normal's z is `nz`; false for NaN: missing cells and cells without a normal.
+    #[inline(always)]
+    fn passes(&self, nz: f64) -> bool {
+        nz >= self.min_nz
+    }
+
     #[inline(always)]
     fn passable(&self, j: usize) -> bool {
-        self.normals[j][2] >= self.min_nz
+        self.passes(end(self.surf[j]).0[2])
     }
 
     /// The heuristic of cell `i` at row `r`, column `c`.
@@ -288,8 +291,9 @@ impl<'a> GridSpace<'a> {
                 let s = (self.d2[0]).sqrt();
                 let h_dist = s * (dr * dr + dc * dc).sqrt();
                 // The cell's slope angle, as `Layers::slope_deg` gives it.
-                let h_normal = slope_deg_of(self.normals[i][2]).to_radians();
-                let h_elev = (self.z[i] - self.goal_z).abs();
+                let (n, z) = end(self.surf[i]);
+                let h_normal = slope_deg_of(n[2]).to_radians();
+                let h_elev = (z - self.goal_z).abs();
                 return alpha * (h_dist - self.tol_m).max(0.0) + beta * h_normal + gamma * h_elev;
             }
         };
@@ -312,7 +316,7 @@ impl SearchSpace for GridSpace<'_> {
     type Payload = ();
 
     fn num_states(&self) -> usize {
-        self.z.len()
+        self.surf.len()
     }
 
     #[inline(always)]
@@ -350,7 +354,8 @@ impl SearchSpace for GridSpace<'_> {
     /// in the dot (multiplication commutes exactly), and the same cells to pass.
     const REVERSIBLE: bool = true;
 
-    /// The normals and heights of the three rows around `state`.
+    /// The surface records of the three rows around `state` (72 B a row: never
+    /// more than two cache lines, since records start 8-byte aligned).
     #[inline(always)]
     fn prefetch(&self, state: u32) {
         let i = state as usize;
@@ -359,9 +364,8 @@ impl SearchSpace for GridSpace<'_> {
             i.wrapping_sub(1),
             (i + self.cols).wrapping_sub(1),
         ] {
-            search::prefetch(self.normals, j);
-            search::prefetch(self.normals, j.wrapping_add(2));
-            search::prefetch(self.z, j);
+            search::prefetch(self.surf, j);
+            search::prefetch(self.surf, j.wrapping_add(2));
         }
     }
 
@@ -374,34 +378,33 @@ impl SearchSpace for GridSpace<'_> {
     /// moves' costs are computed at once and handed over with a mask of the moves
     /// that exist, so the visitor can test them all against its records without a
     /// branch per neighbour. Which neighbours are open, closed or passable is what
-    /// a branch per move mispredicts (512^2: ~10 % faster, see the README).
+    /// a branch per move mispredicts (512^2: ~10 % faster, see the README). The
+    /// border takes the plain path, with the same `move_cost`, so every move costs
+    /// the same bits both ways.
     #[inline]
     fn expand_into(&self, state: u32, _: &(), v: &mut impl Visit<()>) {
         let i = state as usize;
         let (r, c) = self.rc(i);
-        let (za, na) = (self.z[i], self.normals[i]);
-        let cost = |m: usize, j: usize| {
-            let dz = self.z[j] - za;
-            let nb = self.normals[j];
-            let dot = na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2];
-            let ok = dz.abs() <= self.max_step;
-            (
-                ok,
-                (self.d2[m] + dz * dz).sqrt() * (1.0 + self.k * (1.0 - dot)),
-            )
-        };
+        let a = end(self.surf[i]);
         if r > 0 && c > 0 && r + 1 < self.rows && c + 1 < self.cols {
+            // Gathered into lanes first, so the arithmetic below runs two moves per
+            // instruction (the square roots most).
             let mut next = [0u32; 8];
-            let mut step = [0.0f64; 8];
-            let (mut pass, mut low) = (0u32, 0u32);
+            let (mut nx, mut ny, mut zb) = ([0.0f64; 8], [0.0f64; 8], [0.0f64; 8]);
             for m in 0..8 {
                 let j = (i as isize + self.offsets[m]) as usize;
                 next[m] = j as u32;
-                let (ok, c) = cost(m, j);
-                step[m] = c;
-                pass |= u32::from(self.passable(j)) << m;
-                low |= u32::from(ok) << m;
+                [nx[m], ny[m], zb[m]] = self.surf[j];
             }
+            let mut step = [0.0f64; 8];
+            let mut nz = [0.0f64; 8];
+            for m in 0..8 {
+                nz[m] = nz_of(nx[m], ny[m]);
+                let b = ([nx[m], ny[m], nz[m]], zb[m]);
+                step[m] = move_cost(self.d2[m], self.k, a, b);
+            }
+            let pass = u32::from(search::mask8(|m| self.passes(nz[m])));
+            let low = u32::from(search::mask8(|m| (zb[m] - a.1).abs() <= self.max_step));
             // No corner cutting: a diagonal needs both its orthogonal cells passable.
             let b = |k: u32| (pass >> k) & 1;
             let corners =
@@ -430,11 +433,31 @@ impl SearchSpace for GridSpace<'_> {
                 continue;
             }
             let j = (i as isize + self.offsets[m]) as usize;
-            if let (true, c) = cost(m, j) {
-                v.offer(j as u32, c, ());
+            let b = end(self.surf[j]);
+            if (b.1 - a.1).abs() <= self.max_step {
+                v.offer(j as u32, move_cost(self.d2[m], self.k, a, b), ());
             }
         }
     }
+}
+
+/// A cell's unit normal and height from its surface record.
+#[inline(always)]
+pub(crate) fn end(rec: [f64; 3]) -> ([f64; 3], f64) {
+    let [nx, ny, z] = rec;
+    ([nx, ny, nz_of(nx, ny)], z)
+}
+
+/// `reference-v1`'s cost of a move of squared horizontal length `d2` from `a` to `b`
+/// (normal and height of each, [`end`]): `sqrt(d^2 + dz^2) * (1 + k (1 - n_a.n_b))`.
+/// Symmetric bit for bit: the reverse move squares `-dz` and multiplies the same
+/// pairs (multiplication commutes exactly), summed in the same order.
+#[inline(always)]
+pub(crate) fn move_cost(d2: f64, k: f64, a: ([f64; 3], f64), b: ([f64; 3], f64)) -> f64 {
+    let ((na, za), (nb, zb)) = (a, b);
+    let dz = zb - za;
+    let dot = na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2];
+    (d2 + dz * dz).sqrt() * (1.0 + k * (1.0 - dot))
 }
 
 /// The smallest normal z whose slope passes: `nz >= min_normal_z(max)` holds exactly

@@ -276,7 +276,7 @@ pub fn normal_at(terrain: &Terrain, x: f64, y: f64) -> Option<[f64; 3]> {
             if w == 0.0 || r >= grid.rows() || c >= grid.cols() {
                 continue;
             }
-            let m = terrain.layers.normals[grid.index(r, c)];
+            let m = terrain.layers.normal(grid.index(r, c));
             if m[2].is_nan() {
                 continue;
             }

@@ -178,12 +178,7 @@ fn draw_terrain(canvas: &mut Canvas, terrain: &Terrain, layout: &Layout, limit: 
         let r = (from_bottom as usize).min(rows - 1);
         for (px, &c) in col_of.iter().enumerate() {
             let i = g.index(r, c);
-            let n = terrain
-                .layers
-                .normals
-                .get(i)
-                .copied()
-                .unwrap_or([f64::NAN; 3]);
+            let n = terrain.layers.normal(i);
             let slope = crate::terrain::layers::slope_deg_of(n[2]);
             let colour = if slope.is_nan() || n[2].is_nan() {
                 MISSING

@@ -14,8 +14,16 @@
 //! Normals are computed when the terrain is built (every planner reads them); slope
 //! is `acos(n.z)` of a normal, on demand; step and roughness come out of one pass
 //! over the 3 x 3 neighbourhoods, row-parallel, the first time anything asks for
-//! them. A terrain that is only planned on holds 32 B per cell (heights and
-//! normals), not 48.
+//! them. A terrain that is only planned on holds 32 B per cell (the grid's heights
+//! and the surface records below), not 48.
+//!
+//! The surface record of a cell is `[n_x, n_y, z]`: what a move's cost reads of
+//! each end, in one 24-byte record, so a search loads two cache lines per row of a
+//! neighbourhood where separate normals and heights took three (2048^2: ~10 %
+//! faster). `n_z` is derived from the other two ([`nz_of`]): within `4.5e-16 / n_z`
+//! of `1 / |(-dz/dx, -dz/dy, 1)|` (5.2e-16 up to 30 deg), far inside the cost
+//! model's 1e-6 and the planners' 1e-9 against an independent solver. Every reader (slope, passability, costs) uses the derived value, so
+//! they all agree with each other exactly.
 
 use super::Grid;
 use rayon::prelude::*;
@@ -31,14 +39,16 @@ pub const MAX_ROUGHNESS_WINDOW: usize = 31;
 
 /// Layers derived from a [`Grid`]. A cell without a defined value has NaN entries.
 ///
-/// Only the normals are computed up front (the planners need them; 24 B per cell).
-/// Slope is derived from a normal on demand, and step and roughness (what the
+/// Only the surface records are computed up front (the planners need them; 24 B per
+/// cell). Slope is derived from a normal on demand, and step and roughness (what the
 /// terrain statistics and limits ask about, never a plan) are computed on first use,
-/// so a terrain held for planning costs heights and normals only: 32 B per cell.
+/// so a terrain held for planning costs heights and surface only: 32 B per cell.
 #[derive(Debug, Clone)]
 pub struct Layers {
-    /// Unit surface normals `normalize(-dz/dx, -dz/dy, 1)`, one per cell.
-    pub normals: Vec<[f64; 3]>,
+    /// Per cell `[n_x, n_y, z]`: the unit normal `normalize(-dz/dx, -dz/dy, 1)`
+    /// without its z (see [`nz_of`]), then the height. NaN normal parts where the
+    /// cell has no normal; NaN z where it has no height.
+    surface: Vec<[f64; 3]>,
     wheel: OnceLock<Wheel>,
     /// Side of the roughness window in cells (odd).
     pub roughness_window: usize,
@@ -59,13 +69,21 @@ pub fn slope_deg_of(nz: f64) -> f64 {
     nz.acos().to_degrees()
 }
 
-/// The unit normals of every cell, row-parallel.
-fn normals(grid: &Grid) -> Vec<[f64; 3]> {
+/// The z component of a unit normal from its x and y: `sqrt(1 - n_x^2 - n_y^2)`,
+/// NaN where they are. The absolute value only matters for a near-vertical normal,
+/// where rounding may leave the difference a hair below zero.
+#[inline(always)]
+pub fn nz_of(nx: f64, ny: f64) -> f64 {
+    (1.0 - nx * nx - ny * ny).abs().sqrt()
+}
+
+/// The surface records `[n_x, n_y, z]` of every cell, row-parallel.
+fn surface(grid: &Grid) -> Vec<[f64; 3]> {
     let (rows, cols, s) = (grid.rows(), grid.cols(), grid.cell_size());
     let z = grid.heights();
     // Every cell is written below, so the zeroed allocation needs no NaN pre-fill.
-    let mut normals = crate::hugepages::zeroed::<[f64; 3]>(rows * cols);
-    normals
+    let mut surface = crate::hugepages::zeroed::<[f64; 3]>(rows * cols);
+    surface
         .par_chunks_mut(cols)
         .enumerate()
         .for_each(|(r, row)| {
@@ -86,13 +104,13 @@ fn normals(grid: &Grid) -> Vec<[f64; 3]> {
                 *n = match d.flatten() {
                     Some((dx, dy)) => {
                         let norm = (dx * dx + dy * dy + 1.0).sqrt();
-                        [-dx / norm, -dy / norm, 1.0 / norm]
+                        [-dx / norm, -dy / norm, here]
                     }
-                    None => [f64::NAN; 3],
+                    None => [f64::NAN, f64::NAN, here],
                 };
             }
         });
-    normals
+    surface
 }
 
 /// How layers are computed.
@@ -380,10 +398,11 @@ impl Layers {
         Self::compute_with(grid, &LayerConfig::default())
     }
 
-    /// Computes the normals now; step and roughness wait for their first reader.
+    /// Computes the surface records now; step and roughness wait for their first
+    /// reader.
     pub fn compute_with(grid: &Grid, config: &LayerConfig) -> Self {
         Self {
-            normals: normals(grid),
+            surface: surface(grid),
             wheel: OnceLock::new(),
             roughness_window: config.roughness_window,
         }
@@ -394,7 +413,27 @@ impl Layers {
     /// and 8 B per cell less for every terrain held.
     #[inline]
     pub fn slope_deg(&self, index: usize) -> f64 {
-        slope_deg_of(self.normals[index][2])
+        slope_deg_of(self.normal(index)[2])
+    }
+
+    /// The unit surface normal of a cell (NaN where it has none), its z derived
+    /// as [`nz_of`] says.
+    #[inline(always)]
+    pub fn normal(&self, index: usize) -> [f64; 3] {
+        let [nx, ny, _] = self.surface[index];
+        [nx, ny, nz_of(nx, ny)]
+    }
+
+    /// Every cell's `[n_x, n_y, z]`, for loops that read both ends of many moves:
+    /// see the module's comment.
+    #[inline]
+    pub fn surface(&self) -> &[[f64; 3]] {
+        &self.surface
+    }
+
+    /// Every cell's unit normal, in cell order.
+    pub fn normals(&self) -> impl Iterator<Item = [f64; 3]> + '_ {
+        (0..self.surface.len()).map(|i| self.normal(i))
     }
 
     /// Largest `|dz|` to an 8-neighbour with a height, metres, per cell; NaN where
@@ -412,7 +451,7 @@ impl Layers {
     }
 
     fn wheel(&self, grid: &Grid) -> &Wheel {
-        debug_assert_eq!(grid.len(), self.normals.len(), "the layers' own grid");
+        debug_assert_eq!(grid.len(), self.surface.len(), "the layers' own grid");
         self.wheel
             .get_or_init(|| Wheel::compute(grid, self.roughness_window))
     }
@@ -483,7 +522,7 @@ impl Layers {
     /// Step and roughness count whether or not they have been computed yet: a
     /// terrain's budget must cover what a reader can make it hold.
     pub fn heap_bytes(&self) -> usize {
-        self.normals.len() * (std::mem::size_of::<[f64; 3]>() + 2 * 4)
+        self.surface.len() * (std::mem::size_of::<[f64; 3]>() + 2 * 4)
     }
 }
 
@@ -560,7 +599,7 @@ mod tests {
         let expected = 0.5f64.atan().to_degrees();
         for (i, s) in (0..g.len()).map(|i| (i, l.slope_deg(i))) {
             assert!((s - expected).abs() < 1e-9, "cell {i}: {s}");
-            let n = l.normals[i];
+            let n = l.normal(i);
             assert!((n[0] + 0.5 / 1.25f64.sqrt()).abs() < 1e-12);
             assert!(n[1].abs() < 1e-12);
         }
@@ -689,8 +728,8 @@ mod tests {
     }
 
     /// The cost model's normals and slope computed the plain way (one cell at a
-    /// time, neighbours looked up with bounds and hole checks), as the layers were
-    /// computed before the fused pass: the fast paths must agree bit for bit.
+    /// time, neighbours looked up with bounds and hole checks, n_z as `1 / norm`), as
+    /// the layers were computed before the fused pass and the derived n_z.
     fn reference(grid: &Grid) -> (Vec<[f64; 3]>, Vec<f64>) {
         let (rows, cols, s) = (grid.rows(), grid.cols(), grid.cell_size());
         let z = grid.heights();
@@ -716,19 +755,33 @@ mod tests {
         (normals, slope)
     }
 
+    /// n_x, n_y and the heights are the plain computation's bit for bit. n_z is
+    /// within `4.5e-16 / n_z` of `1 / norm` (the rounding of `1 - n_x^2 - n_y^2`,
+    /// a few 1e-16, halved and divided by n_z by the square root: two ulps on level
+    /// ground, 3e-15 at 80 deg), and so the slope within what that moves `acos`
+    /// (most near flat ground: sqrt(2 * 4.4e-16) rad = 1.7e-6 deg).
     #[test]
-    fn normals_and_slope_are_bit_identical_to_the_plain_computation() {
+    fn surface_records_match_the_plain_computation() {
         use rand_chacha::ChaCha8Rng;
         use rand_chacha::rand_core::{RngCore, SeedableRng};
         let mut rng = ChaCha8Rng::seed_from_u64(7);
-        for (rows, cols) in [(1, 1), (1, 7), (7, 1), (2, 2), (23, 31)] {
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+        for (rows, cols, scale) in [
+            (1, 1, 0.013),
+            (1, 7, 0.013),
+            (7, 1, 0.013),
+            (2, 2, 0.013),
+            (23, 31, 0.013),
+            (23, 31, 1e-5),
+            (23, 31, 3.0),
+        ] {
             let z = (0..rows * cols)
                 .map(|_| {
                     let u = rng.next_u32();
                     if u % 9 == 0 {
                         f64::NAN
                     } else {
-                        f64::from(u % 1000) * 0.013
+                        f64::from(u % 1000) * scale
                     }
                 })
                 .collect();
@@ -736,14 +789,23 @@ mod tests {
             let l = Layers::compute(&g);
             let (normals, slope) = reference(&g);
             for i in 0..g.len() {
-                for (&a, &b) in l.normals[i].iter().zip(&normals[i]) {
-                    assert!(
-                        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
-                        "{rows}x{cols} cell {i}"
-                    );
-                }
+                let (n, m) = (l.normal(i), normals[i]);
+                assert!(
+                    same(n[0], m[0]) && same(n[1], m[1]),
+                    "{rows}x{cols} cell {i}"
+                );
+                assert!(same(l.surface()[i][2], g.heights()[i]));
+                assert!(
+                    (n[2] - m[2]).abs() * m[2] <= 4.5e-16 || (n[2].is_nan() && m[2].is_nan()),
+                    "{rows}x{cols} cell {i}: {} against {}",
+                    n[2],
+                    m[2]
+                );
                 let (a, b) = (l.slope_deg(i), slope[i]);
-                assert!(a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()));
+                assert!(
+                    (a - b).abs() <= 1.7e-6 || (a.is_nan() && b.is_nan()),
+                    "{a} {b}"
+                );
                 // Roughness is defined exactly where the height is.
                 assert_eq!(l.roughness_m(&g)[i].is_nan(), g.heights()[i].is_nan());
             }
@@ -751,11 +813,21 @@ mod tests {
     }
 
     #[test]
+    fn derived_nz_keeps_nan_and_survives_a_cliff() {
+        assert!(nz_of(f64::NAN, f64::NAN).is_nan());
+        // A gradient of 1e9: n_x^2 rounds to 1, and n_z is still a tiny non-NaN.
+        let norm = (1e18f64 + 1.0).sqrt();
+        let nz = nz_of(-1e9 / norm, 0.0);
+        assert!((0.0..1e-7).contains(&nz), "{nz}");
+        assert_eq!(nz_of(0.0, 0.0), 1.0);
+    }
+
+    #[test]
     fn step_and_roughness_wait_for_their_first_reader() {
         let g = Grid::from_fn(6, 5, 0.5, [0.0, 0.0], |x, y| 0.2 * x * y).unwrap();
         let l = Layers::compute(&g);
         assert!(l.wheel.get().is_none(), "a plan never needs them");
-        // The budget counts them from the start: 24 B of normal + 8 B of wheel layers.
+        // The budget counts them from the start: 24 B of surface + 8 B of wheel layers.
         assert_eq!(l.heap_bytes(), g.len() * 32);
         let step = l.step_m(&g).to_vec();
         assert!(l.wheel.get().is_some());

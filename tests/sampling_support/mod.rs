@@ -190,7 +190,7 @@ impl Check {
                         "edge {a:?}->{b:?} touches cell {c} (z {z}, slope {slope})"
                     ));
                 }
-                for (acc, nk) in nrm.iter_mut().zip(t.layers.normals[c]) {
+                for (acc, nk) in nrm.iter_mut().zip(t.layers.normal(c)) {
                     *acc += w * nk;
                 }
             }

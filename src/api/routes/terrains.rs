@@ -276,7 +276,7 @@ pub async fn get_layer(
                 }
                 _ => Box::new(l.roughness_m(g).iter().map(|&v| f64::from(v))),
             },
-            _ => Box::new(l.normals.iter().flatten().copied()),
+            _ => Box::new(l.normals().flatten()),
         };
         let bytes = if asc {
             let values: Vec<f64> = values.collect();

@@ -150,7 +150,7 @@ impl<'a> Ground<'a> {
         let r1 = if tr > 0.0 { r0 + 1 } else { r0 };
         let c1 = if tc > 0.0 { c0 + 1 } else { c0 };
         let z = self.terrain.grid.heights();
-        let normals = &self.terrain.layers.normals;
+        let layers = &self.terrain.layers;
         let mut zz = 0.0;
         let mut gg = [0.0; 2];
         for (r, wr) in [(r0, 1.0 - tr), (r1, tr)] {
@@ -160,7 +160,7 @@ impl<'a> Ground<'a> {
                     return None;
                 }
                 // A traversable cell has a normal; its gradient is -n_xy / n_z.
-                let (w, n) = (wr * wc, normals[i]);
+                let (w, n) = (wr * wc, layers.normal(i));
                 zz += w * z[i];
                 gg[0] -= w * n[0] / n[2];
                 gg[1] -= w * n[1] / n[2];

@@ -102,17 +102,16 @@ impl SearchSpace for Reverse<'_, '_> {
             }
             return;
         }
-        use crate::plan::grid::MOVES;
+        use crate::plan::grid::{MOVES, end, move_cost};
         let ground = self.ground;
         let i = state as usize;
         let (rows, cols) = (ground.rows as isize, ground.cols as isize);
         let (r, c) = ((i / ground.cols) as isize, (i % ground.cols) as isize);
         let interior = r > 0 && c > 0 && r + 1 < rows && c + 1 < cols;
-        let z = ground.terrain.grid.heights();
-        let normals = &ground.terrain.layers.normals;
+        let surf = ground.terrain.layers.surface();
         let s = ground.s;
         let (straight, diag) = (s * s, (s * std::f64::consts::SQRT_2).powi(2));
-        let (za, na) = (z[i], normals[i]);
+        let a = end(surf[i]);
         for (dr, dc) in MOVES {
             if !interior {
                 let (nr, nc) = (r + dr, c + dc);
@@ -132,18 +131,12 @@ impl SearchSpace for Reverse<'_, '_> {
             {
                 continue;
             }
-            let dz = z[j] - za;
-            if dz.abs() > ground.max_step {
+            let b = end(surf[j]);
+            if (b.1 - a.1).abs() > ground.max_step {
                 continue;
             }
-            let nb = normals[j];
-            let dot = na[0] * nb[0] + na[1] * nb[1] + na[2] * nb[2];
             let d2 = if diagonal { diag } else { straight };
-            emit(
-                j as u32,
-                (d2 + dz * dz).sqrt() * (1.0 + self.k * (1.0 - dot)),
-                (),
-            );
+            emit(j as u32, move_cost(d2, self.k, a, b), ());
         }
     }
 }

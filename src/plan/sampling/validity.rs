@@ -293,7 +293,7 @@ impl<'a> Field<'a> {
             return Err(Reject::Outside);
         };
         let z = self.terrain.grid.heights();
-        let normals = &self.terrain.layers.normals;
+        let layers = &self.terrain.layers;
         let mut h = 0.0;
         let mut n = [0.0; 3];
         for (dr, wr) in [(0, 1.0 - tr), (1, tr)] {
@@ -312,7 +312,7 @@ impl<'a> Field<'a> {
                 }
                 let w = wr * wc;
                 h += w * z[i];
-                let m = normals[i];
+                let m = layers.normal(i);
                 n[0] += w * m[0];
                 n[1] += w * m[1];
                 n[2] += w * m[2];
@@ -524,10 +524,9 @@ mod tests {
                 ..limits()
             },
         );
-        let n = &t.layers.normals;
         let mut astar = 0.0;
         for c in 10..20 {
-            let (a, b) = (n[2 * 40 + c], n[2 * 40 + c + 1]);
+            let (a, b) = (t.layers.normal(2 * 40 + c), t.layers.normal(2 * 40 + c + 1));
             let dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
             let z = t.grid.heights();
             let dz = z[2 * 40 + c + 1] - z[2 * 40 + c];
