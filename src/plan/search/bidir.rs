@@ -179,6 +179,10 @@ fn side<S: SearchSpace<Payload = ()>, Q: KeyedList>(
         if g + f_other >= l && g - other.heuristic(x, &()) + f_other >= l {
             continue; // pruned: no path through `x` beats `L`
         }
+        if let Some(next) = open.peek2() {
+            super::prefetch(mine, next as usize);
+            own.prefetch(next);
+        }
         if let Some(next) = open.peek() {
             super::prefetch(mine, next as usize);
             super::prefetch(sh.words[1 - k], next as usize);

@@ -24,6 +24,12 @@ pub trait OpenList {
     fn peek(&self) -> Option<u32> {
         None
     }
+
+    /// The state popped after [`OpenList::peek`]'s, unless a cheaper one is pushed
+    /// meanwhile; `None` where unknown or cheap to know only in part.
+    fn peek2(&self) -> Option<u32> {
+        None
+    }
 }
 
 /// A monotone open list that gives back the key an entry was queued under, which
@@ -82,6 +88,14 @@ impl OpenList for QuadHeap {
     #[inline]
     fn peek(&self) -> Option<u32> {
         self.heap.first().map(|e| e.1)
+    }
+
+    /// The smallest of the root's children: the next after the root.
+    #[inline]
+    fn peek2(&self) -> Option<u32> {
+        let h = &self.heap;
+        let end = h.len().min(5);
+        (1..end).min_by_key(|&j| h[j].0).map(|j| h[j].1)
     }
 }
 
@@ -451,6 +465,11 @@ impl OpenList for BucketQueue {
     fn peek(&self) -> Option<u32> {
         self.near.peek()
     }
+
+    #[inline]
+    fn peek2(&self) -> Option<u32> {
+        self.near.peek2()
+    }
 }
 
 #[derive(Clone, Copy)]
@@ -528,7 +547,8 @@ mod tests {
     /// Replays `steps` on `q`: op 0 pops (when anything is queued), any other op
     /// pushes `x`, or with `monotone` the last popped key plus `x` (op 3: minus a
     /// hair). Every pop must return the smallest queued key, `peek` must name it,
-    /// and the queue must drain in order.
+    /// `peek2` (where it answers) a state with the next smallest key, and the queue
+    /// must drain in order.
     fn pops_in_order(
         mut q: impl OpenList,
         steps: &[(u8, f64)],
@@ -542,6 +562,9 @@ mod tests {
             if op == 0 && !reference.is_empty() {
                 reference.sort_by(|a, b| b.total_cmp(a));
                 let want = reference.pop().unwrap();
+                if let Some(second) = q.peek2() {
+                    prop_assert_eq!(Some(&keys[second as usize]), reference.last());
+                }
                 let peeked = q.peek().unwrap();
                 let got = q.pop().unwrap();
                 prop_assert_eq!(peeked, got);
