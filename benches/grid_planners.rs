@@ -12,6 +12,9 @@ use rover_planner::terrain::{Terrain, TerrainSpec};
 use std::hint::black_box;
 use std::time::Duration;
 
+#[path = "../examples/support/diagonal.rs"]
+mod diagonal;
+
 fn terrain(spec: serde_json::Value) -> Terrain {
     let spec = TerrainSpec::from_value(spec).expect("a valid terrain description");
     Terrain::new(spec.build(usize::MAX).expect("the terrain builds"))
@@ -23,18 +26,9 @@ fn fractal(n: usize) -> Terrain {
     )
 }
 
-/// The traversable cells nearest the two corners along the diagonal (a fractal's
-/// corner cell itself may be steeper than 30 degrees).
+/// The traversable cells nearest the two corners along the diagonal.
 fn endpoints(t: &Terrain) -> ((i64, i64), (i64, i64)) {
-    let n = t.grid.rows().min(t.grid.cols());
-    let ok = |r: usize, c: usize| t.layers.slope_deg(t.grid.index(r, c)) <= 30.0;
-    let s = (0..n)
-        .find(|&i| ok(i, i))
-        .expect("a traversable cell on the diagonal");
-    let g = (0..n)
-        .rev()
-        .find(|&i| ok(i, i))
-        .expect("a traversable cell on the diagonal");
+    let (s, g) = diagonal::endpoints(t, 30.0);
     ((s as i64, s as i64), (g as i64, g as i64))
 }
 

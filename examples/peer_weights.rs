@@ -15,6 +15,9 @@
 use rover_planner::terrain::{Terrain, TerrainSpec};
 use std::io::Write;
 
+#[path = "support/diagonal.rs"]
+mod diagonal;
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let spec = args.get(1).expect("terrain JSON");
@@ -39,14 +42,6 @@ fn main() {
         .and_then(|mut f| f.write_all(&weights))
         .expect("write weights");
     let g = &terrain.grid;
-    let n = g.rows().min(g.cols());
-    let on = |i: usize| ok(g.index(i, i));
-    let s = (0..n)
-        .find(|&i| on(i))
-        .expect("a traversable diagonal cell");
-    let e = (0..n)
-        .rev()
-        .find(|&i| on(i))
-        .expect("a traversable diagonal cell");
+    let (s, e) = diagonal::endpoints(&terrain, 30.0);
     println!("{} {} {s} {s} {e} {e}", g.rows(), g.cols());
 }

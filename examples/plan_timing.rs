@@ -10,6 +10,9 @@ use rover_planner::plan::{self, Algorithm, Budget, HeuristicKind, PlanRequest, P
 use rover_planner::terrain::{Terrain, TerrainSpec};
 use std::time::Instant;
 
+#[path = "support/diagonal.rs"]
+mod diagonal;
+
 fn peak_rss_kib() -> u64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
@@ -41,17 +44,8 @@ fn main() {
     let cells = terrain.grid.len();
     let build_s = t0.elapsed().as_secs_f64();
     let rss_terrain = peak_rss_kib();
-    // The traversable cells nearest the two corners along the diagonal, as in
-    // `benches/grid_planners.rs` (a fractal's corner cell may be too steep).
-    let n = terrain.grid.rows().min(terrain.grid.cols());
-    let ok = |i: usize| terrain.layers.slope_deg(terrain.grid.index(i, i)) <= 30.0;
-    let s = (0..n)
-        .find(|&i| ok(i))
-        .expect("a traversable diagonal cell") as i64;
-    let g = (0..n)
-        .rev()
-        .find(|&i| ok(i))
-        .expect("a traversable diagonal cell") as i64;
+    let (s, g) = diagonal::endpoints(&terrain, 30.0);
+    let (s, g) = (s as i64, g as i64);
     let req = PlanRequest {
         start: Some(plan::Location::cell(s, s)),
         goal: Some(plan::Location::cell(g, g)),
