@@ -175,22 +175,22 @@ async fn overload_gets_202_or_429_and_every_202_completes() {
 /// health stays answerable; the permits come back when the slow requests end.
 #[tokio::test]
 async fn requests_past_the_concurrency_bound_get_429() {
-    use std::io::Write;
+    use std::io::{ErrorKind, Read, Write};
     let dir = tempfile::tempdir().unwrap();
     let mut server = start(dir.path(), &["--max-concurrent-requests", "2"]);
     let addr = server.base.strip_prefix("http://").unwrap().to_string();
-    // Two submissions whose bodies never finish arriving hold both permits.
-    let slow: Vec<std::net::TcpStream> = (0..2)
-        .map(|_| {
-            let mut s = std::net::TcpStream::connect(&addr).unwrap();
-            write!(
-                s,
-                "POST /v1/jobs HTTP/1.1\r\nhost: x\r\ncontent-type: application/json\r\ncontent-length: 1000\r\n\r\n{{\"terrain\""
-            )
-            .unwrap();
-            s
-        })
-        .collect();
+    // A submission whose body never finishes arriving holds a permit.
+    let open_slow = || {
+        let mut s = std::net::TcpStream::connect(&addr).unwrap();
+        write!(
+            s,
+            "POST /v1/jobs HTTP/1.1\r\nhost: x\r\ncontent-type: application/json\r\ncontent-length: 1000\r\n\r\n{{\"terrain\""
+        )
+        .unwrap();
+        s.set_nonblocking(true).unwrap();
+        s
+    };
+    let mut slow: Vec<std::net::TcpStream> = (0..2).map(|_| open_slow()).collect();
     let client = reqwest::Client::new();
     let mut refused = None;
     // Up to 10 s: with the rest of the suite on two cores, the slow connections can
@@ -204,6 +204,14 @@ async fn requests_past_the_concurrency_bound_get_429() {
         if res.status() == 429 {
             refused = Some(res);
             break;
+        }
+        // A slow submission that raced a probe for the last permit was itself
+        // refused (it has an answer, or its connection closed): open another.
+        for s in &mut slow {
+            match s.read(&mut [0u8; 256]) {
+                Err(e) if e.kind() == ErrorKind::WouldBlock => {}
+                _ => *s = open_slow(),
+            }
         }
         // The slow requests may not have reached the server yet.
         tokio::time::sleep(Duration::from_millis(20)).await;
