@@ -1,8 +1,9 @@
 //! Per-terrain layers, computed once and shared by every job on that terrain.
 //!
-//! Normals and slope follow `cost-model.md` exactly: central differences where both
+//! Normals and slope follow `cost-model.md`: central differences where both
 //! neighbours exist, the one-sided difference on the side that exists otherwise, and
-//! no normal at all (the cell is not traversable) where neither does.
+//! no normal at all (the cell is not traversable) where neither does (n_z to within
+//! rounding, see below).
 //!
 //! Step height and roughness describe what a wheel meets rather than what the cost
 //! model charges: the largest height jump to any 8-neighbour, and the RMS residual
