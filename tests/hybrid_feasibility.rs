@@ -215,16 +215,21 @@ fn a_ridge_is_passable_only_along_its_crest() {
 
 /// A flat corridor 0.6 m wide between missing cells, closed at both ends, far too
 /// narrow for a forward U-turn at radius 0.4 m.
-fn corridor() -> Terrain {
-    let mut grid = Grid::from_fn(13, 41, 0.1, [0.0, 0.0], |_, _| 0.0).unwrap();
+/// A corridor 7 cells wide and `cols - 4` long, 0.1 m cells, walled by missing cells.
+fn corridor_of(cols: usize) -> Terrain {
+    let mut grid = Grid::from_fn(13, cols, 0.1, [0.0, 0.0], |_, _| 0.0).unwrap();
     for r in 0..13 {
-        for c in 0..41 {
-            if !(3..=9).contains(&r) || !(2..=38).contains(&c) {
+        for c in 0..cols {
+            if !(3..=9).contains(&r) || !(2..=cols - 3).contains(&c) {
                 grid.set_missing(grid.index(r, c));
             }
         }
     }
     Terrain::new(grid)
+}
+
+fn corridor() -> Terrain {
+    corridor_of(41)
 }
 
 fn u_turn(reverse: bool, turn: bool) -> rover_planner::plan::PlanRequest {
@@ -281,4 +286,40 @@ fn step_limits_hold_along_the_path() {
     assert!(matches!(plan(&t, &tight), Err(PlanError::NoPath { .. })));
     let loose = request([0.5, 2.0], [5.5, 2.0], PlannerSpec::default(), c(0.1));
     run_checked(&t, &loose).expect("a path over the terraces");
+}
+
+/// Cancelling a running SE(2) search stops it within 100 ms, with the reason: a
+/// forward-only U-turn in a 300 m corridor has no path, so the search would
+/// otherwise exhaust every pose in it.
+#[test]
+fn a_running_hybrid_search_stops_soon_after_cancel() {
+    use rover_planner::plan::{Budget, StopReason};
+    use std::time::{Duration, Instant};
+    let t = corridor_of(3004);
+    let req = u_turn(false, false);
+    let problem = rover_planner::plan::prepare(&t, &req).unwrap();
+    let budget = Budget::default();
+    let (cancel, progress) = (budget.cancel.clone(), budget.progress.clone());
+    let canceller = std::thread::spawn(move || {
+        // The SE(2) search publishes its expansions: wait until it is under way.
+        while progress.get() == 0 {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        let at = Instant::now();
+        cancel.cancel();
+        at
+    });
+    let res = rover_planner::plan::solve(&t, &problem, 30, &budget);
+    let stopped_at = Instant::now();
+    let cancelled_at = canceller.join().unwrap();
+    match res {
+        Err(PlanError::Stopped {
+            reason: StopReason::Cancelled,
+            ..
+        }) => assert!(stopped_at.duration_since(cancelled_at) < Duration::from_millis(100)),
+        other => panic!(
+            "expected a cancelled search, got {:?}",
+            other.map(|o| o.stats)
+        ),
+    }
 }
