@@ -12,6 +12,7 @@
 //! cols and the start and goal cells (the traversable cells nearest the two
 //! corners along the diagonal, as `plan_timing` and `benches/grid_planners.rs` pick).
 
+use rover_planner::terrain::layers::slope_deg_of;
 use rover_planner::terrain::{Terrain, TerrainSpec};
 use std::io::Write;
 
@@ -24,13 +25,11 @@ fn main() {
     let out = args.get(2).expect("output file");
     let spec = TerrainSpec::from_value(serde_json::from_str(spec).unwrap()).unwrap();
     let terrain = Terrain::new(spec.build(usize::MAX).unwrap());
-    let ok = |i: usize| terrain.layers.slope_deg(i) <= 30.0;
     let weights: Vec<u8> = terrain
         .layers
         .normals()
-        .enumerate()
-        .flat_map(|(i, n)| {
-            let w = if ok(i) {
+        .flat_map(|n| {
+            let w = if slope_deg_of(n[2]) <= 30.0 {
                 1.0 + (1.0 - n[2])
             } else {
                 f64::INFINITY

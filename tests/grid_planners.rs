@@ -1,12 +1,14 @@
 //! Grid planner products: failure explanations, via points, smoothing, cancellation.
 
+mod cancel_support;
+
 use rover_planner::plan::grid::Smoothing;
 use rover_planner::plan::smooth::height_at;
 use rover_planner::plan::{
     self, Budget, Constraints, Location, PlanError, PlanRequest, PlannerSpec, StopReason,
 };
 use rover_planner::terrain::{Grid, Terrain};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 fn req(start: (i64, i64), goal: (i64, i64)) -> PlanRequest {
     PlanRequest {
@@ -187,33 +189,7 @@ fn a_running_search_stops_soon_after_cancel() {
         r.planner.algorithm = plan::Algorithm::Dijkstra;
         r.planner.bidirectional = bidirectional;
         let problem = plan::prepare(&t, &r).unwrap();
-        let budget = Budget::default();
-        let cancel = budget.cancel.clone();
-        let progress = budget.progress.clone();
-        let canceller = std::thread::spawn(move || {
-            // Wait until the search is under way, then cancel.
-            while progress.get() == 0 {
-                std::thread::sleep(Duration::from_millis(1));
-            }
-            let at = Instant::now();
-            cancel.cancel();
-            at
-        });
-        let res = plan::solve(&t, &problem, 30, &budget);
-        let stopped_at = Instant::now();
-        let cancelled_at = canceller.join().unwrap();
-        match res {
-            Err(PlanError::Stopped {
-                reason: StopReason::Cancelled,
-                ..
-            }) => {
-                assert!(stopped_at.duration_since(cancelled_at) < Duration::from_millis(100));
-            }
-            other => panic!(
-                "expected a cancelled search, got {:?}",
-                other.map(|o| o.stats)
-            ),
-        }
+        cancel_support::assert_stops_soon_after_cancel(&t, &problem);
     }
 }
 

@@ -3,6 +3,7 @@
 //! generated terrains, a ridge that only its crest makes passable, and a corridor
 //! U-turn. Each check is re-derived by `hybrid_support`, not taken from the planner.
 
+mod cancel_support;
 mod hybrid_support;
 
 use hybrid_support::{Checker, Expect, plan, request};
@@ -293,33 +294,7 @@ fn step_limits_hold_along_the_path() {
 /// otherwise exhaust every pose in it.
 #[test]
 fn a_running_hybrid_search_stops_soon_after_cancel() {
-    use rover_planner::plan::{Budget, StopReason};
-    use std::time::{Duration, Instant};
     let t = corridor_of(3004);
-    let req = u_turn(false, false);
-    let problem = rover_planner::plan::prepare(&t, &req).unwrap();
-    let budget = Budget::default();
-    let (cancel, progress) = (budget.cancel.clone(), budget.progress.clone());
-    let canceller = std::thread::spawn(move || {
-        // The SE(2) search publishes its expansions: wait until it is under way.
-        while progress.get() == 0 {
-            std::thread::sleep(Duration::from_millis(1));
-        }
-        let at = Instant::now();
-        cancel.cancel();
-        at
-    });
-    let res = rover_planner::plan::solve(&t, &problem, 30, &budget);
-    let stopped_at = Instant::now();
-    let cancelled_at = canceller.join().unwrap();
-    match res {
-        Err(PlanError::Stopped {
-            reason: StopReason::Cancelled,
-            ..
-        }) => assert!(stopped_at.duration_since(cancelled_at) < Duration::from_millis(100)),
-        other => panic!(
-            "expected a cancelled search, got {:?}",
-            other.map(|o| o.stats)
-        ),
-    }
+    let problem = rover_planner::plan::prepare(&t, &u_turn(false, false)).unwrap();
+    cancel_support::assert_stops_soon_after_cancel(&t, &problem);
 }

@@ -11,7 +11,7 @@
 use super::request::{Algorithm, Constraints, HeuristicKind};
 use super::search::{self, Budget, EveryMove, Outcome, SearchSpace, Settings, StopReason, Visit};
 use crate::terrain::Terrain;
-use crate::terrain::layers::{nz_of, slope_deg_of};
+use crate::terrain::layers::{normal_and_z as end, nz_of, slope_deg_of};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -441,15 +441,8 @@ impl SearchSpace for GridSpace<'_> {
     }
 }
 
-/// A cell's unit normal and height from its surface record.
-#[inline(always)]
-pub(crate) fn end(rec: [f64; 3]) -> ([f64; 3], f64) {
-    let [nx, ny, z] = rec;
-    ([nx, ny, nz_of(nx, ny)], z)
-}
-
 /// `reference-v1`'s cost of a move of squared horizontal length `d2` from `a` to `b`
-/// (normal and height of each, [`end`]): `sqrt(d^2 + dz^2) * (1 + k (1 - n_a.n_b))`.
+/// (normal and height of each, [`crate::terrain::layers::normal_and_z`]): `sqrt(d^2 + dz^2) * (1 + k (1 - n_a.n_b))`.
 /// Symmetric bit for bit: the reverse move squares `-dz` and multiplies the same
 /// pairs (multiplication commutes exactly), summed in the same order.
 #[inline(always)]

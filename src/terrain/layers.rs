@@ -23,8 +23,9 @@
 //! neighbourhood where separate normals and heights took three (2048^2: ~10 %
 //! faster). `n_z` is derived from the other two ([`nz_of`]): within `4.5e-16 / n_z`
 //! of `1 / |(-dz/dx, -dz/dy, 1)|` (5.2e-16 up to 30 deg), far inside the cost
-//! model's 1e-6 and the planners' 1e-9 against an independent solver. Every reader (slope, passability, costs) uses the derived value, so
-//! they all agree with each other exactly.
+//! model's 1e-6 and the planners' 1e-9 against an independent solver. Every reader
+//! (slope, passability, costs) uses the derived value, so they all agree with each
+//! other exactly.
 
 use super::Grid;
 use rayon::prelude::*;
@@ -76,6 +77,13 @@ pub fn slope_deg_of(nz: f64) -> f64 {
 #[inline(always)]
 pub fn nz_of(nx: f64, ny: f64) -> f64 {
     (1.0 - nx * nx - ny * ny).abs().sqrt()
+}
+
+/// A surface record's unit normal (z derived, [`nz_of`]) and height.
+#[inline(always)]
+pub fn normal_and_z(rec: [f64; 3]) -> ([f64; 3], f64) {
+    let [nx, ny, z] = rec;
+    ([nx, ny, nz_of(nx, ny)], z)
 }
 
 /// The surface records `[n_x, n_y, z]` of every cell, row-parallel.
@@ -421,8 +429,7 @@ impl Layers {
     /// as [`nz_of`] says.
     #[inline(always)]
     pub fn normal(&self, index: usize) -> [f64; 3] {
-        let [nx, ny, _] = self.surface[index];
-        [nx, ny, nz_of(nx, ny)]
+        normal_and_z(self.surface[index]).0
     }
 
     /// Every cell's `[n_x, n_y, z]`, for loops that read both ends of many moves:

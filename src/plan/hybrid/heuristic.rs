@@ -102,7 +102,8 @@ impl SearchSpace for Reverse<'_, '_> {
             }
             return;
         }
-        use crate::plan::grid::{MOVES, end, move_cost};
+        use crate::plan::grid::{MOVES, move_cost};
+        use crate::terrain::layers::normal_and_z as end;
         let ground = self.ground;
         let i = state as usize;
         let (rows, cols) = (ground.rows as isize, ground.cols as isize);

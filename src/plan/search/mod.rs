@@ -927,11 +927,7 @@ fn run<S: SearchSpace, Q: OpenList, St: Store<S::Payload>>(
         store.close(slot);
         // Two ahead as well: about one pop in two is a stale entry, so the next
         // state expanded is often the one after the next entry (4096^2: 4-9 %).
-        if let Some(next) = open.peek2() {
-            store.prefetch(next);
-            space.prefetch(next);
-        }
-        if let Some(next) = open.peek() {
+        for next in [open.peek2(), open.peek()].into_iter().flatten() {
             store.prefetch(next);
             space.prefetch(next);
         }
