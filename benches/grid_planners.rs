@@ -38,8 +38,9 @@ enum H {
     Octile,
 }
 
-/// Our A*, one-sided (`two_sided` false: one thread, deterministic ties) or from
-/// both ends on two threads (`planner.bidirectional`).
+/// Our A*, one-sided (`two_sided` false: one thread) or from both ends on two
+/// threads (`planner.bidirectional`; the default on terrains of 2^18 cells and
+/// more). Both give the same path on every run.
 fn ours(t: &Terrain, h: H, two_sided: bool) -> f64 {
     let (s, g) = endpoints(t);
     let req = PlanRequest {
@@ -50,7 +51,7 @@ fn ours(t: &Terrain, h: H, two_sided: bool) -> f64 {
                 H::Euclidean => rover_planner::plan::HeuristicKind::Euclidean,
                 H::Octile => rover_planner::plan::HeuristicKind::Octile,
             },
-            bidirectional: two_sided,
+            bidirectional: Some(two_sided),
             ..Default::default()
         },
         waypoints: 30,

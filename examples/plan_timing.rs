@@ -1,7 +1,7 @@
 //! Times one corner-to-corner plan on a generated terrain and reports the planner's
 //! peak memory per cell (VmHWM growth from after the terrain is built).
 //!
-//! cargo run --release --example plan_timing -- '{"generator":"fractal","rows":4096,"cols":4096,"cell_size":0.5,"seed":7}' [astar|dijkstra] [euclidean|octile] [bidirectional]
+//! cargo run --release --example plan_timing -- '{"generator":"fractal","rows":4096,"cols":4096,"cell_size":0.5,"seed":7}' [astar|dijkstra] [euclidean|octile] [bidirectional|one-sided]
 //!
 //! `RUNS=n` (default 3) repeats the plan and reports the fastest; the process's
 //! transparent-huge-page use is printed to stderr.
@@ -35,8 +35,13 @@ fn main() {
         Some("octile") => HeuristicKind::Octile,
         _ => HeuristicKind::Euclidean,
     };
-    // A fourth argument `bidirectional` searches from both ends on two threads.
-    let bidirectional = args.get(4).is_some_and(|a| a == "bidirectional");
+    // A fourth argument `bidirectional` searches from both ends on two threads,
+    // `one-sided` from the start only; without one, as the service would.
+    let bidirectional = match args.get(4).map(String::as_str) {
+        Some("bidirectional") => Some(true),
+        Some("one-sided") => Some(false),
+        _ => None,
+    };
     let t0 = Instant::now();
     let spec = TerrainSpec::from_value(serde_json::from_str(spec).unwrap()).unwrap();
     let grid = spec.build(usize::MAX).unwrap();

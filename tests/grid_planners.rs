@@ -34,7 +34,7 @@ fn an_unreachable_goal_is_explained() {
     // The two-sided search explains from the start's side too.
     for bidirectional in [false, true] {
         let mut r = req((4, 0), (4, 8));
-        r.planner.bidirectional = bidirectional;
+        r.planner.bidirectional = Some(bidirectional);
         let problem = plan::prepare(&t, &r).unwrap();
         let err = plan::solve(&t, &problem, 30, &Budget::default()).unwrap_err();
         let PlanError::NoPath { report, detail, .. } = err else {
@@ -187,7 +187,7 @@ fn a_running_search_stops_soon_after_cancel() {
     for bidirectional in [false, true] {
         let mut r = req((0, 0), (1499, 1499));
         r.planner.algorithm = plan::Algorithm::Dijkstra;
-        r.planner.bidirectional = bidirectional;
+        r.planner.bidirectional = Some(bidirectional);
         let problem = plan::prepare(&t, &r).unwrap();
         cancel_support::assert_stops_soon_after_cancel(&t, &problem);
     }
@@ -200,7 +200,7 @@ fn deadlines_and_expansion_limits_stop_the_search() {
     for bidirectional in [false, true] {
         let mut r = req((0, 0), (399, 399));
         r.planner.algorithm = plan::Algorithm::Dijkstra;
-        r.planner.bidirectional = bidirectional;
+        r.planner.bidirectional = Some(bidirectional);
         let problem = plan::prepare(&t, &r).unwrap();
         let budget = Budget {
             max_expansions: Some(5000),
@@ -259,7 +259,7 @@ fn two_sided_search_agrees_with_the_one_sided_optimum() {
             let mut r = req(a, b);
             r.planner.heuristic = heuristic;
             let one = plan::prepare(&t, &r).unwrap();
-            r.planner.bidirectional = true;
+            r.planner.bidirectional = Some(true);
             let two = plan::prepare(&t, &r).unwrap();
             let one = plan::solve(&t, &one, 30, &Budget::default());
             let two = plan::solve(&t, &two, 30, &Budget::default());
@@ -318,4 +318,89 @@ fn waypoint_table_as_csv() {
     let last: Vec<f64> = lines[12].split(',').map(|v| v.parse().unwrap()).collect();
     assert_eq!(last[0], 11.0);
     assert!((last[1] - 9.0).abs() < 1e-12 && (last[2] - 9.0).abs() < 1e-12);
+}
+
+/// The two-sided search meets in lockstep rounds, so its result is a function of
+/// the request alone: the same path, cost and expansion count on two threads as
+/// when the sides take turns on one, run after run, with a third thread competing
+/// for the two cores. The terrain has many equally cheap paths (level ground, a
+/// steep wall to go around, a mound), where a race between the sides would show.
+#[test]
+fn two_sided_search_returns_the_same_path_whatever_the_threads() {
+    use rover_planner::plan::grid::GridSpace;
+    use rover_planner::plan::search::bidir::{Threads, bidirectional_on};
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let t = Terrain::new(
+        Grid::from_fn(300, 300, 1.0, [0.0, 0.0], |x, y| {
+            let wall = if (y - 150.0).abs() < 2.0 && x > 40.0 {
+                10.0
+            } else {
+                0.0
+            };
+            let d = ((x - 20.0).powi(2) + (y - 100.0).powi(2)).sqrt();
+            wall + (6.0 - d).max(0.0)
+        })
+        .unwrap(),
+    );
+    for heuristic in [plan::HeuristicKind::Euclidean, plan::HeuristicKind::Octile] {
+        for (a, b) in [
+            ((0, 0), (299, 299)),
+            ((0, 299), (299, 0)),
+            ((10, 5), (290, 150)),
+        ] {
+            let mut r = req(a, b);
+            r.planner.heuristic = heuristic;
+            let p = plan::prepare(&t, &r).unwrap();
+            let mut back = p.clone();
+            (back.start, back.goal) = (p.goal, p.start);
+            let (fore, rear) = (GridSpace::new(&t, &p), GridSpace::new(&t, &back));
+            let ends = (
+                t.grid.index(a.0 as usize, a.1 as usize) as u32,
+                t.grid.index(b.0 as usize, b.1 as usize) as u32,
+            );
+            let run = |threads| bidirectional_on(&fore, &rear, ends, &Budget::default(), threads);
+            let one = run(Threads::One);
+            assert!(
+                matches!(one.outcome, plan::search::Outcome::Found { .. }),
+                "{a:?} -> {b:?}: {:?}",
+                one.outcome
+            );
+            // More than one meeting, so the rounds matter.
+            assert!(
+                one.expanded > 2 * plan::search::bidir::ROUND as u64,
+                "{}",
+                one.expanded
+            );
+            let busy = AtomicBool::new(true);
+            std::thread::scope(|s| {
+                s.spawn(|| {
+                    while busy.load(Ordering::Relaxed) {
+                        std::hint::spin_loop();
+                    }
+                });
+                for _ in 0..4 {
+                    let two = run(Threads::Two);
+                    assert_eq!(two.outcome, one.outcome, "{a:?} -> {b:?} {heuristic:?}");
+                    assert_eq!(two.expanded, one.expanded);
+                }
+                busy.store(false, Ordering::Relaxed);
+            });
+            // And the service's path is that one.
+            r.planner.bidirectional = Some(true);
+            let out =
+                plan::solve(&t, &plan::prepare(&t, &r).unwrap(), 30, &Budget::default()).unwrap();
+            let plan::search::Outcome::Found { path, .. } = &one.outcome else {
+                unreachable!()
+            };
+            let cells: Vec<[usize; 2]> = path
+                .iter()
+                .map(|&s| {
+                    let (r, c) = t.grid.cell_of(s as usize);
+                    [r, c]
+                })
+                .collect();
+            assert_eq!(out.path.cells, cells);
+            assert!(out.stats.bidirectional);
+        }
+    }
 }

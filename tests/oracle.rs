@@ -202,7 +202,9 @@ fn library_with(c: &Case, planner: PlannerSpec) -> Result<(f64, bool), bool> {
                 Algorithm::Astar => planner.heuristic != HeuristicKind::Manhattan || c.conn == 4,
                 _ => false,
             };
-            let two_sided = planner.bidirectional
+            // Unasked, only terrains of 2^18 cells and more are searched from both
+            // ends; these are all smaller.
+            let two_sided = planner.bidirectional == Some(true)
                 && consistent
                 && planner.weight == 1.0
                 && planner.goal_tolerance_m.unwrap_or(0.0) == 0.0
@@ -433,7 +435,7 @@ proptest! {
             if heuristic == Manhattan && c.conn == 8 {
                 continue;
             }
-            let planner = PlannerSpec { algorithm, heuristic, bidirectional: true, ..PlannerSpec::default() };
+            let planner = PlannerSpec { algorithm, heuristic, bidirectional: Some(true), ..PlannerSpec::default() };
             match (want, library_with(&c, planner)) {
                 (Some(w), Ok((g, optimal))) => prop_assert!(
                     (w - g).abs() <= 1e-9 * w.abs().max(1e-12) && optimal,

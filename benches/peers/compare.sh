@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Times pyastar2d and our two-sided A* (octile and Euclidean) on one generated
+# Times pyastar2d and our A* as the service runs it (two-sided on this size; octile
+# and Euclidean) on one generated
 # terrain, interleaved, so both see the same state of a noisy machine.
 #
 #   python3 -m venv /tmp/pyenv && /tmp/pyenv/bin/pip install pyastar2d numpy
@@ -15,12 +16,12 @@ cargo build --release --quiet --example plan_timing --example peer_weights
 weights=$(mktemp)
 trap 'rm -f "$weights"' EXIT
 problem=$(target/release/examples/peer_weights "$terrain" "$weights")
-# Our two-sided search with heuristic $1: the best of 5, in seconds.
+# Our default search with heuristic $1: the best of 5, in seconds.
 ours() {
-  RUNS=5 target/release/examples/plan_timing "$terrain" astar "$1" bidirectional 2>/dev/null |
+  RUNS=5 target/release/examples/plan_timing "$terrain" astar "$1" 2>/dev/null |
     grep -o 'plan_s [0-9.]*' | cut -d' ' -f2
 }
 for _ in $(seq "$rounds"); do
   peer=$("$python" benches/peers/pyastar2d_peer.py "$weights" $problem 5 | cut -d' ' -f2)
-  echo "$(date -u +%T) two-sided octile $(ours octile) s, euclidean $(ours euclidean) s, pyastar2d $peer s"
+  echo "$(date -u +%T) ours octile $(ours octile) s, euclidean $(ours euclidean) s, pyastar2d $peer s"
 done

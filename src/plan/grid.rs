@@ -81,8 +81,9 @@ pub struct GridProblem {
     pub via: Vec<(usize, usize)>,
     /// Any-angle smoothing of the result.
     pub smoothing: Smoothing,
-    /// Search from both ends on two threads, where that is exact (see [`plan`]).
-    pub bidirectional: bool,
+    /// Search from both ends on two threads, where that is exact (see [`plan`]):
+    /// `None` where the terrain is large enough ([`two_sided_wanted`]).
+    pub bidirectional: Option<bool>,
     /// Resolved RRT-family parameters; `Some` exactly for sampling algorithms.
     pub sampling: Option<super::sampling::SamplingParams>,
     /// The SE(2) problem; `Some` exactly for `hybrid-astar` (`plan::solve` hands it
@@ -557,6 +558,18 @@ fn explain(terrain: &Terrain, p: &GridProblem, closed: impl Fn(usize) -> bool) -
     }
 }
 
+/// Terrains of at least this many cells are searched from both ends unless the
+/// request says otherwise. The two sides together expand more than one side alone
+/// on small terrains (+29 % at 256^2, +7 % at 512^2, -2 % at 2048^2 on `fractal`),
+/// so below this the second core would buy little time for much more work.
+pub const TWO_SIDED_AUTO_CELLS: usize = 1 << 18;
+
+/// Whether a request's `planner.bidirectional` asks for the two-sided search on a
+/// terrain of `cells` cells (it runs only where it is exact, see [`plan`]).
+pub fn two_sided_wanted(asked: Option<bool>, cells: usize) -> bool {
+    asked.unwrap_or(cells >= TWO_SIDED_AUTO_CELLS)
+}
+
 /// Plans on the grid. Endpoints must already be validated as passable.
 pub fn plan(terrain: &Terrain, p: &GridProblem, budget: &Budget) -> Result<GridPlan, GridFailure> {
     let space = GridSpace::new(terrain, p);
@@ -571,7 +584,7 @@ pub fn plan(terrain: &Terrain, p: &GridProblem, budget: &Budget) -> Result<GridP
     let settings = Settings { weight, consistent };
     // Both ends at once where the one-sided search would be exact: the pruning
     // needs consistent heuristics both ways and one goal cell.
-    let two_sided = p.bidirectional
+    let two_sided = two_sided_wanted(p.bidirectional, grid.len())
         && consistent
         && weight == 1.0
         && p.goal_tolerance_m == 0.0

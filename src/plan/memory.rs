@@ -48,7 +48,7 @@ pub fn estimate(cells: usize, req: &PlanRequest) -> MemoryEstimate {
             (cells.saturating_mul(HYBRID_BYTES_PER_CELL), 0)
         }
         // A two-sided search keeps a cost word (and an open list) per side.
-        None if req.planner.bidirectional => {
+        None if super::grid::two_sided_wanted(req.planner.bidirectional, cells as usize) => {
             (cells.saturating_mul(2 * GRID_SEARCH_BYTES_PER_CELL), 0)
         }
         None => (cells.saturating_mul(GRID_SEARCH_BYTES_PER_CELL), 0),
@@ -83,15 +83,20 @@ mod tests {
 
     #[test]
     fn grids_grow_with_cells_and_trees_with_iterations() {
-        let grid = PlanRequest::default();
+        let mut grid = PlanRequest::default();
+        grid.planner.bidirectional = Some(false);
         let small = estimate(100, &grid);
         let large = estimate(1_000_000, &grid);
         assert_eq!(large.bytes, 10_000 * small.bytes);
         assert_eq!(large.driven_by, "terrain");
         assert_eq!(large.per_iteration_bytes, 0);
         let mut two = PlanRequest::default();
-        two.planner.bidirectional = true;
+        two.planner.bidirectional = Some(true);
+        assert_eq!(estimate(100, &two).bytes, 2 * small.bytes);
+        // By default, large terrains are searched from both ends, small ones not.
+        two.planner.bidirectional = None;
         assert_eq!(estimate(1_000_000, &two).bytes, 2 * large.bytes);
+        assert_eq!(estimate(100, &two).bytes, small.bytes);
 
         let mut rrt = PlanRequest::default();
         rrt.planner.algorithm = Algorithm::RrtStar;

@@ -85,14 +85,16 @@ pub struct PlannerSpec {
     pub gamma: f64,
     /// `none` (default) or `any-angle` (line-of-sight shortcuts, re-validated).
     pub smoothing: super::grid::Smoothing,
-    /// Grid planners: search from both ends at once, on two threads (default false).
-    /// The cost is the same optimum; where several paths are equally cheap, which one
-    /// comes back may change from run to run. It runs where the one-sided search
-    /// would be exact with a consistent heuristic (`dijkstra`, `astar` other than
-    /// `manhattan` on 8 neighbours, `thesis-astar` with alpha <= 1 and beta = gamma
-    /// = 0), weight 1 and no goal tolerance; `stats.bidirectional` says whether it
-    /// did. Worth it on large grids (about 1.5x at 2048^2).
-    pub bidirectional: bool,
+    /// Grid planners: search from both ends at once, on two threads. Absent (the
+    /// default): on terrains of at least 262,144 cells (512 x 512); `true`: on any;
+    /// `false`: never. The cost is the same optimum, and the path is the same on
+    /// every run, whichever side runs faster (the sides meet in lockstep rounds).
+    /// It runs where the one-sided search would be exact with a consistent
+    /// heuristic (`dijkstra`, `astar` other than `manhattan` on 8 neighbours,
+    /// `thesis-astar` with alpha <= 1 and beta = gamma = 0), weight 1 and no goal
+    /// tolerance; `stats.bidirectional` says whether it did. About 2x faster on
+    /// large grids where both cores are free.
+    pub bidirectional: Option<bool>,
     // --- RRT family (`rrt`, `rrt-star`, `informed-rrt-star`, `theta-rrt`); grid
     // planners ignore these. Defaults are the thesis's RRT inputs.
     /// Length of one extension, metres (default 1, the thesis's `step_size`).
@@ -165,7 +167,7 @@ impl Default for PlannerSpec {
             beta: 1.0,
             gamma: 1.0,
             smoothing: super::grid::Smoothing::None,
-            bidirectional: false,
+            bidirectional: None,
             step_size_m: None,
             goal_bias: None,
             max_turn_deg: None,

@@ -1,29 +1,29 @@
 //! Bidirectional A* on two threads: one search from the start, one from the goal,
-//! each with its own cost words and open list, which read (never write) each
-//! other's. It is the engine's A* run twice over a [`SearchSpace`] that is
-//! [`SearchSpace::REVERSIBLE`] (so the search from the goal walks the same moves at
-//! the same costs), with three additions, after the symmetric pruning of NBA*
+//! each with its own cost words and open list. It is the engine's A* run twice over
+//! a [`SearchSpace`] that is [`SearchSpace::REVERSIBLE`] (so the search from the
+//! goal walks the same moves at the same costs), with the symmetric pruning of NBA*
 //! (Pijls and Post, 2009):
 //!
 //! - every state a side takes off its open list is checked against the other side's
 //!   cost for it: their sum is a path, and the cheapest, `L`, is kept;
-//! - every 64 pops a side publishes the key it just took off its open list (`F`);
 //! - a popped state `x` is not expanded when `g(x) + h(x) >= L` or
-//!   `g(x) - h'(x) + F' >= L` (`h'` and `F'` the other side's heuristic and key): no
-//!   path through `x` can then beat `L`.
+//!   `g(x) - h'(x) + F' >= L` (`h'` the other side's heuristic, `F'` a key it took
+//!   off its list): no path through `x` can then beat `L`.
 //!
-//! A side stops the pair when it takes its own goal off the list, when its keys
-//! reach `L`, or when its list runs dry; `L` is then the optimum. Why this holds
-//! with the two sides running at any relative speed (or the start's side alone,
-//! when no thread can be started: it is then plain A*), see `ARCHITECTURE.md`. In short: a state is pruned only on a key the other side
-//! really took off its list, published with release ordering after the costs it had
-//! written, and read with acquire before the pruning side looks up the other's cost
-//! of that state; so each pruning that could hide an optimal path points at an
-//! earlier event that either finds that path or contradicts the open lists' order.
-//! Comparisons against `L` leave a relative slack of 1e-10 for rounding in the keys.
+//! A side ends the pair when it takes its own goal off the list, when its keys
+//! reach `L`, or when its list runs dry; `L` is then the optimum.
 //!
-//! Ties between equally cheap paths may fall either way from run to run (which side
-//! meets the other first depends on timing); the cost does not.
+//! The sides run in lockstep rounds of [`ROUND`] pops each and meet between rounds.
+//! Within a round a side reads nothing the other is writing: only its own cost
+//! words and what both agreed at the last meeting (`L`, the other's last key, the
+//! other's expansions). At the meeting, when neither writes, each looks up the
+//! other's costs of the states it popped in the round, and both fold the two
+//! offers in the same fixed order. So every round is a function of the last
+//! meeting alone, and the result, path and tie-breaks included, is the same
+//! whichever side runs faster, and the same on one thread (where no second thread
+//! can be started, the sides take turns). Why `L` is optimal with the other side's
+//! key and `L` a round old, see `ARCHITECTURE.md`. Comparisons against `L` leave a
+//! relative slack of 1e-10 for rounding in the keys.
 
 use super::queue::{BucketQueue, KeyedList, RadixQueue};
 use super::{
@@ -31,17 +31,20 @@ use super::{
     improves, rec_g,
 };
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::time::Instant;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
 
 /// Keys within this relative distance of `L` are not taken as proof: rounding in
 /// g + h is some 1e-13 relative, so this never prunes an optimal path.
 const SLACK: f64 = 1.0 + 1e-10;
 
-/// Pops between publications of a side's key (and reads of the other's): each
-/// publication moves a cache line between the cores. An older key is a lower
-/// bound still, so it only prunes less.
-const PUBLISH_EVERY: u64 = 64;
+/// Pops per side between meetings (some 0.3 ms of search). A meeting costs a
+/// look-up per popped state and two waits for the other side; a longer round
+/// costs at most a round of extra search at the end, with `L` found a round late.
+pub const ROUND: usize = 4096;
+
+/// A meeting count that says the other side has gone (it panicked).
+const GONE: u64 = u64::MAX;
 
 /// A search's cost words as atomics, so the other side may read them while this one
 /// writes. Same size and bits as `u64` (and here the same alignment); the exclusive
@@ -52,57 +55,14 @@ fn atomic(words: &mut [u64]) -> &[AtomicU64] {
     unsafe { &*(words as *mut [u64] as *const [AtomicU64]) }
 }
 
-/// A value on a cache line of its own: what one side writes often must not share a
-/// line with what the other reads (each write would take the line from it).
-#[repr(align(128))]
-struct Line<T>(T);
-
-impl<T> std::ops::Deref for Line<T> {
-    type Target = T;
-    fn deref(&self) -> &T {
-        &self.0
-    }
-}
-
-struct Shared<'a> {
-    words: [&'a [AtomicU64]; 2],
-    starts: [u32; 2],
-    /// Each side's key at its last publication, as f64 bits.
-    front: [Line<AtomicU64>; 2],
-    /// `L` as f64 bits, for the cheap reads; `meet` holds it with its state.
-    best: Line<AtomicU64>,
-    meet: Mutex<(f64, u32)>,
-    done: Line<AtomicBool>,
-    expanded: [Line<AtomicU64>; 2],
-}
-
-impl Shared<'_> {
-    /// Side `k`'s cost of `s` (infinity where it has none yet).
-    #[inline(always)]
-    fn g(&self, k: usize, s: u32) -> f64 {
-        let w = self.words[k][s as usize].load(Ordering::Relaxed);
-        if w == 0 && s != self.starts[k] {
-            f64::INFINITY
-        } else {
-            rec_g(w)
-        }
-    }
-
-    #[inline(always)]
-    fn best(&self) -> f64 {
-        f64::from_bits(self.best.load(Ordering::Relaxed))
-    }
-
-    /// A path of cost `cost` through `s` exists: keep it if it is the cheapest.
-    #[inline]
-    fn offer(&self, cost: f64, s: u32) {
-        if cost < self.best() {
-            let mut m = self.meet.lock().unwrap_or_else(|e| e.into_inner());
-            if cost < m.0 {
-                *m = (cost, s);
-                self.best.store(cost.to_bits(), Ordering::Relaxed);
-            }
-        }
+/// A side's cost of `s` from its origin (infinity where it has none yet).
+#[inline(always)]
+fn cost_in(words: &[AtomicU64], origin: u32, s: u32) -> f64 {
+    let w = words[s as usize].load(Ordering::Relaxed);
+    if w == 0 && s != origin {
+        f64::INFINITY
+    } else {
+        rec_g(w)
     }
 }
 
@@ -113,107 +73,189 @@ enum End {
     Proved,
     Exhausted,
     Stopped(StopReason),
-    /// The other side ended first.
-    Yielded,
 }
 
-/// One side: A* from `starts[k]` over `own`, pruning against the other side.
-fn side<S: SearchSpace<Payload = ()>, Q: KeyedList>(
-    k: usize,
-    own: &S,
-    other: &S,
-    sh: &Shared,
-    dirty: &mut [u64],
-    budget: &Budget,
-    mut open: Q,
-) -> (End, u64) {
-    let mine = sh.words[k];
-    let start = sh.starts[k];
-    open.push(own.heuristic(start, &()), 0.0, start);
-    // The start's word is written (closed) without a relaxation.
-    super::mark(dirty, start as usize);
-    let mut expanded = 0u64;
-    let (mut pops, mut f_other) = (0u64, 0.0f64);
-    let stop = |end: End, expanded: u64| {
-        sh.done.store(true, Ordering::Relaxed);
-        (end, expanded)
+/// What a side brings to a meeting.
+#[derive(Debug, Clone, Copy)]
+struct Offer {
+    /// The cheapest path through a state it popped this round, and that state.
+    cost: f64,
+    meet: u32,
+    /// The key it last took off its list.
+    key: f64,
+    expanded: u64,
+    end: Option<End>,
+}
+
+/// What both sides know after a meeting: the same values on both.
+#[derive(Debug, Clone, Copy)]
+struct Agreed {
+    best: f64,
+    meet: u32,
+    front: [f64; 2],
+    expanded: [u64; 2],
+    ends: [Option<End>; 2],
+}
+
+impl Agreed {
+    const START: Agreed = Agreed {
+        best: f64::INFINITY,
+        meet: u32::MAX,
+        front: [0.0; 2],
+        expanded: [0; 2],
+        ends: [None; 2],
     };
-    loop {
-        if sh.done.load(Ordering::Relaxed) {
-            return (End::Yielded, expanded);
-        }
-        let Some((key, x)) = open.pop_entry() else {
-            return stop(End::Exhausted, expanded);
-        };
-        let w = mine[x as usize].load(Ordering::Relaxed);
-        if w & CLOSED_BIT != 0 {
-            continue; // stale entry
-        }
-        mine[x as usize].store(w | CLOSED_BIT, Ordering::Relaxed);
-        let g = f64::from_bits(w);
-        // The first entry of a state to come off is its latest: key = g + h(x).
-        let key = f64::from_bits(key);
-        pops += 1;
-        if pops % PUBLISH_EVERY == 0 {
-            // Release: every cost written so far is visible to whoever reads this key.
-            sh.front[k].store(key.to_bits(), Ordering::Release);
-            // Acquire, before the other's costs are read (see the module doc).
-            f_other = f64::from_bits(sh.front[1 - k].load(Ordering::Acquire));
-        }
-        if own.is_goal(x) {
-            // The goal is the other side's start, where its cost is 0.
-            sh.offer(g, x);
-            return stop(End::Proved, expanded);
-        }
-        // Every pop looks for the other side here (the proof needs it before a
-        // pruning; finding `L` early is what makes pruning start).
-        let g_other = sh.g(1 - k, x);
-        if g_other.is_finite() {
-            sh.offer(g + g_other, x);
-        }
-        let l = sh.best() * SLACK;
-        if key >= l {
-            return stop(End::Proved, expanded);
-        }
-        // h' >= 0, so only where g + F' reaches L can the other side's bound prune.
-        if g + f_other >= l && g - other.heuristic(x, &()) + f_other >= l {
-            continue; // pruned: no path through `x` beats `L`
-        }
-        if let Some(next) = open.peek2() {
-            super::prefetch(mine, next as usize);
-            own.prefetch(next);
-        }
-        if let Some(next) = open.peek() {
-            super::prefetch(mine, next as usize);
-            super::prefetch(sh.words[1 - k], next as usize);
-            own.prefetch(next);
-        }
-        expanded += 1;
-        if expanded.is_multiple_of(POLL_EVERY) {
-            sh.expanded[k].store(expanded, Ordering::Relaxed);
-            let total = expanded + sh.expanded[1 - k].load(Ordering::Relaxed);
-            budget.progress.set(total);
-            if budget.cancel.is_cancelled() {
-                return stop(End::Stopped(StopReason::Cancelled), expanded);
+
+    /// Folds in the sides' offers, side 0's first; an equal cost keeps the earlier.
+    fn fold(mut self, offers: [Offer; 2]) -> Agreed {
+        for (k, o) in offers.into_iter().enumerate() {
+            if o.cost < self.best {
+                (self.best, self.meet) = (o.cost, o.meet);
             }
-            if budget.deadline.is_some_and(|d| Instant::now() >= d) {
-                return stop(End::Stopped(StopReason::Deadline), expanded);
+            self.front[k] = o.key;
+            self.expanded[k] = o.expanded;
+            self.ends[k] = o.end;
+        }
+        self
+    }
+
+    fn over(&self) -> bool {
+        self.ends.iter().any(Option::is_some)
+    }
+}
+
+/// One side: A* from `origin` over `own`, pruning against the other side. On
+/// cache lines of its own: the two sides' states sit side by side, and what one
+/// writes on every pop (its list, its counts) must not take a line from the other.
+#[repr(align(128))]
+struct Side<'a, S, Q> {
+    k: usize,
+    own: &'a S,
+    other: &'a S,
+    mine: &'a [AtomicU64],
+    dirty: &'a mut [u64],
+    open: Q,
+    /// The states taken off the list this round (stale entries aside), with costs.
+    popped: Vec<(u32, f64)>,
+    expanded: u64,
+    key: f64,
+    end: Option<End>,
+}
+
+impl<'a, S: SearchSpace<Payload = ()>, Q: KeyedList> Side<'a, S, Q> {
+    fn new(
+        k: usize,
+        (own, other): (&'a S, &'a S),
+        origin: u32,
+        (mine, dirty): (&'a [AtomicU64], &'a mut [u64]),
+        mut open: Q,
+    ) -> Self {
+        open.push(own.heuristic(origin, &()), 0.0, origin);
+        // The origin's word is written (closed) without a relaxation.
+        super::mark(dirty, origin as usize);
+        Side {
+            k,
+            own,
+            other,
+            mine,
+            dirty,
+            open,
+            popped: Vec::with_capacity(ROUND),
+            expanded: 0,
+            key: 0.0,
+            end: None,
+        }
+    }
+
+    /// Up to [`ROUND`] pops, against what was agreed at the last meeting.
+    fn round(&mut self, a: &Agreed, budget: &Budget) {
+        let k = self.k;
+        let l = a.best * SLACK;
+        let f_other = a.front[1 - k];
+        for _ in 0..ROUND {
+            let Some((key, x)) = self.open.pop_entry() else {
+                self.end = Some(End::Exhausted);
+                return;
+            };
+            let w = self.mine[x as usize].load(Ordering::Relaxed);
+            if w & CLOSED_BIT != 0 {
+                continue; // stale entry
             }
-            if budget.max_expansions.is_some_and(|m| total > m) {
-                return stop(End::Stopped(StopReason::ExpansionLimit), expanded);
+            self.mine[x as usize].store(w | CLOSED_BIT, Ordering::Relaxed);
+            let g = f64::from_bits(w);
+            // The first entry of a state to come off is its latest: key = g + h(x).
+            let key = f64::from_bits(key);
+            self.key = key;
+            // Every popped state is looked up on the other side at the meeting (the
+            // proof needs it of a pruned one; finding `L` is what starts pruning).
+            // The goal is the other side's origin, where its cost is 0.
+            self.popped.push((x, g));
+            if self.own.is_goal(x) || key >= l {
+                self.end = Some(End::Proved);
+                return;
+            }
+            // h' >= 0, so only where g + F' reaches L can the other side's bound prune.
+            if g + f_other >= l && g - self.other.heuristic(x, &()) + f_other >= l {
+                continue; // pruned: no path through `x` beats `L`
+            }
+            for next in [self.open.peek2(), self.open.peek()].into_iter().flatten() {
+                super::prefetch(self.mine, next as usize);
+                self.own.prefetch(next);
+            }
+            self.expanded += 1;
+            if self.expanded.is_multiple_of(POLL_EVERY) {
+                let total = self.expanded + a.expanded[1 - k];
+                budget.progress.set(total);
+                let stop = if budget.cancel.is_cancelled() {
+                    Some(StopReason::Cancelled)
+                } else if budget.deadline.is_some_and(|d| Instant::now() >= d) {
+                    Some(StopReason::Deadline)
+                } else if budget.max_expansions.is_some_and(|m| total > m) {
+                    Some(StopReason::ExpansionLimit)
+                } else {
+                    None
+                };
+                if let Some(r) = stop {
+                    self.end = Some(End::Stopped(r));
+                    return;
+                }
+            }
+            self.own.expand_into(
+                x,
+                &(),
+                &mut SideRelax {
+                    own: self.own,
+                    mine: self.mine,
+                    dirty: &mut *self.dirty,
+                    open: &mut self.open,
+                    g,
+                },
+            );
+        }
+    }
+
+    /// This round's offer, the other side's costs read (`theirs`, from `their_origin`)
+    /// while it is not writing them: the first of equally cheap meetings.
+    fn offer(&mut self, theirs: &[AtomicU64], their_origin: u32) -> Offer {
+        const AHEAD: usize = 16;
+        let (mut cost, mut meet) = (f64::INFINITY, u32::MAX);
+        for (j, &(x, g)) in self.popped.iter().enumerate() {
+            if let Some(&(ahead, _)) = self.popped.get(j + AHEAD) {
+                super::prefetch(theirs, ahead as usize);
+            }
+            let c = g + cost_in(theirs, their_origin, x);
+            if c < cost {
+                (cost, meet) = (c, x);
             }
         }
-        own.expand_into(
-            x,
-            &(),
-            &mut SideRelax {
-                own,
-                mine,
-                dirty,
-                open: &mut open,
-                g,
-            },
-        );
+        self.popped.clear();
+        Offer {
+            cost,
+            meet,
+            key: self.key,
+            expanded: self.expanded,
+            end: self.end,
+        }
     }
 }
 
@@ -264,16 +306,117 @@ impl<S: SearchSpace<Payload = ()>, Q: KeyedList> SideRelax<'_, S, Q> {
     }
 }
 
+/// A value on a cache line of its own: what one side writes must not share a line
+/// with what the other reads.
+#[repr(align(128))]
+struct Line<T>(T);
+
+/// Where the two threads meet: how many meetings each has reached, and its offer.
+struct Meeting {
+    reached: [Line<AtomicU64>; 2],
+    offers: [Mutex<Option<Offer>>; 2],
+}
+
+impl Meeting {
+    /// Side `k` reaches meeting `n` and waits for the other; false if it has gone.
+    /// Release and acquire: what each wrote before is visible to the other after.
+    fn reach(&self, k: usize, n: u64) -> bool {
+        self.reached[k].0.store(n, Ordering::Release);
+        let mut waits = 0u32;
+        loop {
+            let theirs = self.reached[1 - k].0.load(Ordering::Acquire);
+            if theirs >= n {
+                return theirs != GONE;
+            }
+            // Spin while the other is surely running; give the core away when it
+            // seems not to be (a loaded machine), rather than burn it.
+            waits = waits.saturating_add(1);
+            if waits < 1 << 10 {
+                std::hint::spin_loop();
+            } else if waits < 1 << 14 {
+                std::thread::yield_now();
+            } else {
+                std::thread::sleep(Duration::from_micros(50));
+            }
+        }
+    }
+}
+
+/// Tells the other side this one has gone, when it unwinds.
+struct Leave<'a>(&'a AtomicU64);
+
+impl Drop for Leave<'_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0.store(GONE, Ordering::Release);
+        }
+    }
+}
+
+/// Side `side.k`'s thread: rounds and meetings until a side ends. None when the
+/// other side has gone.
+fn drive<S: SearchSpace<Payload = ()>, Q: KeyedList>(
+    side: &mut Side<'_, S, Q>,
+    theirs: (&[AtomicU64], u32),
+    m: &Meeting,
+    budget: &Budget,
+) -> Option<Agreed> {
+    let k = side.k;
+    let _leave = Leave(&m.reached[k].0);
+    let mut a = Agreed::START;
+    for n in 1.. {
+        side.round(&a, budget);
+        // Both have stopped writing: read the other's costs.
+        if !m.reach(k, 2 * n - 1) {
+            return None;
+        }
+        let mine = side.offer(theirs.0, theirs.1);
+        *m.offers[k].lock().unwrap_or_else(|e| e.into_inner()) = Some(mine);
+        // Both offers are in; the next write to either comes after the other's next
+        // round, so after it has read this one.
+        if !m.reach(k, 2 * n) {
+            return None;
+        }
+        let other = *m.offers[1 - k].lock().unwrap_or_else(|e| e.into_inner());
+        let other = other.expect("an offer before the meeting");
+        a = a.fold(if k == 0 { [mine, other] } else { [other, mine] });
+        if a.over() {
+            return Some(a);
+        }
+    }
+    unreachable!("rounds end when a side does")
+}
+
+/// How many threads the two sides get. The result is the same either way.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Threads {
+    /// The goal's side on a thread of its own (one thread where none can be had).
+    Two,
+    /// The sides take turns on the calling thread.
+    One,
+}
+
 /// Bidirectional A* from `start` (over `forward`, whose goal is `goal`) and from
-/// `goal` (over `backward`, whose goal is `start`). Both spaces must describe the
-/// same reversible graph, with consistent heuristics, one goal state each and unit
-/// weight. The report's book is the forward side's.
+/// `goal` (over `backward`, whose goal is `start`), on two threads. Both spaces
+/// must describe the same reversible graph, with consistent heuristics, one goal
+/// state each and unit weight. The report's book is the forward side's.
 pub fn bidirectional<S: SearchSpace<Payload = ()> + Sync>(
     forward: &S,
     backward: &S,
     start: u32,
     goal: u32,
     budget: &Budget,
+) -> Report<()> {
+    bidirectional_on(forward, backward, (start, goal), budget, Threads::Two)
+}
+
+/// [`bidirectional`], on as many threads as asked.
+pub fn bidirectional_on<S: SearchSpace<Payload = ()> + Sync>(
+    forward: &S,
+    backward: &S,
+    (start, goal): (u32, u32),
+    budget: &Budget,
+    threads: Threads,
 ) -> Report<()> {
     assert!(
         S::REVERSIBLE && !S::SPARSE,
@@ -283,43 +426,55 @@ pub fn bidirectional<S: SearchSpace<Payload = ()> + Sync>(
     let mut fw = Words::zeroed(n);
     let mut bw = Words::zeroed_as(n, 1);
     let ((f_words, f_dirty), (b_words, b_dirty)) = (fw.parts(), bw.parts());
-    let sh = Shared {
-        words: [atomic(f_words), atomic(b_words)],
-        starts: [start, goal],
-        front: [Line(AtomicU64::new(0)), Line(AtomicU64::new(0))],
-        best: Line(AtomicU64::new(f64::INFINITY.to_bits())),
-        meet: Mutex::new((f64::INFINITY, u32::MAX)),
-        done: Line(AtomicBool::new(false)),
-        expanded: [Line(AtomicU64::new(0)), Line(AtomicU64::new(0))],
+    let words = [atomic(f_words), atomic(b_words)];
+    let spaces = [(forward, backward), (backward, forward)];
+    let agreed = match (forward.key_span(), backward.key_span()) {
+        (Some(a), Some(b)) => run(
+            [
+                Side::new(
+                    0,
+                    spaces[0],
+                    start,
+                    (words[0], f_dirty),
+                    BucketQueue::new(a),
+                ),
+                Side::new(1, spaces[1], goal, (words[1], b_dirty), BucketQueue::new(b)),
+            ],
+            [(words[1], goal), (words[0], start)],
+            budget,
+            threads,
+        ),
+        _ => run(
+            [
+                Side::new(
+                    0,
+                    spaces[0],
+                    start,
+                    (words[0], f_dirty),
+                    RadixQueue::default(),
+                ),
+                Side::new(
+                    1,
+                    spaces[1],
+                    goal,
+                    (words[1], b_dirty),
+                    RadixQueue::default(),
+                ),
+            ],
+            [(words[1], goal), (words[0], start)],
+            budget,
+            threads,
+        ),
     };
-    // The goal's side on a thread of its own rather than `rayon::join`: a pool
-    // thread waiting in a join may pick up an unrelated job meanwhile, and the plan
-    // would wait for that job to finish.
-    // Where no thread can be had, the start's side runs alone: plain A*.
-    let ends = std::thread::scope(|scope| {
-        // Each side's open list, as the one-sided search would choose it.
-        let run = |k: usize, own: &S, other: &S, dirty: &mut [u64]| match own.key_span() {
-            Some(span) => side(k, own, other, &sh, dirty, budget, BucketQueue::new(span)),
-            None => side(k, own, other, &sh, dirty, budget, RadixQueue::default()),
-        };
-        let back = std::thread::Builder::new()
-            .name("plan-from-goal".into())
-            .spawn_scoped(scope, move || run(1, backward, forward, b_dirty));
-        let fore = run(0, forward, backward, f_dirty);
-        let back = match back {
-            Ok(h) => h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)),
-            Err(_) => (End::Yielded, 0),
-        };
-        [fore, back]
-    });
-    let expanded = ends.iter().map(|e| e.1).sum();
-    let (cost, m) = *sh.meet.lock().unwrap_or_else(|e| e.into_inner());
+    let expanded = agreed.expanded.iter().sum();
     budget.progress.set(expanded);
-    let proved = ends
+    let (cost, m) = (agreed.best, agreed.meet);
+    let proved = agreed
+        .ends
         .iter()
-        .any(|e| matches!(e.0, End::Proved | End::Exhausted));
-    let stopped = ends.iter().find_map(|e| match e.0 {
-        End::Stopped(r) => Some(r),
+        .any(|e| matches!(e, Some(End::Proved | End::Exhausted)));
+    let stopped = agreed.ends.iter().find_map(|e| match e {
+        Some(End::Stopped(r)) => Some(*r),
         _ => None,
     });
     let outcome = match stopped {
@@ -358,5 +513,55 @@ pub fn bidirectional<S: SearchSpace<Payload = ()> + Sync>(
             payload: vec![(); n],
             start,
         },
+    }
+}
+
+/// Runs the two sides to the end, each reading the other's words (`theirs[k]`, with
+/// that side's origin) at the meetings.
+fn run<S: SearchSpace<Payload = ()> + Sync, Q: KeyedList + Send>(
+    sides: [Side<'_, S, Q>; 2],
+    theirs: [(&[AtomicU64], u32); 2],
+    budget: &Budget,
+    threads: Threads,
+) -> Agreed {
+    let [mut fore, mut back] = sides;
+    if threads == Threads::Two {
+        let m = Meeting {
+            reached: [Line(AtomicU64::new(0)), Line(AtomicU64::new(0))],
+            offers: [Mutex::new(None), Mutex::new(None)],
+        };
+        // The goal's side on a thread of its own rather than `rayon::join`: a pool
+        // thread waiting in a join may pick up an unrelated job meanwhile, and the
+        // plan would wait for that job to finish.
+        let two = std::thread::scope(|scope| {
+            let (m, back) = (&m, &mut back);
+            let other = std::thread::Builder::new()
+                .name("plan-from-goal".into())
+                .spawn_scoped(scope, move || drive(back, theirs[1], m, budget))
+                .ok()?;
+            let mine = drive(&mut fore, theirs[0], m, budget);
+            let theirs = other
+                .join()
+                .unwrap_or_else(|p| std::panic::resume_unwind(p));
+            // A side sees the other gone only when it panicked, resumed above.
+            Some(mine.or(theirs).expect("both sides end at the same meeting"))
+        });
+        if let Some(a) = two {
+            return a;
+        }
+        // No thread could be started (nothing has run yet): take turns.
+    }
+    let mut a = Agreed::START;
+    loop {
+        fore.round(&a, budget);
+        back.round(&a, budget);
+        let offers = [
+            fore.offer(theirs[0].0, theirs[0].1),
+            back.offer(theirs[1].0, theirs[1].1),
+        ];
+        a = a.fold(offers);
+        if a.over() {
+            return a;
+        }
     }
 }
