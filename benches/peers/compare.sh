@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Times pyastar2d and our A* as the service runs it (two-sided on this size; octile
-# and Euclidean) on one generated
-# terrain, interleaved, so both see the same state of a noisy machine.
+# Times pyastar2d and our A* as a request gets it by default (two-sided at this
+# size; octile and Euclidean) on one generated terrain, interleaved, so both see
+# the same state of a noisy machine.
 #
 #   python3 -m venv /tmp/pyenv && /tmp/pyenv/bin/pip install pyastar2d numpy
 #   PYTHON=/tmp/pyenv/bin/python benches/peers/compare.sh [ROUNDS] [TERRAIN_JSON]

@@ -81,8 +81,8 @@ pub struct GridProblem {
     pub via: Vec<(usize, usize)>,
     /// Any-angle smoothing of the result.
     pub smoothing: Smoothing,
-    /// Search from both ends on two threads, where that is exact (see [`plan`]):
-    /// `None` where the terrain is large enough ([`two_sided_wanted`]).
+    /// Search from both ends on two threads, where that is exact (see [`plan`]);
+    /// `None`, the default, does where the terrain is large ([`two_sided_wanted`]).
     pub bidirectional: Option<bool>,
     /// Resolved RRT-family parameters; `Some` exactly for sampling algorithms.
     pub sampling: Option<super::sampling::SamplingParams>,

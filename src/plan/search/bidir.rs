@@ -426,42 +426,22 @@ pub fn bidirectional_on<S: SearchSpace<Payload = ()> + Sync>(
     let mut fw = Words::zeroed(n);
     let mut bw = Words::zeroed_as(n, 1);
     let ((f_words, f_dirty), (b_words, b_dirty)) = (fw.parts(), bw.parts());
-    let words = [atomic(f_words), atomic(b_words)];
-    let spaces = [(forward, backward), (backward, forward)];
+    let ends = Ends {
+        spaces: [(forward, backward), (backward, forward)],
+        origins: [start, goal],
+        words: [atomic(f_words), atomic(b_words)],
+    };
+    // Each side's open list, as the one-sided search would choose it.
     let agreed = match (forward.key_span(), backward.key_span()) {
-        (Some(a), Some(b)) => run(
-            [
-                Side::new(
-                    0,
-                    spaces[0],
-                    start,
-                    (words[0], f_dirty),
-                    BucketQueue::new(a),
-                ),
-                Side::new(1, spaces[1], goal, (words[1], b_dirty), BucketQueue::new(b)),
-            ],
-            [(words[1], goal), (words[0], start)],
+        (Some(a), Some(b)) => ends.run(
+            [f_dirty, b_dirty],
+            [BucketQueue::new(a), BucketQueue::new(b)],
             budget,
             threads,
         ),
-        _ => run(
-            [
-                Side::new(
-                    0,
-                    spaces[0],
-                    start,
-                    (words[0], f_dirty),
-                    RadixQueue::default(),
-                ),
-                Side::new(
-                    1,
-                    spaces[1],
-                    goal,
-                    (words[1], b_dirty),
-                    RadixQueue::default(),
-                ),
-            ],
-            [(words[1], goal), (words[0], start)],
+        _ => ends.run(
+            [f_dirty, b_dirty],
+            [RadixQueue::default(), RadixQueue::default()],
             budget,
             threads,
         ),
@@ -513,6 +493,38 @@ pub fn bidirectional_on<S: SearchSpace<Payload = ()> + Sync>(
             payload: vec![(); n],
             start,
         },
+    }
+}
+
+/// What the two sides are over: side `k` searches `spaces[k].0` from `origins[k]`
+/// (pruning with `spaces[k].1`) and writes `words[k]`.
+struct Ends<'a, S> {
+    spaces: [(&'a S, &'a S); 2],
+    origins: [u32; 2],
+    words: [&'a [AtomicU64]; 2],
+}
+
+impl<'a, S: SearchSpace<Payload = ()> + Sync> Ends<'a, S> {
+    /// Runs the two sides to the end, with these open lists, each reading the
+    /// other's words at the meetings.
+    fn run<Q: KeyedList + Send>(
+        &self,
+        [d0, d1]: [&'a mut [u64]; 2],
+        [q0, q1]: [Q; 2],
+        budget: &Budget,
+        threads: Threads,
+    ) -> Agreed {
+        let side = |k: usize, dirty, open| {
+            Side::new(
+                k,
+                self.spaces[k],
+                self.origins[k],
+                (self.words[k], dirty),
+                open,
+            )
+        };
+        let theirs = [1, 0].map(|j| (self.words[j], self.origins[j]));
+        run([side(0, d0, q0), side(1, d1, q1)], theirs, budget, threads)
     }
 }
 
