@@ -214,9 +214,8 @@ fn a_ridge_is_passable_only_along_its_crest() {
     assert!(out2.path.length_m < out.path.length_m);
 }
 
-/// A flat corridor 0.6 m wide between missing cells, closed at both ends, far too
-/// narrow for a forward U-turn at radius 0.4 m.
-/// A corridor 7 cells wide and `cols - 4` long, 0.1 m cells, walled by missing cells.
+/// A flat corridor 7 cells wide and `cols - 4` long, 0.1 m cells, walled by
+/// missing cells.
 fn corridor_of(cols: usize) -> Terrain {
     let mut grid = Grid::from_fn(13, cols, 0.1, [0.0, 0.0], |_, _| 0.0).unwrap();
     for r in 0..13 {
@@ -229,6 +228,8 @@ fn corridor_of(cols: usize) -> Terrain {
     Terrain::new(grid)
 }
 
+/// A flat corridor 0.6 m wide between missing cells, closed at both ends, far too
+/// narrow for a forward U-turn at radius 0.4 m.
 fn corridor() -> Terrain {
     corridor_of(41)
 }

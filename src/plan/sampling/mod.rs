@@ -303,13 +303,7 @@ impl Run<'_> {
             return Ok(());
         }
         self.budget.progress.set(iteration);
-        if self.budget.cancel.is_cancelled() {
-            return Err(StopReason::Cancelled);
-        }
-        if self.budget.deadline.is_some_and(|d| Instant::now() >= d) {
-            return Err(StopReason::Deadline);
-        }
-        Ok(())
+        self.budget.interruption().map_or(Ok(()), Err)
     }
 
     pub fn elapsed_ms(&self) -> f64 {

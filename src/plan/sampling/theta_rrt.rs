@@ -20,7 +20,6 @@ use super::{CostSample, Found, LoopResult, Piece, Run, SamplingStop, dist};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::f64::consts::{FRAC_PI_2, TAU};
-use std::time::Instant;
 
 /// Longest guide segment, in cells.
 pub const GUIDE_MAX_SEGMENT_CELLS: f64 = 64.0;
@@ -229,8 +228,7 @@ fn steer(p: Pose, t: [f64; 2], kmax: f64, step: f64) -> Option<(f64, f64, bool)>
 pub fn run(run: &mut Run) -> LoopResult {
     let p = run.params;
     let budget = run.budget;
-    let deadline = budget.deadline;
-    let cancel = || budget.cancel.is_cancelled() || deadline.is_some_and(|d| Instant::now() >= d);
+    let cancel = || budget.interruption().is_some();
     let guide = {
         let grid = &run.field.terrain().grid;
         let cell = |q: [f64; 2]| grid.nearest_cell(q[0], q[1]).unwrap_or((0, 0));
@@ -278,12 +276,8 @@ pub fn run(run: &mut Run) -> LoopResult {
     }
     if guide.is_none() && reached.is_none() {
         // No grid path either (or the budget ran out computing it).
-        if cancel() {
-            stop = Err(if budget.cancel.is_cancelled() {
-                crate::plan::StopReason::Cancelled
-            } else {
-                crate::plan::StopReason::Deadline
-            });
+        if let Some(r) = budget.interruption() {
+            stop = Err(r);
         }
     }
     let guide_pts: &[[f64; 2]] = guide.as_deref().unwrap_or(&[]);

@@ -32,7 +32,7 @@ use super::{
 };
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// Keys within this relative distance of `L` are not taken as proof: rounding in
 /// g + h is some 1e-13 relative, so this never prunes an optimal path.
@@ -46,8 +46,8 @@ pub const ROUND: usize = 4096;
 /// A meeting count that says the other side has gone (it panicked).
 const GONE: u64 = u64::MAX;
 
-/// A search's cost words as atomics, so the other side may read them while this one
-/// writes. Same size and bits as `u64` (and here the same alignment); the exclusive
+/// A search's cost words as atomics, so the other side's thread may read them (at
+/// the meetings, when this one does not write). Same size and bits as `u64` (and here the same alignment); the exclusive
 /// borrow keeps out any plain access while the atomic view lives.
 fn atomic(words: &mut [u64]) -> &[AtomicU64] {
     const { assert!(std::mem::align_of::<AtomicU64>() == std::mem::align_of::<u64>()) };
@@ -55,15 +55,13 @@ fn atomic(words: &mut [u64]) -> &[AtomicU64] {
     unsafe { &*(words as *mut [u64] as *const [AtomicU64]) }
 }
 
-/// A side's cost of `s` from its origin (infinity where it has none yet).
+/// A side's cost of `s` at a meeting (infinity where it has none yet). A zero word
+/// is an unreached state: each side's origin is its first pop, closed (a nonzero
+/// word) before the first meeting.
 #[inline(always)]
-fn cost_in(words: &[AtomicU64], origin: u32, s: u32) -> f64 {
+fn cost_in(words: &[AtomicU64], s: u32) -> f64 {
     let w = words[s as usize].load(Ordering::Relaxed);
-    if w == 0 && s != origin {
-        f64::INFINITY
-    } else {
-        rec_g(w)
-    }
+    if w == 0 { f64::INFINITY } else { rec_g(w) }
 }
 
 /// How one side ended.
@@ -206,15 +204,10 @@ impl<'a, S: SearchSpace<Payload = ()>, Q: KeyedList> Side<'a, S, Q> {
             if self.expanded.is_multiple_of(POLL_EVERY) {
                 let total = self.expanded + a.expanded[1 - k];
                 budget.progress.set(total);
-                let stop = if budget.cancel.is_cancelled() {
-                    Some(StopReason::Cancelled)
-                } else if budget.deadline.is_some_and(|d| Instant::now() >= d) {
-                    Some(StopReason::Deadline)
-                } else if budget.max_expansions.is_some_and(|m| total > m) {
-                    Some(StopReason::ExpansionLimit)
-                } else {
-                    None
-                };
+                let over = budget.max_expansions.is_some_and(|m| total > m);
+                let stop = budget
+                    .interruption()
+                    .or(over.then_some(StopReason::ExpansionLimit));
                 if let Some(r) = stop {
                     self.end = Some(End::Stopped(r));
                     return;
@@ -234,16 +227,16 @@ impl<'a, S: SearchSpace<Payload = ()>, Q: KeyedList> Side<'a, S, Q> {
         }
     }
 
-    /// This round's offer, the other side's costs read (`theirs`, from `their_origin`)
-    /// while it is not writing them: the first of equally cheap meetings.
-    fn offer(&mut self, theirs: &[AtomicU64], their_origin: u32) -> Offer {
+    /// This round's offer, the other side's costs read (`theirs`) while it is not
+    /// writing them: the first of equally cheap meetings.
+    fn offer(&mut self, theirs: &[AtomicU64]) -> Offer {
         const AHEAD: usize = 16;
         let (mut cost, mut meet) = (f64::INFINITY, u32::MAX);
         for (j, &(x, g)) in self.popped.iter().enumerate() {
             if let Some(&(ahead, _)) = self.popped.get(j + AHEAD) {
                 super::prefetch(theirs, ahead as usize);
             }
-            let c = g + cost_in(theirs, their_origin, x);
+            let c = g + cost_in(theirs, x);
             if c < cost {
                 (cost, meet) = (c, x);
             }
@@ -357,7 +350,7 @@ impl Drop for Leave<'_> {
 /// other side has gone.
 fn drive<S: SearchSpace<Payload = ()>, Q: KeyedList>(
     side: &mut Side<'_, S, Q>,
-    theirs: (&[AtomicU64], u32),
+    theirs: &[AtomicU64],
     m: &Meeting,
     budget: &Budget,
 ) -> Option<Agreed> {
@@ -370,7 +363,7 @@ fn drive<S: SearchSpace<Payload = ()>, Q: KeyedList>(
         if !m.reach(k, 2 * n - 1) {
             return None;
         }
-        let mine = side.offer(theirs.0, theirs.1);
+        let mine = side.offer(theirs);
         *m.offers[k].lock().unwrap_or_else(|e| e.into_inner()) = Some(mine);
         // Both offers are in; the next write to either comes after the other's next
         // round, so after it has read this one.
@@ -462,15 +455,9 @@ pub fn bidirectional_on<S: SearchSpace<Payload = ()> + Sync>(
         _ if !cost.is_finite() => Outcome::Exhausted,
         _ => {
             // Each half walks back through its own side's costs; the costs of the
-            // meeting state may have fallen since it was offered, to a path no dearer.
-            let cost_at = |w: &[u64], origin: u32| {
-                if m == origin {
-                    0.0
-                } else {
-                    rec_g(w[m as usize])
-                }
-            };
-            let (g0, g1) = (cost_at(&fw, start), cost_at(&bw, goal));
+            // meeting state may have fallen since it was offered, to a path no dearer
+            // (an origin's word is closed at cost 0).
+            let (g0, g1) = (rec_g(fw[m as usize]), rec_g(bw[m as usize]));
             let closed = |w: &[u64], j: u32| {
                 let x = w[j as usize];
                 (x & CLOSED_BIT != 0).then(|| rec_g(x))
@@ -515,65 +502,45 @@ impl<'a, S: SearchSpace<Payload = ()> + Sync> Ends<'a, S> {
         threads: Threads,
     ) -> Agreed {
         let side = |k: usize, dirty, open| {
-            Side::new(
-                k,
-                self.spaces[k],
-                self.origins[k],
-                (self.words[k], dirty),
-                open,
-            )
+            let (space, words) = (self.spaces[k], self.words[k]);
+            Side::new(k, space, self.origins[k], (words, dirty), open)
         };
-        let theirs = [1, 0].map(|j| (self.words[j], self.origins[j]));
-        run([side(0, d0, q0), side(1, d1, q1)], theirs, budget, threads)
-    }
-}
-
-/// Runs the two sides to the end, each reading the other's words (`theirs[k]`, with
-/// that side's origin) at the meetings.
-fn run<S: SearchSpace<Payload = ()> + Sync, Q: KeyedList + Send>(
-    sides: [Side<'_, S, Q>; 2],
-    theirs: [(&[AtomicU64], u32); 2],
-    budget: &Budget,
-    threads: Threads,
-) -> Agreed {
-    let [mut fore, mut back] = sides;
-    if threads == Threads::Two {
-        let m = Meeting {
-            reached: [Line(AtomicU64::new(0)), Line(AtomicU64::new(0))],
-            offers: [Mutex::new(None), Mutex::new(None)],
-        };
-        // The goal's side on a thread of its own rather than `rayon::join`: a pool
-        // thread waiting in a join may pick up an unrelated job meanwhile, and the
-        // plan would wait for that job to finish.
-        let two = std::thread::scope(|scope| {
-            let (m, back) = (&m, &mut back);
-            let other = std::thread::Builder::new()
-                .name("plan-from-goal".into())
-                .spawn_scoped(scope, move || drive(back, theirs[1], m, budget))
-                .ok()?;
-            let mine = drive(&mut fore, theirs[0], m, budget);
-            let theirs = other
-                .join()
-                .unwrap_or_else(|p| std::panic::resume_unwind(p));
-            // A side sees the other gone only when it panicked, resumed above.
-            Some(mine.or(theirs).expect("both sides end at the same meeting"))
-        });
-        if let Some(a) = two {
-            return a;
+        let (mut fore, mut back) = (side(0, d0, q0), side(1, d1, q1));
+        let [w0, w1] = self.words;
+        if threads == Threads::Two {
+            let m = Meeting {
+                reached: [Line(AtomicU64::new(0)), Line(AtomicU64::new(0))],
+                offers: [Mutex::new(None), Mutex::new(None)],
+            };
+            // The goal's side on a thread of its own rather than `rayon::join`: a
+            // pool thread waiting in a join may pick up an unrelated job meanwhile,
+            // and the plan would wait for that job to finish.
+            let two = std::thread::scope(|scope| {
+                let (m, back) = (&m, &mut back);
+                let other = std::thread::Builder::new()
+                    .name("plan-from-goal".into())
+                    .spawn_scoped(scope, move || drive(back, w0, m, budget))
+                    .ok()?;
+                let mine = drive(&mut fore, w1, m, budget);
+                let theirs = other
+                    .join()
+                    .unwrap_or_else(|p| std::panic::resume_unwind(p));
+                // A side sees the other gone only when it panicked, resumed above.
+                Some(mine.or(theirs).expect("both sides end at the same meeting"))
+            });
+            if let Some(a) = two {
+                return a;
+            }
+            // No thread could be started (nothing has run yet): take turns.
         }
-        // No thread could be started (nothing has run yet): take turns.
-    }
-    let mut a = Agreed::START;
-    loop {
-        fore.round(&a, budget);
-        back.round(&a, budget);
-        let offers = [
-            fore.offer(theirs[0].0, theirs[0].1),
-            back.offer(theirs[1].0, theirs[1].1),
-        ];
-        a = a.fold(offers);
-        if a.over() {
-            return a;
+        let mut a = Agreed::START;
+        loop {
+            fore.round(&a, budget);
+            back.round(&a, budget);
+            a = a.fold([fore.offer(w1), back.offer(w0)]);
+            if a.over() {
+                return a;
+            }
         }
     }
 }

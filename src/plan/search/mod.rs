@@ -192,6 +192,20 @@ pub struct Budget {
     pub progress: Progress,
 }
 
+impl Budget {
+    /// Why the search must stop now, by cancellation or deadline (the expansion
+    /// limit is each search's own count); `None` to go on.
+    pub fn interruption(&self) -> Option<StopReason> {
+        if self.cancel.is_cancelled() {
+            Some(StopReason::Cancelled)
+        } else if self.deadline.is_some_and(|d| Instant::now() >= d) {
+            Some(StopReason::Deadline)
+        } else {
+            None
+        }
+    }
+}
+
 /// How often (in expansions) the budget and progress are looked at.
 const POLL_EVERY: u64 = 1024;
 
@@ -934,11 +948,8 @@ fn run<S: SearchSpace, Q: OpenList, St: Store<S::Payload>>(
         expanded += 1;
         if expanded.is_multiple_of(POLL_EVERY) {
             budget.progress.set(expanded);
-            if budget.cancel.is_cancelled() {
-                break Outcome::Stopped(StopReason::Cancelled);
-            }
-            if budget.deadline.is_some_and(|d| Instant::now() >= d) {
-                break Outcome::Stopped(StopReason::Deadline);
+            if let Some(r) = budget.interruption() {
+                break Outcome::Stopped(r);
             }
         }
         if budget.max_expansions.is_some_and(|m| expanded > m) {
