@@ -16,7 +16,7 @@
 mod support;
 
 use rover_planner::plan::Algorithm;
-use rover_planner::plan::grid::{CellVerdict, cell_verdict};
+use rover_planner::plan::cost::{CellVerdict, cell_verdict};
 use std::io::Write;
 use std::time::Instant;
 

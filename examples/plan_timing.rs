@@ -75,7 +75,12 @@ fn main() {
         out = Some(plan::solve(&terrain, &problem, 30, &Budget::default()).unwrap());
         plan_s = plan_s.min(t1.elapsed().as_secs_f64());
         let t2 = Instant::now();
-        let g = plan::grid::plan(&terrain, &problem, &Budget::default()).unwrap();
+        let g = plan::grid::plan(
+            &terrain,
+            problem.as_grid().expect("a grid algorithm"),
+            &Budget::default(),
+        )
+        .unwrap();
         eprintln!(
             "grid search alone {:.4} s ({} cells)",
             t2.elapsed().as_secs_f64(),

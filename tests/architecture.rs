@@ -6,6 +6,8 @@
 //! alone is not a dependency. A path is resolved to the deepest file module it
 //! names, so `crate::plan::Foo` is a dependency on `plan/mod.rs` even when `Foo` is
 //! re-exported there from elsewhere (and `plan/mod.rs` then depends on that file).
+//! Items under `#[cfg(test)]` are left out: nothing imports a test module, so a
+//! unit test that drives the whole pipeline from a low-level file ties no knot.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -126,7 +128,28 @@ impl Refs<'_> {
     }
 }
 
+fn is_test_only(attrs: &[syn::Attribute]) -> bool {
+    attrs.iter().any(|a| {
+        a.path().is_ident("cfg")
+            && a.parse_args::<syn::Meta>()
+                .is_ok_and(|m| m.path().is_ident("test"))
+    })
+}
+
 impl<'ast> Visit<'ast> for Refs<'_> {
+    fn visit_item(&mut self, i: &'ast syn::Item) {
+        let attrs = match i {
+            syn::Item::Mod(m) => &m.attrs,
+            syn::Item::Fn(f) => &f.attrs,
+            syn::Item::Use(u) => &u.attrs,
+            syn::Item::Impl(x) => &x.attrs,
+            _ => return syn::visit::visit_item(self, i),
+        };
+        if !is_test_only(attrs) {
+            syn::visit::visit_item(self, i);
+        }
+    }
+
     fn visit_item_use(&mut self, u: &'ast syn::ItemUse) {
         self.use_tree(&mut Vec::new(), &u.tree);
     }
@@ -323,4 +346,71 @@ fn no_file_in_src_is_longer_than_architecture_allows() {
         long.is_empty(),
         "files over {MAX_LINES} lines that ARCHITECTURE.md does not name (as `src/...`): {long:#?}"
     );
+}
+
+/// The name a `#[derive(ToSchema)]` item is published under: `#[schema(as = X)]`'s
+/// last segment, else the item's own name.
+fn schema_name(attrs: &[syn::Attribute], ident: &syn::Ident) -> Option<String> {
+    let derives_schema = attrs.iter().any(|a| {
+        a.path().is_ident("derive")
+            && a.parse_args_with(
+                syn::punctuated::Punctuated::<syn::Path, syn::Token![,]>::parse_terminated,
+            )
+            .is_ok_and(|ps| ps.iter().any(|p| p.is_ident("ToSchema")))
+    });
+    if !derives_schema {
+        return None;
+    }
+    let mut name = ident.to_string();
+    for a in attrs.iter().filter(|a| a.path().is_ident("schema")) {
+        let _ = a.parse_nested_meta(|m| {
+            if m.path.is_ident("as") {
+                let p: syn::Path = m.value()?.parse()?;
+                name = p.segments.last().unwrap().ident.to_string();
+            } else if m.input.peek(syn::Token![=]) {
+                let _: syn::Expr = m.value()?.parse()?;
+            }
+            Ok(())
+        });
+    }
+    Some(name)
+}
+
+/// utoipa keeps one schema per name and drops the others silently (that once
+/// published the wrong one), so every `ToSchema` type needs a name of its own.
+#[test]
+fn no_two_schemas_share_a_name() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mods = modules(&root.join("src"));
+    let mut seen: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    for m in mods.values() {
+        let ast = syn::parse_file(&std::fs::read_to_string(&m.file).unwrap()).unwrap();
+        let rel = m.file.strip_prefix(root).unwrap().display().to_string();
+        let mut stack: Vec<&syn::Item> = ast.items.iter().collect();
+        while let Some(item) = stack.pop() {
+            let named = match item {
+                syn::Item::Struct(s) => schema_name(&s.attrs, &s.ident),
+                syn::Item::Enum(e) => schema_name(&e.attrs, &e.ident),
+                syn::Item::Mod(syn::ItemMod {
+                    content: Some((_, items)),
+                    ..
+                }) => {
+                    stack.extend(items);
+                    None
+                }
+                _ => None,
+            };
+            if let Some(n) = named {
+                seen.entry(n).or_default().push(rel.clone());
+            }
+        }
+    }
+    assert!(seen.len() > 50, "too few schemas found: {}", seen.len());
+    assert_eq!(
+        seen.get("AnyAngleSmoothingReport").map(Vec::len),
+        Some(1),
+        "`#[schema(as = ...)]` was not read"
+    );
+    let clashes: Vec<_> = seen.iter().filter(|(_, files)| files.len() > 1).collect();
+    assert!(clashes.is_empty(), "schemas sharing a name: {clashes:#?}");
 }

@@ -2,7 +2,7 @@
 
 mod cancel_support;
 
-use rover_planner::plan::grid::Smoothing;
+use rover_planner::plan::Smoothing;
 use rover_planner::plan::smooth::height_at;
 use rover_planner::plan::{
     self, Budget, Constraints, Location, PlanError, PlanRequest, PlannerSpec, StopReason,
@@ -151,7 +151,7 @@ fn any_angle_smoothing_shortens_open_paths_and_respects_obstacles() {
     let mut r = req((14, 0), (16, 29));
     let plain = plan::solve(&t, &plan::prepare(&t, &r).unwrap(), 30, &Budget::default()).unwrap();
     r.planner = PlannerSpec {
-        smoothing: Smoothing::AnyAngle,
+        smoothing: Some(Smoothing::AnyAngle),
         ..PlannerSpec::default()
     };
     let smooth = plan::solve(&t, &plan::prepare(&t, &r).unwrap(), 30, &Budget::default()).unwrap();
@@ -350,10 +350,11 @@ fn two_sided_search_returns_the_same_path_whatever_the_threads() {
         ] {
             let mut r = req(a, b);
             r.planner.heuristic = heuristic;
-            let p = plan::prepare(&t, &r).unwrap();
+            let prepared = plan::prepare(&t, &r).unwrap();
+            let p = prepared.as_grid().unwrap();
             let mut back = p.clone();
             (back.start, back.goal) = (p.goal, p.start);
-            let (fore, rear) = (GridSpace::new(&t, &p), GridSpace::new(&t, &back));
+            let (fore, rear) = (GridSpace::new(&t, p), GridSpace::new(&t, &back));
             let ends = (
                 t.grid.index(a.0 as usize, a.1 as usize) as u32,
                 t.grid.index(b.0 as usize, b.1 as usize) as u32,

@@ -7,7 +7,7 @@ mod cancel_support;
 mod hybrid_support;
 
 use hybrid_support::{Checker, Expect, plan, request};
-use rover_planner::plan::hybrid::GoalHeading;
+use rover_planner::plan::GoalHeading;
 use rover_planner::plan::{Constraints, PlanError, PlannerSpec};
 use rover_planner::terrain::{GeneratorSpec, Grid, Terrain};
 

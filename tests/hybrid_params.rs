@@ -2,7 +2,7 @@
 //! fails with a named field, or reports no path / a spent budget.
 
 use proptest::prelude::*;
-use rover_planner::plan::hybrid::GoalHeading;
+use rover_planner::plan::GoalHeading;
 use rover_planner::plan::{
     Algorithm, Budget, Constraints, Location, PlanError, PlanRequest, PlannerSpec, prepare, solve,
 };

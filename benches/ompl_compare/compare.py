@@ -126,7 +126,7 @@ def load_map(npz):
     d = np.load(npz)
     z, slope = d["height"], d["slope"]
     cell, x0, y0 = (float(v) for v in d["geo"])
-    # Our rule (`plan::grid::cell_verdict`): height present, slope defined, <= limit.
+    # Our rule (`plan::cost::cell_verdict`): height present, slope defined, <= limit.
     ok = ~np.isnan(z) & ~np.isnan(slope) & (slope <= MAX_SLOPE_DEG)
     return z, slope, ok, cell, x0, y0, str(d["tid"])
 

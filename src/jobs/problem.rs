@@ -2,7 +2,7 @@
 //! failed job's `error`. `api` turns it into an `application/problem+json` response.
 
 use crate::field::FieldError;
-use crate::plan::grid::NoPathReport;
+use crate::plan::error::NoPathReport;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 

@@ -13,7 +13,7 @@ use super::terrains::{
     DEFAULT_CACHE_BYTES, RegistryConfig, StoreError, TerrainInfo, TerrainRegistry,
 };
 use crate::field::FieldError;
-use crate::plan::grid::GridProblem;
+use crate::plan::prepare::Prepared as PreparedPlan;
 use crate::plan::{self, Budget, PlanError, StopReason};
 use crate::rover::{self, SimulationSettings};
 use crate::terrain::io::{Format, ImportError, ImportErrorKind, ImportOptions};
@@ -80,7 +80,7 @@ pub const DEFAULT_MAX_JOB_MEMORY: u64 = 2 << 30;
 /// A job ready to run: its terrain resolved and its problem validated.
 struct Prepared {
     terrain: Arc<Terrain>,
-    problem: GridProblem,
+    problem: PreparedPlan,
     waypoints: usize,
     max_iterations: Option<u64>,
     time_limit: Duration,
@@ -226,7 +226,7 @@ fn prepare(
     if need.bytes > config.max_job_memory {
         return Err(memory_problem(&need, config.max_job_memory));
     }
-    if req.simulate.is_some() && problem.start == problem.goal {
+    if req.simulate.is_some() && problem.start() == problem.goal() {
         return Err(Problem::invalid(vec![FieldError::new(
             "simulate",
             "start and goal are the same cell: there is no path to drive",

@@ -32,13 +32,32 @@ pub enum Algorithm {
     HybridAstar,
 }
 
+/// The three kinds of planner: each has its own prepared problem and validation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Family {
+    /// Best-first search over grid cells (`plan::grid`).
+    Grid,
+    /// The RRT family in continuous coordinates (`plan::sampling`).
+    Sampling,
+    /// Best-first search over SE(2) poses (`plan::hybrid`).
+    Hybrid,
+}
+
 impl Algorithm {
+    pub fn family(self) -> Family {
+        match self {
+            Algorithm::Astar | Algorithm::Dijkstra | Algorithm::ThesisAstar => Family::Grid,
+            Algorithm::Rrt
+            | Algorithm::RrtStar
+            | Algorithm::InformedRrtStar
+            | Algorithm::ThetaRrt => Family::Sampling,
+            Algorithm::HybridAstar => Family::Hybrid,
+        }
+    }
+
     /// True for the RRT family, which `plan::solve` routes to `plan::sampling`.
     pub fn is_sampling(self) -> bool {
-        matches!(
-            self,
-            Algorithm::Rrt | Algorithm::RrtStar | Algorithm::InformedRrtStar | Algorithm::ThetaRrt
-        )
+        self.family() == Family::Sampling
     }
 }
 
@@ -55,6 +74,30 @@ pub enum HeuristicKind {
     Manhattan,
     /// `s * max(|dr|, |dc|)`: admissible.
     Chebyshev,
+}
+
+/// Post-processing of a planned path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum Smoothing {
+    /// The path as found (the grid planners' default).
+    #[default]
+    None,
+    /// Line-of-sight shortcuts, each re-validated against every constraint at
+    /// sub-cell resolution; kept only where they do not raise the cost.
+    AnyAngle,
+}
+
+/// Which final headings are acceptable (`hybrid-astar`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum GoalHeading {
+    /// Any heading (the default without `goal_heading_deg`).
+    Any,
+    /// `goal_heading_deg` within the tolerance (the default with it).
+    Forward,
+    /// `goal_heading_deg` or its opposite.
+    Bidirectional,
 }
 
 /// Planner selection and parameters.
@@ -83,8 +126,11 @@ pub struct PlannerSpec {
     pub beta: f64,
     /// `thesis-astar`: weight of the height-difference term, metres (default 1).
     pub gamma: f64,
-    /// `none` (default) or `any-angle` (line-of-sight shortcuts, re-validated).
-    pub smoothing: super::grid::Smoothing,
+    /// `none` or `any-angle`: line-of-sight shortcuts after planning, each
+    /// re-validated against every constraint. Default: `none` for grid planners,
+    /// `any-angle` for the RRT family (which also rounds corners to
+    /// `min_turning_radius_m`); `hybrid-astar` takes only `none`.
+    pub smoothing: Option<Smoothing>,
     /// Grid planners: search from both ends at once, on two threads. Absent (the
     /// default): on terrains of at least 262,144 cells (512 x 512); `true`: on any;
     /// `false`: never. The cost is the same optimum, and the path is the same on
@@ -118,7 +164,8 @@ pub struct PlannerSpec {
     /// connect to it (default: the step). `hybrid-astar`: how far from the goal the
     /// path may end (default half a cell).
     pub goal_tolerance_m: Option<f64>,
-    /// Shortcut smoothing and the curvature bound after planning (default true).
+    /// Deprecated spelling of `smoothing`: `true` is `any-angle`, `false` is `none`.
+    #[schema(deprecated)]
     pub smooth: Option<bool>,
     /// Return the search tree in `result.sampling.tree`, for plotting (default false).
     pub return_tree: Option<bool>,
@@ -136,7 +183,7 @@ pub struct PlannerSpec {
     pub goal_heading_deg: Option<f64>,
     /// `any`, `forward` or `bidirectional` (default `forward` with
     /// `goal_heading_deg`, `any` without).
-    pub goal_heading: Option<super::hybrid::GoalHeading>,
+    pub goal_heading: Option<GoalHeading>,
     /// How far from the goal heading the path may end, degrees (default half a bin).
     pub goal_heading_tolerance_deg: Option<f64>,
     /// Cost multiplier of turning motions, >= 1 (default 1.2).
@@ -153,6 +200,22 @@ pub struct PlannerSpec {
     pub analytic_expansion_max_length_m: Option<f64>,
 }
 
+impl PlannerSpec {
+    /// The smoothing asked for, under either name, or the family's default.
+    /// Validation refuses the two names disagreeing.
+    pub fn smoothing_or(&self, default: Smoothing) -> Smoothing {
+        self.smoothing
+            .or(self.smooth.map(|on| {
+                if on {
+                    Smoothing::AnyAngle
+                } else {
+                    Smoothing::None
+                }
+            }))
+            .unwrap_or(default)
+    }
+}
+
 impl Default for PlannerSpec {
     fn default() -> Self {
         Self {
@@ -166,7 +229,7 @@ impl Default for PlannerSpec {
             alpha: 1.0,
             beta: 1.0,
             gamma: 1.0,
-            smoothing: super::grid::Smoothing::None,
+            smoothing: None,
             bidirectional: None,
             step_size_m: None,
             goal_bias: None,
@@ -274,4 +337,17 @@ impl Location {
             ..Self::default()
         }
     }
+}
+
+/// Everything a planner needs besides the terrain.
+#[derive(Debug, Clone, Default)]
+pub struct PlanRequest {
+    pub start: Option<Location>,
+    pub goal: Option<Location>,
+    /// Points to pass through, in order.
+    pub via: Vec<Location>,
+    pub planner: PlannerSpec,
+    pub constraints: Constraints,
+    pub cost: CostSpec,
+    pub waypoints: usize,
 }

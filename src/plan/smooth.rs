@@ -9,7 +9,7 @@
 //! touches is traversable (which also forbids corner cutting), and every window of
 //! one cell length along it changes height by at most `max_step_m`.
 
-use super::grid::{CellVerdict, cell_verdict};
+use super::cost::{CellVerdict, cell_verdict};
 use super::trajectory;
 use crate::terrain::Terrain;
 use serde::{Deserialize, Serialize};

@@ -2,13 +2,13 @@
 //! search once it has published progress, and require it to stop soon after,
 //! saying it was cancelled.
 
-use rover_planner::plan::{self, Budget, PlanError, StopReason, grid::GridProblem};
+use rover_planner::plan::{self, Budget, PlanError, Prepared, StopReason};
 use rover_planner::terrain::Terrain;
 use std::time::{Duration, Instant};
 
 /// Solves `problem`, cancelling it from another thread once it is under way; the
 /// solve must end `Cancelled` within 100 ms of the cancel.
-pub fn assert_stops_soon_after_cancel(t: &Terrain, problem: &GridProblem) {
+pub fn assert_stops_soon_after_cancel(t: &Terrain, problem: &Prepared) {
     let budget = Budget::default();
     let (cancel, progress) = (budget.cancel.clone(), budget.progress.clone());
     let canceller = std::thread::spawn(move || {

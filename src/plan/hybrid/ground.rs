@@ -12,7 +12,7 @@
 //! nearest cells must form a valid grid move (step limit, no corner cutting), so
 //! every SE(2) path shadows a grid path: the 2-D heuristic is a true relaxation.
 
-use crate::plan::grid::{CellVerdict, cell_verdict};
+use crate::plan::cost::{CellVerdict, cell_verdict};
 use crate::terrain::Terrain;
 use std::sync::Arc;
 

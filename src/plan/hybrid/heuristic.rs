@@ -102,7 +102,7 @@ impl SearchSpace for Reverse<'_, '_> {
             }
             return;
         }
-        use crate::plan::grid::{MOVES, move_cost};
+        use crate::plan::cost::{MOVES, move_cost};
         use crate::terrain::layers::normal_and_z as end;
         let ground = self.ground;
         let i = state as usize;
@@ -370,7 +370,7 @@ mod tests {
                     continue;
                 }
             };
-            match grid::plan(&t, &p, &budget) {
+            match grid::plan(&t, p.as_grid().unwrap(), &budget) {
                 Ok(plan) => {
                     let close = |v: f64| (v - plan.cost).abs() <= 1e-9 * plan.cost.max(1.0);
                     assert!(close(got), "{r},{c}: {got} vs {}", plan.cost);

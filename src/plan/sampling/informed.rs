@@ -4,7 +4,7 @@
 //! length. That set is an ellipse with foci start and goal; sampling it uniformly
 //! (clipped to the grid) focuses RRT* on what can still improve.
 
-use super::{Run, dist};
+use super::run::{Run, dist};
 
 /// Tries before falling back to a uniform point when the ellipse lies mostly off the grid.
 const TRIES: usize = 64;

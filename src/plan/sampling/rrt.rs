@@ -10,9 +10,10 @@
 //! - stop when a node lands within `goal_tolerance_m` of the goal and a valid final edge
 //!   joins it to the goal; "path not found" after `max_iterations` otherwise.
 
+use super::run::{Found, LoopResult, Piece, Run, dist, sub};
+use super::stats::{CostSample, SamplingStop};
 use super::tree::{ROOT, Tree};
 use super::validity::{Rejections, turn_ok};
-use super::{CostSample, Found, LoopResult, Piece, Run, SamplingStop, dist, sub};
 
 pub fn run(run: &mut Run) -> LoopResult {
     let p = run.params;

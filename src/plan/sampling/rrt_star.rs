@@ -19,9 +19,10 @@
 //! (no edge along the ground is shorter, and the normal term is never negative).
 
 use super::informed;
+use super::run::{LoopResult, Run, dist, sub};
+use super::stats::{CostSample, SamplingStop};
 use super::tree::{ROOT, Tree};
 use super::validity::{Reject, Rejections, Trace, turn_ok};
-use super::{CostSample, LoopResult, Run, SamplingStop, dist, sub};
 
 /// A node within the goal tolerance that has a valid edge to the goal.
 struct GoalLink {

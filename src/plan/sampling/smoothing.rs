@@ -14,8 +14,10 @@
 //! Shortcuts are greedy and deterministic: from each kept vertex, the farthest later
 //! vertex that can be joined directly.
 
+use super::run::{Found, Piece, dist, sub};
+use super::setup::SamplingParams;
+use super::stats::SmoothingReport;
 use super::validity::{Field, turn_ok};
-use super::{Found, Piece, SamplingParams, SmoothingReport, sub};
 use crate::plan::request::Algorithm;
 
 /// Most shortcut passes (each pass is greedy from the start).
@@ -221,7 +223,7 @@ fn round_corners(
             continue;
         }
         let (a, b, c) = (pin.pts[0], pin.pts[1], pout.pts[1]);
-        let (lin, lout) = (super::dist(a, b), super::dist(b, c));
+        let (lin, lout) = (dist(a, b), dist(b, c));
         let t = r * (phi / 2.0).tan();
         if !(t <= 0.5 * lin && t <= 0.5 * lout) {
             report.unrounded_corners += 1;
@@ -257,7 +259,7 @@ fn round_corners(
 
 /// Radius of the circle through three points (infinite when they are collinear).
 pub fn circumradius(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
-    let (ab, bc, ca) = (super::dist(a, b), super::dist(b, c), super::dist(c, a));
+    let (ab, bc, ca) = (dist(a, b), dist(b, c), dist(c, a));
     let cross = ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])).abs();
     if cross == 0.0 {
         f64::INFINITY

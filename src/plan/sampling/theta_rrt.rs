@@ -16,7 +16,8 @@
 use super::tree::Tree;
 use super::validity::{Field, Rejections};
 
-use super::{CostSample, Found, LoopResult, Piece, Run, SamplingStop, dist};
+use super::run::{Found, LoopResult, Piece, Run, dist};
+use super::stats::{CostSample, SamplingStop};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::f64::consts::{FRAC_PI_2, TAU};
@@ -76,7 +77,7 @@ pub fn guide_path(
     let neighbours = |u: usize| {
         let (r, c) = ((u / cols) as isize, (u % cols) as isize);
         let mut v = Vec::with_capacity(8);
-        for (dr, dc) in crate::plan::grid::MOVES {
+        for (dr, dc) in crate::plan::cost::MOVES {
             let (nr, nc) = (r + dr, c + dc);
             if ok(nr, nc) && (dr == 0 || dc == 0 || (ok(r, nc) && ok(nr, c))) {
                 v.push(nr as usize * cols + nc as usize);

@@ -5,7 +5,7 @@
 //! position that already holds one (which also keeps `kiddo`'s fixed leaf buckets from
 //! overflowing on duplicates).
 
-use super::TreeOut;
+use super::stats::TreeOut;
 use kiddo::SquaredEuclidean;
 use kiddo::float::kdtree::KdTree;
 

@@ -33,7 +33,7 @@
 //! curved ground, independent of the sampling spacing. `1 - n_a . n_b` is computed as
 //! `|n_a - n_b|^2 / 2`, which is exact for unit vectors and keeps its precision.
 
-use crate::plan::grid::{CellVerdict, cell_verdict};
+use crate::plan::cost::{CellVerdict, cell_verdict};
 use crate::terrain::Terrain;
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;

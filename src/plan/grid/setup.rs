@@ -1,0 +1,78 @@
+//! The grid family's prepared problem: a request with its endpoints resolved to
+//! cells and its parameters checked, ready for any number of searches.
+
+use crate::plan::request::{Algorithm, Constraints, HeuristicKind, PlanRequest, Smoothing};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Connectivity {
+    Four,
+    Eight,
+}
+
+impl Connectivity {
+    /// As the request and the result spell it.
+    pub fn neighbours(self) -> u8 {
+        match self {
+            Connectivity::Four => 4,
+            Connectivity::Eight => 8,
+        }
+    }
+}
+
+/// A fully validated grid problem (endpoints on the grid, parameters in range).
+#[derive(Debug, Clone)]
+pub struct GridSetup {
+    pub start: (usize, usize),
+    pub goal: (usize, usize),
+    /// Any cell whose centre lies within this many metres of the goal's ends the search.
+    pub goal_tolerance_m: f64,
+    pub algorithm: Algorithm,
+    pub heuristic: HeuristicKind,
+    pub connectivity: Connectivity,
+    pub weight: f64,
+    pub constraints: Constraints,
+    /// `k` of the cost model.
+    pub normal_weight: f64,
+    /// Thesis heuristic weights (alpha, beta, gamma).
+    pub thesis_weights: [f64; 3],
+    /// Cells to pass through, in order, between start and goal.
+    pub via: Vec<(usize, usize)>,
+    /// Any-angle smoothing of the result.
+    pub smoothing: Smoothing,
+    /// Search from both ends on two threads, where that is exact (see
+    /// [`super::plan`]); `None`, the default, does where the terrain is large
+    /// ([`super::two_sided_wanted`]).
+    pub bidirectional: Option<bool>,
+}
+
+impl GridSetup {
+    /// The grid problem of a request whose parameters passed validation, between
+    /// endpoint cells already checked passable.
+    pub fn new(
+        req: &PlanRequest,
+        start: (usize, usize),
+        goal: (usize, usize),
+        via: Vec<(usize, usize)>,
+    ) -> Self {
+        let p = &req.planner;
+        Self {
+            start,
+            goal,
+            algorithm: p.algorithm,
+            heuristic: p.heuristic,
+            connectivity: if p.connectivity == 4 {
+                Connectivity::Four
+            } else {
+                Connectivity::Eight
+            },
+            weight: p.weight,
+            constraints: req.constraints.clone(),
+            normal_weight: req.cost.normal_weight,
+            thesis_weights: [p.alpha, p.beta, p.gamma],
+            goal_tolerance_m: p.goal_tolerance_m.unwrap_or(0.0),
+            via,
+            smoothing: p.smoothing_or(Smoothing::None),
+            bidirectional: p.bidirectional,
+        }
+    }
+}

@@ -1,0 +1,152 @@
+//! From a request and a terrain to a problem ready to solve: the endpoints resolved
+//! to cells and checked passable, the parameters checked, and the chosen family's
+//! own prepared problem built.
+
+use super::cost::{CellVerdict, cell_verdict};
+use super::error::PlanError;
+use super::grid::setup::GridSetup;
+use super::hybrid::setup::{self as hybrid, HybridSetup};
+use super::request::{Family, Location, PlanRequest};
+use super::sampling::setup::SamplingSetup;
+use super::validate::validate_params;
+use crate::field::FieldError;
+use crate::terrain::Terrain;
+
+/// A validated problem of one planner family, ready for [`super::solve`].
+#[derive(Debug, Clone)]
+pub enum Prepared {
+    Grid(GridSetup),
+    Sampling(SamplingSetup),
+    Hybrid(Box<HybridSetup>),
+}
+
+impl Prepared {
+    /// The start cell.
+    pub fn start(&self) -> (usize, usize) {
+        match self {
+            Prepared::Grid(g) => g.start,
+            Prepared::Sampling(s) => s.start,
+            Prepared::Hybrid(h) => h.start_cell,
+        }
+    }
+
+    /// The goal cell.
+    pub fn goal(&self) -> (usize, usize) {
+        match self {
+            Prepared::Grid(g) => g.goal,
+            Prepared::Sampling(s) => s.goal,
+            Prepared::Hybrid(h) => h.goal_cell,
+        }
+    }
+
+    /// The grid problem, for callers that run grid searches themselves.
+    pub fn as_grid(&self) -> Option<&GridSetup> {
+        match self {
+            Prepared::Grid(g) => Some(g),
+            _ => None,
+        }
+    }
+}
+
+/// Resolves a start or goal to a cell on the terrain and checks it is passable.
+fn endpoint(
+    terrain: &Terrain,
+    loc: Option<&Location>,
+    default: (usize, usize),
+    name: &str,
+    max_slope: f64,
+) -> Result<(usize, usize), FieldError> {
+    let grid = &terrain.grid;
+    let (rows, cols) = (grid.rows(), grid.cols());
+    let (r, c) = match loc {
+        None => default,
+        Some(Location {
+            row: Some(r),
+            col: Some(c),
+            x: None,
+            y: None,
+        }) => {
+            if *r < 0 || *c < 0 || *r as usize >= rows || *c as usize >= cols {
+                return Err(FieldError::new(
+                    name,
+                    format!("{name} ({r},{c}) is outside the grid of {rows} x {cols} cells"),
+                ));
+            }
+            (*r as usize, *c as usize)
+        }
+        Some(Location {
+            row: None,
+            col: None,
+            x: Some(x),
+            y: Some(y),
+        }) => {
+            if !(x.is_finite() && y.is_finite()) {
+                return Err(FieldError::new(
+                    name,
+                    format!("{name} x and y must be finite"),
+                ));
+            }
+            grid.nearest_cell(*x, *y).ok_or_else(|| {
+                let (x0, y0) = (grid.origin()[0], grid.origin()[1]);
+                let s = grid.cell_size();
+                FieldError::new(
+                    name,
+                    format!(
+                        "{name} ({x}, {y}) m is outside the grid, which spans x [{x0}, {}] and y [{y0}, {}] m",
+                        x0 + s * (cols - 1) as f64,
+                        y0 + s * (rows - 1) as f64
+                    ),
+                )
+            })?
+        }
+        Some(_) => {
+            return Err(FieldError::new(
+                name,
+                "give either `row` and `col`, or `x` and `y` (metres)",
+            ));
+        }
+    };
+    let verdict = cell_verdict(terrain, max_slope, grid.index(r, c));
+    if verdict != CellVerdict::Ok {
+        return Err(FieldError::new(
+            name,
+            format!("{name} ({r},{c}) {}", verdict.describe(max_slope)),
+        ));
+    }
+    Ok((r, c))
+}
+
+/// Validates a request against a terrain, producing the problem to solve.
+pub fn prepare(terrain: &Terrain, req: &PlanRequest) -> Result<Prepared, PlanError> {
+    let mut errs = validate_params(req);
+    if !errs.is_empty() {
+        return Err(PlanError::Invalid(errs));
+    }
+    let grid = &terrain.grid;
+    let max_slope = req.constraints.max_slope_deg;
+    let corner = (grid.rows() - 1, grid.cols() - 1);
+    let start = endpoint(terrain, req.start.as_ref(), (0, 0), "start", max_slope);
+    let goal = endpoint(terrain, req.goal.as_ref(), corner, "goal", max_slope);
+    let mut via = Vec::with_capacity(req.via.len());
+    for (i, v) in req.via.iter().enumerate() {
+        match endpoint(terrain, Some(v), (0, 0), &format!("via[{i}]"), max_slope) {
+            Ok(c) => via.push(c),
+            Err(e) => errs.push(e),
+        }
+    }
+    let (start, goal) = match (start, goal) {
+        (Ok(s), Ok(g)) if errs.is_empty() => (s, g),
+        (s, g) => {
+            errs.extend(s.err());
+            errs.extend(g.err());
+            return Err(PlanError::Invalid(errs));
+        }
+    };
+    Ok(match req.planner.algorithm.family() {
+        Family::Grid => Prepared::Grid(GridSetup::new(req, start, goal, via)),
+        Family::Sampling => Prepared::Sampling(SamplingSetup::new(req, start, goal)),
+        Family::Hybrid => Prepared::Hybrid(Box::new(
+            hybrid::prepare(terrain, req, start, goal).map_err(PlanError::Invalid)?,
+        )),
+    })
+}

@@ -1,0 +1,22 @@
+//! Runs a prepared problem on its family's planner.
+
+use super::error::PlanError;
+use super::output::PlanOutput;
+use super::prepare::Prepared;
+use super::search::Budget;
+use super::{grid, hybrid, sampling};
+use crate::terrain::Terrain;
+
+/// Solves a prepared problem (all legs) and builds the result body.
+pub fn solve(
+    terrain: &Terrain,
+    prepared: &Prepared,
+    waypoints: usize,
+    budget: &Budget,
+) -> Result<PlanOutput, PlanError> {
+    match prepared {
+        Prepared::Grid(g) => grid::legs::solve(terrain, g, waypoints, budget),
+        Prepared::Sampling(s) => sampling::solve::solve(terrain, s, waypoints, budget),
+        Prepared::Hybrid(h) => hybrid::solve::solve(terrain, h, waypoints, budget),
+    }
+}
