@@ -17,8 +17,8 @@ fn thesis() -> (Terrain, Vec<[f64; 3]>) {
         waypoints: 30,
         ..PlanRequest::default()
     };
-    let problem = plan::prepare(&terrain, &req).expect("the thesis problem is valid");
-    let out = plan::solve(&terrain, &problem, 30, &Budget::default()).expect("a path exists");
+    let prepared = plan::prepare(&terrain, &req).expect("the thesis prepared is valid");
+    let out = plan::solve(&terrain, &prepared, 30, &Budget::default()).expect("a path exists");
     (terrain, out.path.points)
 }
 

@@ -110,8 +110,8 @@ fn main() {
                         ..Default::default()
                     }
                 };
-                let problem = rover_planner::plan::prepare(&t, &r).unwrap();
-                match rover_planner::plan::solve(&t, &problem, 30, &budget) {
+                let prepared = rover_planner::plan::prepare(&t, &r).unwrap();
+                match rover_planner::plan::solve(&t, &prepared, 30, &budget) {
                     Ok(o) => {
                         costs.push(o.path.cost);
                         lengths.push(o.path.length_m);

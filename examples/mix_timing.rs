@@ -26,12 +26,12 @@ fn main() {
             .unwrap();
         let t = terrain.get_or_insert_with(|| Terrain::new(req.terrain.build(usize::MAX).unwrap()));
         let preq = req.plan_request();
-        let problem = plan::prepare(t, &preq).unwrap();
+        let prepared = plan::prepare(t, &preq).unwrap();
         let (mut best_plan, mut best_json, mut bytes, mut exp) =
             (f64::INFINITY, f64::INFINITY, 0, 0);
         for _ in 0..runs {
             let t0 = Instant::now();
-            let out = plan::solve(t, &problem, req.waypoints, &Budget::default()).unwrap();
+            let out = plan::solve(t, &prepared, req.waypoints, &Budget::default()).unwrap();
             let t1 = Instant::now();
             let json = serde_json::to_string(&out).unwrap();
             let t2 = Instant::now();

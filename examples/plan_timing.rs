@@ -63,7 +63,7 @@ fn main() {
         waypoints: 30,
         ..PlanRequest::default()
     };
-    let problem = plan::prepare(&terrain, &req).unwrap();
+    let prepared = plan::prepare(&terrain, &req).unwrap();
     let mut plan_s = f64::INFINITY;
     let mut out = None;
     let runs: usize = std::env::var("RUNS")
@@ -72,12 +72,12 @@ fn main() {
         .unwrap_or(3);
     for _ in 0..runs {
         let t1 = Instant::now();
-        out = Some(plan::solve(&terrain, &problem, 30, &Budget::default()).unwrap());
+        out = Some(plan::solve(&terrain, &prepared, 30, &Budget::default()).unwrap());
         plan_s = plan_s.min(t1.elapsed().as_secs_f64());
         let t2 = Instant::now();
         let g = plan::grid::plan(
             &terrain,
-            problem.as_grid().expect("a grid algorithm"),
+            prepared.as_grid().expect("a grid algorithm"),
             &Budget::default(),
         )
         .unwrap();

@@ -35,8 +35,8 @@ fn an_unreachable_goal_is_explained() {
     for bidirectional in [false, true] {
         let mut r = req((4, 0), (4, 8));
         r.planner.bidirectional = Some(bidirectional);
-        let problem = plan::prepare(&t, &r).unwrap();
-        let err = plan::solve(&t, &problem, 30, &Budget::default()).unwrap_err();
+        let prepared = plan::prepare(&t, &r).unwrap();
+        let err = plan::solve(&t, &prepared, 30, &Budget::default()).unwrap_err();
         let PlanError::NoPath { report, detail, .. } = err else {
             panic!("{err:?}")
         };
@@ -72,9 +72,9 @@ fn step_limits_and_missing_cells_are_counted_separately() {
         max_step_m: Some(0.3),
         ..Constraints::default()
     };
-    let problem = plan::prepare(&t, &r).unwrap();
+    let prepared = plan::prepare(&t, &r).unwrap();
     let PlanError::NoPath { report, .. } =
-        plan::solve(&t, &problem, 30, &Budget::default()).unwrap_err()
+        plan::solve(&t, &prepared, 30, &Budget::default()).unwrap_err()
     else {
         panic!()
     };
@@ -92,8 +92,8 @@ fn via_points_are_visited_in_order_and_legs_add_up() {
     let t = Terrain::new(grid);
     let mut r = req((0, 0), (19, 19));
     r.via = vec![Location::cell(15, 2), Location::cell(3, 17)];
-    let problem = plan::prepare(&t, &r).unwrap();
-    let out = plan::solve(&t, &problem, 30, &Budget::default()).unwrap();
+    let prepared = plan::prepare(&t, &r).unwrap();
+    let out = plan::solve(&t, &prepared, 30, &Budget::default()).unwrap();
     assert_eq!(out.legs.len(), 3);
     let sum: f64 = out.legs.iter().map(|l| l.cost).sum();
     assert!((sum - out.path.cost).abs() < 1e-9 * sum);
@@ -188,8 +188,8 @@ fn a_running_search_stops_soon_after_cancel() {
         let mut r = req((0, 0), (1499, 1499));
         r.planner.algorithm = plan::Algorithm::Dijkstra;
         r.planner.bidirectional = Some(bidirectional);
-        let problem = plan::prepare(&t, &r).unwrap();
-        cancel_support::assert_stops_soon_after_cancel(&t, &problem);
+        let prepared = plan::prepare(&t, &r).unwrap();
+        cancel_support::assert_stops_soon_after_cancel(&t, &prepared);
     }
 }
 
@@ -201,13 +201,13 @@ fn deadlines_and_expansion_limits_stop_the_search() {
         let mut r = req((0, 0), (399, 399));
         r.planner.algorithm = plan::Algorithm::Dijkstra;
         r.planner.bidirectional = Some(bidirectional);
-        let problem = plan::prepare(&t, &r).unwrap();
+        let prepared = plan::prepare(&t, &r).unwrap();
         let budget = Budget {
             max_expansions: Some(5000),
             ..Budget::default()
         };
         assert!(matches!(
-            plan::solve(&t, &problem, 30, &budget),
+            plan::solve(&t, &prepared, 30, &budget),
             Err(PlanError::Stopped {
                 reason: StopReason::ExpansionLimit,
                 ..
@@ -218,7 +218,7 @@ fn deadlines_and_expansion_limits_stop_the_search() {
             ..Budget::default()
         };
         assert!(matches!(
-            plan::solve(&t, &problem, 30, &budget),
+            plan::solve(&t, &prepared, 30, &budget),
             Err(PlanError::Stopped {
                 reason: StopReason::Deadline,
                 ..

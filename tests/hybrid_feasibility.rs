@@ -296,6 +296,6 @@ fn step_limits_hold_along_the_path() {
 #[test]
 fn a_running_hybrid_search_stops_soon_after_cancel() {
     let t = corridor_of(3004);
-    let problem = rover_planner::plan::prepare(&t, &u_turn(false, false)).unwrap();
-    cancel_support::assert_stops_soon_after_cancel(&t, &problem);
+    let prepared = rover_planner::plan::prepare(&t, &u_turn(false, false)).unwrap();
+    cancel_support::assert_stops_soon_after_cancel(&t, &prepared);
 }

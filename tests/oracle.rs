@@ -177,12 +177,12 @@ fn library_with(c: &Case, planner: PlannerSpec) -> Result<(f64, bool), bool> {
         },
         waypoints: 30,
     };
-    let problem = match plan::prepare(&t, &req) {
+    let prepared = match plan::prepare(&t, &req) {
         Ok(p) => p,
         Err(PlanError::Invalid(_)) => return Err(false),
         Err(e) => panic!("unexpected {e:?}"),
     };
-    match plan::solve(&t, &problem, 30, &Budget::default()) {
+    match plan::solve(&t, &prepared, 30, &Budget::default()) {
         Ok(out) => {
             // The reported cost must also be the sum of the path's own moves.
             assert_eq!(out.path.cells.first(), Some(&[c.start.0, c.start.1]));

@@ -47,8 +47,8 @@ fn thesis_path() -> (Terrain, Vec<[f64; 3]>) {
         waypoints: 30,
         ..PlanRequest::default()
     };
-    let problem = plan::prepare(&terrain, &req).unwrap();
-    let out = plan::solve(&terrain, &problem, 30, &Budget::default()).unwrap();
+    let prepared = plan::prepare(&terrain, &req).unwrap();
+    let out = plan::solve(&terrain, &prepared, 30, &Budget::default()).unwrap();
     (terrain, out.path.points)
 }
 

@@ -266,12 +266,12 @@ fn rrt_star_stops_at_its_time_limit_with_its_best_path() {
     let t = thesis_terrain();
     let mut r = req(Algorithm::RrtStar, None);
     r.planner.time_limit_ms = Some(300);
-    let problem = plan::prepare(&t, &r).unwrap();
+    let prepared = plan::prepare(&t, &r).unwrap();
     let budget = Budget {
         deadline: Some(Instant::now() + Duration::from_millis(300)),
         ..Budget::default()
     };
-    let out = plan::solve(&t, &problem, 30, &budget).unwrap();
+    let out = plan::solve(&t, &prepared, 30, &budget).unwrap();
     let sm = out.sampling.as_ref().unwrap();
     assert_eq!(sm.stop, SamplingStop::TimeLimit);
     assert!(sm.iterations > sm.first_solution_iteration.unwrap());
@@ -279,7 +279,7 @@ fn rrt_star_stops_at_its_time_limit_with_its_best_path() {
     let cancelled = Budget::default();
     cancelled.cancel.cancel();
     assert!(matches!(
-        plan::solve(&t, &problem, 30, &cancelled),
+        plan::solve(&t, &prepared, 30, &cancelled),
         Err(PlanError::Stopped {
             reason: StopReason::Cancelled,
             ..

@@ -1,8 +1,8 @@
-//! How to cross the ground: validated problems, the search engine and its node
+//! How to cross the ground: validated setups, the search engine and its node
 //! types, and the trajectory products. Knows terrain; knows nothing of jobs or HTTP.
 //!
 //! A request ([`request`]) is checked without a terrain ([`validate`]), then against
-//! one ([`prepare`]), which hands back the chosen family's problem ([`Prepared`]);
+//! one ([`prepare`]), which hands back the chosen family's setup ([`Prepared`]);
 //! [`solve`] runs it on its family ([`grid`], [`sampling`], [`hybrid`]), all of which
 //! share the terrain's cost and validity ([`cost`]) and build their result the same
 //! way ([`output`]). Failures are [`error::PlanError`].

@@ -1,6 +1,6 @@
-//! From a request and a terrain to a problem ready to solve: the endpoints resolved
+//! From a request and a terrain to a setup ready to solve: the endpoints resolved
 //! to cells and checked passable, the parameters checked, and the chosen family's
-//! own prepared problem built.
+//! own setup built.
 
 use super::cost::{CellVerdict, cell_verdict};
 use super::error::PlanError;
@@ -12,7 +12,7 @@ use super::validate::validate_params;
 use crate::field::FieldError;
 use crate::terrain::Terrain;
 
-/// A validated problem of one planner family, ready for [`super::solve`].
+/// A validated setup of one planner family, ready for [`super::solve`].
 #[derive(Debug, Clone)]
 pub enum Prepared {
     Grid(GridSetup),
@@ -39,7 +39,7 @@ impl Prepared {
         }
     }
 
-    /// The grid problem, for callers that run grid searches themselves.
+    /// The grid setup, for callers that run grid searches themselves.
     pub fn as_grid(&self) -> Option<&GridSetup> {
         match self {
             Prepared::Grid(g) => Some(g),
@@ -116,7 +116,7 @@ fn endpoint(
     Ok((r, c))
 }
 
-/// Validates a request against a terrain, producing the problem to solve.
+/// Validates a request against a terrain, producing the setup to solve.
 pub fn prepare(terrain: &Terrain, req: &PlanRequest) -> Result<Prepared, PlanError> {
     let mut errs = validate_params(req);
     if !errs.is_empty() {

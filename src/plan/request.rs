@@ -32,7 +32,7 @@ pub enum Algorithm {
     HybridAstar,
 }
 
-/// The three kinds of planner: each has its own prepared problem and validation.
+/// The three kinds of planner: each has its own setup and validation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Family {
     /// Best-first search over grid cells (`plan::grid`).

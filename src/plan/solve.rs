@@ -1,4 +1,4 @@
-//! Runs a prepared problem on its family's planner.
+//! Runs a prepared setup on its family's planner.
 
 use super::error::PlanError;
 use super::output::PlanOutput;
@@ -7,7 +7,7 @@ use super::search::Budget;
 use super::{grid, hybrid, sampling};
 use crate::terrain::Terrain;
 
-/// Solves a prepared problem (all legs) and builds the result body.
+/// Solves a prepared setup (all legs) and builds the result body.
 pub fn solve(
     terrain: &Terrain,
     prepared: &Prepared,

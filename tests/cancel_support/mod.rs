@@ -6,9 +6,9 @@ use rover_planner::plan::{self, Budget, PlanError, Prepared, StopReason};
 use rover_planner::terrain::Terrain;
 use std::time::{Duration, Instant};
 
-/// Solves `problem`, cancelling it from another thread once it is under way; the
+/// Solves `prepared`, cancelling it from another thread once it is under way; the
 /// solve must end `Cancelled` within 100 ms of the cancel.
-pub fn assert_stops_soon_after_cancel(t: &Terrain, problem: &Prepared) {
+pub fn assert_stops_soon_after_cancel(t: &Terrain, prepared: &Prepared) {
     let budget = Budget::default();
     let (cancel, progress) = (budget.cancel.clone(), budget.progress.clone());
     let canceller = std::thread::spawn(move || {
@@ -20,7 +20,7 @@ pub fn assert_stops_soon_after_cancel(t: &Terrain, problem: &Prepared) {
         cancel.cancel();
         at
     });
-    let res = plan::solve(t, problem, 30, &budget);
+    let res = plan::solve(t, prepared, 30, &budget);
     let stopped_at = Instant::now();
     let cancelled_at = canceller.join().unwrap();
     match res {

@@ -73,12 +73,12 @@ pub fn request(algorithm: Algorithm, goal: (i64, i64)) -> PlanRequest {
 }
 
 pub fn plan_req(terrain: &Terrain, req: &PlanRequest) -> Result<PlanOutput, PlanError> {
-    let problem = plan::prepare(terrain, req)?;
+    let prepared = plan::prepare(terrain, req)?;
     let budget = Budget {
         max_expansions: req.planner.max_iterations,
         ..Budget::default()
     };
-    plan::solve(terrain, &problem, req.waypoints, &budget)
+    plan::solve(terrain, &prepared, req.waypoints, &budget)
 }
 
 /// Bilinear height and the cells that carry weight (with their weights), from the

@@ -11,7 +11,7 @@ use crate::plan::smooth;
 use crate::terrain::Terrain;
 use std::time::Instant;
 
-/// Solves every leg of a prepared grid problem and builds the result body.
+/// Solves every leg of a grid setup and builds the result body.
 pub fn solve(
     terrain: &Terrain,
     setup: &GridSetup,

@@ -1,7 +1,7 @@
 //! The 8- or 4-connected grid of `reference-v1` as a node type of the one engine,
 //! and the grid planners built on it: A*, Dijkstra, weighted A*, the thesis's A*.
 //!
-//! - [`setup`]: the prepared problem; [`space`]: the `SearchSpace`; [`run`]: one
+//! - [`setup`]: the validated setup; [`space`]: the `SearchSpace`; [`run`]: one
 //!   search, one- or two-sided; [`explain`]: why there is no path; [`legs`]: a whole
 //!   mission (via points, smoothing) into the result body.
 //!

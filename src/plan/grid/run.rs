@@ -28,7 +28,7 @@ pub enum GridFailure {
     Stopped { reason: StopReason, expanded: u64 },
 }
 
-/// Whether the heuristic is admissible and consistent for this problem.
+/// Whether the heuristic is admissible and consistent for this setup.
 fn consistent(p: &GridSetup) -> bool {
     match p.algorithm {
         Algorithm::Dijkstra => true,

@@ -1,4 +1,4 @@
-//! The grid family's prepared problem: a request with its endpoints resolved to
+//! The grid family's setup: a request with its endpoints resolved to
 //! cells and its parameters checked, ready for any number of searches.
 
 use crate::plan::request::{Algorithm, Constraints, HeuristicKind, PlanRequest, Smoothing};
@@ -19,7 +19,7 @@ impl Connectivity {
     }
 }
 
-/// A fully validated grid problem (endpoints on the grid, parameters in range).
+/// A fully validated grid setup (endpoints on the grid, parameters in range).
 #[derive(Debug, Clone)]
 pub struct GridSetup {
     pub start: (usize, usize),
@@ -46,7 +46,7 @@ pub struct GridSetup {
 }
 
 impl GridSetup {
-    /// The grid problem of a request whose parameters passed validation, between
+    /// The grid setup of a request whose parameters passed validation, between
     /// endpoint cells already checked passable.
     pub fn new(
         req: &PlanRequest,

@@ -8,7 +8,7 @@ use crate::plan::search::{self, EveryMove, SearchSpace, Visit};
 use crate::terrain::Terrain;
 use crate::terrain::layers::{normal_and_z as end, nz_of, slope_deg_of};
 
-/// The grid as a search space, for one problem. Nothing is precomputed per problem:
+/// The grid as a search space, for one setup. Nothing is precomputed per setup:
 /// passability is read off the terrain's shared surface records (a NaN normal for
 /// missing cells and cells without a normal, so one comparison covers every cell
 /// verdict), so a short search on a large map costs only what it touches.

@@ -1,4 +1,4 @@
-//! Hybrid-A*'s prepared problem: the SE(2) parameters with Nav2's defaults
+//! Hybrid-A*'s setup: the SE(2) parameters with Nav2's defaults
 //! applied, checked, and the start and goal poses checked against the terrain.
 
 use super::curve::wrap_2pi;
@@ -30,7 +30,7 @@ pub const MAX_STATES: u64 = u32::MAX as u64;
 /// Farthest apart two reported poses are, metres (also at most half a cell).
 pub const MAX_POSE_SPACING_M: f64 = 0.25;
 
-/// A validated SE(2) problem.
+/// A validated SE(2) setup.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HybridSetup {
     /// The cells the request's start and goal resolved to.
@@ -146,7 +146,7 @@ fn point_of(terrain: &Terrain, loc: Option<&Location>, cell: (usize, usize)) -> 
     }
 }
 
-/// Validates the SE(2) problem against the terrain; `start` and `goal` are the cells
+/// Validates the SE(2) setup against the terrain; `start` and `goal` are the cells
 /// [`crate::plan::prepare`] resolved (already checked traversable).
 pub fn prepare(
     terrain: &Terrain,

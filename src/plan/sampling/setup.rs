@@ -1,4 +1,4 @@
-//! The RRT family's prepared problem: its parameters with the thesis's defaults
+//! The RRT family's setup: its parameters with the thesis's defaults
 //! applied, and its own checks.
 
 use crate::field::FieldError;
@@ -92,7 +92,7 @@ impl SamplingParams {
     }
 }
 
-/// A validated sampling problem: endpoint cells, limits and resolved parameters.
+/// A validated sampling setup: endpoint cells, limits and resolved parameters.
 #[derive(Debug, Clone)]
 pub struct SamplingSetup {
     pub start: (usize, usize),
@@ -106,7 +106,7 @@ pub struct SamplingSetup {
 }
 
 impl SamplingSetup {
-    /// The sampling problem of a request whose parameters passed validation.
+    /// The sampling setup of a request whose parameters passed validation.
     pub fn new(req: &PlanRequest, start: (usize, usize), goal: (usize, usize)) -> Self {
         Self {
             start,
