@@ -3,6 +3,7 @@
 
 pub mod job;
 pub mod metrics;
+pub mod owner;
 pub mod problem;
 pub mod queue;
 pub mod request;
@@ -13,8 +14,7 @@ pub mod terrain_owners;
 pub mod terrains;
 
 pub use job::{JobResult, JobStatus, JobView};
+pub use owner::ANONYMOUS;
 pub use problem::Problem;
 pub use request::{DecodeError, JobRequest};
-pub use service::{
-    ANONYMOUS, Service, ServiceConfig, Submitted, import_problem, run_once, run_once_with,
-};
+pub use service::{Service, ServiceConfig, Submitted, import_problem, run_once, run_once_with};

@@ -12,7 +12,7 @@
 //! restarts. A terrain stored before owners were recorded belongs to the anonymous
 //! owner, i.e. to an open server.
 
-use super::service::ANONYMOUS;
+use super::owner::ANONYMOUS;
 use parking_lot::Mutex;
 use std::collections::{BTreeSet, HashMap};
 use std::io::Write;
