@@ -17,4 +17,4 @@ pub use job::{JobResult, JobStatus, JobView};
 pub use owner::ANONYMOUS;
 pub use problem::Problem;
 pub use request::{DecodeError, JobRequest};
-pub use service::{Service, ServiceConfig, Submitted, import_problem, run_once, run_once_with};
+pub use service::{Service, ServiceConfig, Submitted, run_once, run_once_with};

@@ -1,8 +1,12 @@
 //! Problem details (RFC 9457): the one error shape of the service, also stored as a
 //! failed job's `error`. `api` turns it into an `application/problem+json` response.
 
+use super::terrains::StoreError;
 use crate::field::FieldError;
 use crate::plan::grid::NoPathReport;
+use crate::plan::{PlanError, StopReason};
+use crate::terrain::TerrainError;
+use crate::terrain::io::{ImportError, ImportErrorKind};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -96,8 +100,112 @@ impl Problem {
         Self::new("internal", "Internal error", 500, detail)
     }
 
+    /// A job stopped by its owner: 409, and what makes a job read `cancelled`.
+    pub fn cancelled(detail: &str) -> Self {
+        Self::new("cancelled", "The job was cancelled", 409, detail)
+    }
+
+    /// A job whose `deadline_ms` (or time limit) passed before it finished: 422.
+    pub fn deadline_exceeded(detail: String) -> Self {
+        Self::new(
+            "deadline-exceeded",
+            "The job's deadline passed",
+            422,
+            detail,
+        )
+    }
+
     /// The last segment of `type`, e.g. `no-path`.
     pub fn kind(&self) -> &str {
         self.type_.rsplit('/').next().unwrap_or(&self.type_)
     }
+}
+
+/// A planning failure: the request's fields, no path (with what the search saw),
+/// or a stop by cancellation, deadline or expansion cap.
+impl From<PlanError> for Problem {
+    fn from(e: PlanError) -> Self {
+        match e {
+            PlanError::Invalid(errs) => Self::invalid(errs),
+            PlanError::NoPath { detail, report, .. } => Self {
+                no_path: report,
+                ..Self::new("no-path", "No path exists", 422, detail)
+            },
+            PlanError::Stopped { reason, expanded } => match reason {
+                StopReason::Cancelled => {
+                    Self::cancelled(&format!("cancelled after {expanded} expansions"))
+                }
+                StopReason::Deadline => Self::deadline_exceeded(format!(
+                    "stopped at the time limit after {expanded} expansions (planner.time_limit_ms, deadline_ms or the server cap)"
+                )),
+                StopReason::ExpansionLimit => Self::new(
+                    "iteration-limit",
+                    "The expansion limit was reached",
+                    422,
+                    format!("stopped after {expanded} expansions (planner.max_iterations)"),
+                ),
+            },
+        }
+    }
+}
+
+/// An import failure: 400 damaged, 415 a variant not read, 422 unusable values,
+/// 413 over the cell limit; each names the field.
+impl From<ImportError> for Problem {
+    fn from(e: ImportError) -> Self {
+        let ImportError { kind, error } = e;
+        match kind {
+            ImportErrorKind::Malformed => Self::malformed(error),
+            ImportErrorKind::Invalid => Self::invalid(vec![error]),
+            ImportErrorKind::Unsupported => Self {
+                errors: vec![error.clone()],
+                ..Self::new(
+                    "unsupported-terrain-format",
+                    "The terrain file uses a variant this service does not read",
+                    415,
+                    error.to_string(),
+                )
+            },
+            ImportErrorKind::TooLarge => Self {
+                errors: vec![error.clone()],
+                ..Self::new(
+                    "payload-too-large",
+                    "The terrain is larger than the configured limits",
+                    413,
+                    error.to_string(),
+                )
+            },
+        }
+    }
+}
+
+/// A request's terrain description: a bad field under `terrain`, or a stored id
+/// that is not there.
+impl From<TerrainError> for Problem {
+    fn from(e: TerrainError) -> Self {
+        match e {
+            TerrainError::Invalid(f) => Self::invalid(vec![f.within("terrain")]),
+            TerrainError::Stored(id) => Self::not_found("terrain", &id),
+        }
+    }
+}
+
+/// A terrain storage failure: logged in full, reported without server paths.
+impl From<StoreError> for Problem {
+    fn from(e: StoreError) -> Self {
+        tracing::error!(error = %e, "terrain storage failed");
+        terrain_storage_failed()
+    }
+}
+
+/// A failure to record terrain access (`terrain_owners`): logged in full, reported
+/// without paths. A named function, since not every `io::Error` means this.
+pub fn owners_problem(e: std::io::Error) -> Problem {
+    tracing::error!(error = %e, "terrain owners storage failed");
+    terrain_storage_failed()
+}
+
+/// What a client hears of any terrain storage failure.
+fn terrain_storage_failed() -> Problem {
+    Problem::internal("terrain storage failed (the server log has the details)")
 }

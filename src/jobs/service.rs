@@ -4,19 +4,17 @@
 
 use super::job::{JobPage, JobProgress, JobResult, JobStatus, JobView, Priority};
 use super::metrics::{AlgorithmLabel, Metrics, StatusLabel};
-use super::problem::Problem;
+use super::problem::{Problem, owners_problem};
 use super::queue::FairQueue;
 use super::request::JobRequest;
 use super::store::{Final, Store, StoredJob};
 use super::terrain_owners::{Revoked, TerrainOwners};
-use super::terrains::{
-    DEFAULT_CACHE_BYTES, RegistryConfig, StoreError, TerrainInfo, TerrainRegistry,
-};
+use super::terrains::{DEFAULT_CACHE_BYTES, RegistryConfig, TerrainInfo, TerrainRegistry};
 use crate::field::FieldError;
 use crate::plan::grid::GridProblem;
-use crate::plan::{self, Budget, PlanError, StopReason};
+use crate::plan::{self, Budget};
 use crate::rover::{self, SimulationSettings};
-use crate::terrain::io::{Format, ImportError, ImportErrorKind, ImportOptions};
+use crate::terrain::io::{Format, ImportOptions};
 use crate::terrain::{Grid, Terrain, TerrainError, TerrainSpec};
 use parking_lot::{Condvar, Mutex};
 use serde_json::value::RawValue;
@@ -218,7 +216,7 @@ fn prepare(
 ) -> Result<Prepared, Problem> {
     let max_plan_time = config.max_plan_time;
     let plan_req = req.plan_request();
-    let problem = plan::prepare(&terrain, &plan_req).map_err(plan_problem)?;
+    let problem = plan::prepare(&terrain, &plan_req)?;
     let need = plan::memory::estimate(terrain.grid.len(), &plan_req);
     if need.bytes > config.max_job_memory {
         return Err(memory_problem(&need, config.max_job_memory));
@@ -284,89 +282,6 @@ fn memory_problem(need: &plan::memory::MemoryEstimate, limit: u64) -> Problem {
     }
 }
 
-/// Maps an import failure to its problem: 400 damaged, 415 a variant not read,
-/// 422 unusable values, 413 over the cell limit; each names the field.
-pub fn import_problem(e: ImportError) -> Problem {
-    let ImportError { kind, error } = e;
-    match kind {
-        ImportErrorKind::Malformed => Problem::malformed(error),
-        ImportErrorKind::Invalid => Problem::invalid(vec![error]),
-        ImportErrorKind::Unsupported => Problem {
-            errors: vec![error.clone()],
-            ..Problem::new(
-                "unsupported-terrain-format",
-                "The terrain file uses a variant this service does not read",
-                415,
-                error.to_string(),
-            )
-        },
-        ImportErrorKind::TooLarge => Problem {
-            errors: vec![error.clone()],
-            ..Problem::new(
-                "payload-too-large",
-                "The terrain is larger than the configured limits",
-                413,
-                error.to_string(),
-            )
-        },
-    }
-}
-
-/// A failure to record terrain access: logged in full, reported without paths.
-fn owners_problem(e: std::io::Error) -> Problem {
-    tracing::error!(error = %e, "terrain owners storage failed");
-    Problem::internal("terrain storage failed (the server log has the details)")
-}
-
-/// A storage failure: logged in full, reported without server paths.
-fn store_problem(e: StoreError) -> Problem {
-    tracing::error!(error = %e, "terrain storage failed");
-    Problem::internal("terrain storage failed (the server log has the details)")
-}
-
-fn terrain_problem(e: TerrainError) -> Problem {
-    match e {
-        TerrainError::Invalid(f) => Problem::invalid(vec![f.within("terrain")]),
-        TerrainError::Stored(id) => Problem::not_found("terrain", &id),
-    }
-}
-
-fn cancelled(detail: &str) -> Problem {
-    Problem::new("cancelled", "The job was cancelled", 409, detail)
-}
-
-fn deadline_problem(detail: String) -> Problem {
-    Problem::new(
-        "deadline-exceeded",
-        "The job's deadline passed",
-        422,
-        detail,
-    )
-}
-
-/// Maps a planning failure to its problem.
-pub fn plan_problem(e: PlanError) -> Problem {
-    match e {
-        PlanError::Invalid(errs) => Problem::invalid(errs),
-        PlanError::NoPath { detail, report, .. } => Problem {
-            no_path: report,
-            ..Problem::new("no-path", "No path exists", 422, detail)
-        },
-        PlanError::Stopped { reason, expanded } => match reason {
-            StopReason::Cancelled => cancelled(&format!("cancelled after {expanded} expansions")),
-            StopReason::Deadline => deadline_problem(format!(
-                "stopped at the time limit after {expanded} expansions (planner.time_limit_ms, deadline_ms or the server cap)"
-            )),
-            StopReason::ExpansionLimit => Problem::new(
-                "iteration-limit",
-                "The expansion limit was reached",
-                422,
-                format!("stopped after {expanded} expansions (planner.max_iterations)"),
-            ),
-        },
-    }
-}
-
 fn run_prepared(
     p: &Prepared,
     budget: &Budget,
@@ -378,7 +293,7 @@ fn run_prepared(
         deadline: Some(deadline.map_or(by_limit, |d| d.min(by_limit))),
         ..budget.clone()
     };
-    let plan = plan::solve(&p.terrain, &p.problem, p.waypoints, &budget).map_err(plan_problem)?;
+    let plan = plan::solve(&p.terrain, &p.problem, p.waypoints, &budget)?;
     let simulation = match &p.simulate {
         Some(s) => Some(
             rover::simulate(&p.terrain, &plan.path.points, s)
@@ -423,7 +338,7 @@ pub fn run_once_with(
             "terrain.id",
             format!("stored terrain {id} needs a running server; give the terrain inline"),
         )]),
-        e => terrain_problem(e),
+        e => e.into(),
     })?;
     let p = prepare(Arc::new(Terrain::new(grid)), req, config)?;
     run_prepared(&p, budget, None)
@@ -626,13 +541,12 @@ impl Service {
         bytes: &[u8],
         options: &ImportOptions,
     ) -> Result<(TerrainInfo, bool), Problem> {
-        let grid = crate::terrain::io::import(format, bytes, options, self.inner.config.max_cells)
-            .map_err(import_problem)?;
+        let grid = crate::terrain::io::import(format, bytes, options, self.inner.config.max_cells)?;
         self.store_terrain(owner, grid)
     }
 
     fn store_terrain(&self, owner: &str, grid: Grid) -> Result<(TerrainInfo, bool), Problem> {
-        let (_, info, created) = self.inner.terrains.insert(grid).map_err(store_problem)?;
+        let (_, info, created) = self.inner.terrains.insert(grid)?;
         let granted = self
             .inner
             .owners
@@ -647,7 +561,7 @@ impl Service {
         if !self.inner.owners.owns(id, owner) {
             return Err(Problem::not_found("terrain", id));
         }
-        match self.inner.terrains.info(id).map_err(store_problem)? {
+        match self.inner.terrains.info(id)? {
             Some(info) => Ok((*info).clone()),
             None => Err(Problem::not_found("terrain", id)),
         }
@@ -661,8 +575,7 @@ impl Service {
         }
         self.inner
             .terrains
-            .get(id)
-            .map_err(store_problem)?
+            .get(id)?
             .ok_or_else(|| Problem::not_found("terrain", id))
     }
 
@@ -678,7 +591,7 @@ impl Service {
             Revoked::NotOwner => Err(Problem::not_found("terrain", id)),
             Revoked::Shared => Ok(()),
             Revoked::Last => {
-                self.inner.terrains.delete(id).map_err(store_problem)?;
+                self.inner.terrains.delete(id)?;
                 Ok(())
             }
         }
@@ -733,9 +646,7 @@ impl Service {
                 if let Some(t) = self.inner.inline.lock().get(&key) {
                     return Ok(t.clone());
                 }
-                let grid = inline
-                    .build(self.inner.config.max_cells)
-                    .map_err(terrain_problem)?;
+                let grid = inline.build(self.inner.config.max_cells)?;
                 let t = Arc::new(Terrain::new(grid));
                 // Only small grids are worth keeping; big inline uploads belong in /v1/terrains.
                 if t.grid.len() <= 1 << 20 {
@@ -953,7 +864,7 @@ impl Service {
         self.inner.metrics.running.inc();
         let t0 = Instant::now();
         let outcome = match deadline_ms {
-            Some(d) if d <= started => Err(deadline_problem(format!(
+            Some(d) if d <= started => Err(Problem::deadline_exceeded(format!(
                 "the deadline passed after {} ms in the queue, before the job could start",
                 started - created_ms
             ))),
@@ -1176,7 +1087,7 @@ impl Service {
             }
         };
         if queued_cancel {
-            let p = serde_json::to_string(&cancelled("cancelled before it started")).ok();
+            let p = serde_json::to_string(&Problem::cancelled("cancelled before it started")).ok();
             self.finish(id, JobStatus::Cancelled, None, now_ms(), None, p.as_deref());
         }
         self.get(owner, id)

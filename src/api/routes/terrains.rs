@@ -7,7 +7,6 @@ use crate::api::auth::Owner;
 use crate::api::error::{ApiError, ApiResult};
 use crate::field::FieldError;
 use crate::jobs::Problem;
-use crate::jobs::service::import_problem;
 use crate::jobs::terrains::TerrainInfo;
 use crate::terrain::io::{self, Format, ImportOptions};
 use crate::terrain::layers::{check_window, roughness};
@@ -48,7 +47,7 @@ fn precheck_raw(o: &ImportOptions, headers: &HeaderMap, max_cells: usize) -> Api
     };
     let cells = rows as u128 * cols as u128;
     if cells > max_cells as u128 {
-        return Err(ApiError(import_problem(io::ImportError::new(
+        return Err(ApiError(Problem::from(io::ImportError::new(
             io::ImportErrorKind::TooLarge,
             "rows",
             format!("rows x cols = {cells} cells exceeds the limit of {max_cells} cells"),
@@ -132,7 +131,7 @@ pub async fn create_terrain(
     let svc = state.service.clone();
     let (info, created) = blocking(move || match format {
         Format::Json => {
-            let spec = io::json::spec(&body).map_err(import_problem)?;
+            let spec = io::json::spec(&body)?;
             svc.add_terrain(&owner.0, &spec)
         }
         f => svc.add_terrain_file(&owner.0, f, &body, &options),
