@@ -1,0 +1,21 @@
+//! The job service: admits jobs (validated against their terrain, committed to the
+//! durable store before they are acknowledged), queues them fairly, runs them on a
+//! rayon pool, and recovers unfinished ones after a restart.
+//!
+//! `state` holds the shared types; each other file adds one concern's methods to
+//! [`Service`]: `submit` and `views` (admitting and showing jobs), `terrain`
+//! (terrain access), `run` (a job's run step), `workers` (the threads).
+
+mod config;
+mod run;
+mod state;
+mod submit;
+mod terrain;
+mod tickets;
+mod views;
+mod workers;
+
+pub use config::{DEFAULT_MAX_JOB_MEMORY, ServiceConfig};
+pub use run::{run_once, run_once_with};
+pub use state::Service;
+pub use submit::Submitted;

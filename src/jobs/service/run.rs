@@ -1,0 +1,130 @@
+//! Running a job: [`ReadyJob`] (a request validated against its terrain) and its
+//! run step, shared by the service's planner threads and [`run_once`] (the `plan`
+//! command), so both give identical results. The one place `jobs` meets the
+//! grid planner's validated setup.
+
+use super::config::ServiceConfig;
+use crate::field::FieldError;
+use crate::jobs::job::JobResult;
+use crate::jobs::problem::Problem;
+use crate::jobs::request::JobRequest;
+use crate::plan::grid::GridProblem;
+use crate::plan::{self, Budget};
+use crate::rover::{self, SimulationSettings};
+use crate::terrain::{Terrain, TerrainError};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// A job ready to run: its terrain resolved and its request validated.
+pub(super) struct ReadyJob {
+    pub(super) terrain: Arc<Terrain>,
+    setup: GridProblem,
+    waypoints: usize,
+    max_iterations: Option<u64>,
+    time_limit: Duration,
+    simulate: Option<SimulationSettings>,
+}
+
+impl ReadyJob {
+    /// Validates a request against its terrain: the planner's checks, the memory
+    /// limit, and the time limit under the server's cap.
+    pub(super) fn new(
+        terrain: Arc<Terrain>,
+        req: &JobRequest,
+        config: &ServiceConfig,
+    ) -> Result<Self, Problem> {
+        let max_plan_time = config.max_plan_time;
+        let plan_req = req.plan_request();
+        let setup = plan::prepare(&terrain, &plan_req)?;
+        let need = plan::memory::estimate(terrain.grid.len(), &plan_req);
+        if need.bytes > config.max_job_memory {
+            return Err(memory_problem(&need, config.max_job_memory));
+        }
+        if req.simulate.is_some() && setup.start == setup.goal {
+            return Err(Problem::invalid(vec![FieldError::new(
+                "simulate",
+                "start and goal are the same cell: there is no path to drive",
+            )]));
+        }
+        let time_limit = req.planner.time_limit_ms.map_or(max_plan_time, |ms| {
+            Duration::from_millis(ms).min(max_plan_time)
+        });
+        Ok(Self {
+            terrain,
+            setup,
+            waypoints: req.waypoints,
+            max_iterations: req.planner.max_iterations,
+            time_limit,
+            simulate: req.simulate.clone(),
+        })
+    }
+
+    /// Plans (and simulates, if asked) under `budget`, stopping at the job's time
+    /// limit or `deadline`, whichever comes first.
+    pub(super) fn run(
+        &self,
+        budget: &Budget,
+        deadline: Option<Instant>,
+    ) -> Result<JobResult, Problem> {
+        let by_limit = Instant::now() + self.time_limit;
+        let budget = Budget {
+            max_expansions: self.max_iterations,
+            deadline: Some(deadline.map_or(by_limit, |d| d.min(by_limit))),
+            ..budget.clone()
+        };
+        let plan = plan::solve(&self.terrain, &self.setup, self.waypoints, &budget)?;
+        let simulation = match &self.simulate {
+            Some(s) => Some(
+                rover::simulate(&self.terrain, &plan.path.points, s)
+                    .map_err(|e| Problem::invalid(vec![e.within("simulate")]))?,
+            ),
+            None => None,
+        };
+        Ok(JobResult { plan, simulation })
+    }
+}
+
+/// A job whose estimated memory is over the limit: 413, naming the input to shrink.
+fn memory_problem(need: &plan::memory::MemoryEstimate, limit: u64) -> Problem {
+    let mib = |b: u64| b as f64 / (1u64 << 20) as f64;
+    let detail = format!(
+        "the job needs an estimated {:.1} MiB ({:.1} MiB for the terrain's cells, {:.1} MiB for the iteration cap), over max_job_memory = {:.1} MiB; reduce `{}`",
+        mib(need.bytes),
+        mib(need.per_cell_bytes),
+        mib(need.per_iteration_bytes),
+        mib(limit),
+        need.driven_by
+    );
+    Problem {
+        errors: vec![FieldError::new(need.driven_by, detail.clone())],
+        ..Problem::new(
+            "job-too-large",
+            "The job needs more memory than the server allows a job",
+            413,
+            detail,
+        )
+    }
+}
+
+/// Runs one request to completion without a server (`rover-planner plan`). Stored
+/// terrains are not reachable from here.
+pub fn run_once(req: &JobRequest, config: &ServiceConfig) -> Result<JobResult, Problem> {
+    run_once_with(req, config, &Budget::default())
+}
+
+/// [`run_once`] under a caller's budget: its progress counter shows how far the
+/// search is, and its cancel token stops it.
+pub fn run_once_with(
+    req: &JobRequest,
+    config: &ServiceConfig,
+    budget: &Budget,
+) -> Result<JobResult, Problem> {
+    let grid = req.terrain.build(config.max_cells).map_err(|e| match e {
+        TerrainError::Stored(id) => Problem::invalid(vec![FieldError::new(
+            "terrain.id",
+            format!("stored terrain {id} needs a running server; give the terrain inline"),
+        )]),
+        e => e.into(),
+    })?;
+    ReadyJob::new(Arc::new(Terrain::new(grid)), req, config)?.run(budget, None)
+}
