@@ -3,7 +3,6 @@
 //! 404, not a 403, so ids cannot be probed); without keys the service is open and
 //! says so at start.
 
-use super::AppState;
 use super::error::ApiError;
 use crate::jobs::{ANONYMOUS, Problem};
 use axum::extract::{Request, State};
@@ -72,8 +71,8 @@ fn unauthorized(detail: &str) -> Response {
 }
 
 /// Resolves the caller into an [`Owner`] extension, or answers 401.
-pub async fn authenticate(State(state): State<AppState>, mut req: Request, next: Next) -> Response {
-    let owner = if state.api_keys.is_empty() {
+pub async fn authenticate(State(keys): State<ApiKeys>, mut req: Request, next: Next) -> Response {
+    let owner = if keys.is_empty() {
         ANONYMOUS.to_string()
     } else {
         let Some(value) = req
@@ -86,7 +85,7 @@ pub async fn authenticate(State(state): State<AppState>, mut req: Request, next:
         let Some(key) = value.strip_prefix("Bearer ").map(str::trim) else {
             return unauthorized("the Authorization header must be `Bearer <key>`");
         };
-        match state.api_keys.owner_of(key) {
+        match keys.owner_of(key) {
             Some(name) => name.clone(),
             None => return unauthorized("the API key is not valid"),
         }

@@ -5,8 +5,8 @@
 //! problem+json with `Retry-After`, at once, rather than a queue. Health, readiness
 //! and metrics are exempt: a saturated server must still say how it is.
 
-use super::AppState;
 use super::error::ApiError;
+use super::state::AppState;
 use crate::jobs::Problem;
 use axum::body::Body;
 use axum::extract::{Request, State};

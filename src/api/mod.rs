@@ -7,25 +7,8 @@ pub mod limit;
 pub mod router;
 pub mod routes;
 pub mod startup;
-
-use crate::jobs::Service;
-
-/// What every handler gets.
-#[derive(Clone)]
-pub struct AppState {
-    pub service: Service,
-    /// Largest request body accepted, bytes.
-    pub max_body_bytes: usize,
-    /// Configured API keys (empty: the service is open).
-    pub api_keys: auth::ApiKeys,
-    /// A body that takes longer than this to arrive is refused with 408.
-    pub body_timeout: std::time::Duration,
-    /// Largest terrain upload accepted, bytes.
-    pub max_terrain_body_bytes: usize,
-    /// Permits for requests in flight (`limit.rs`), `max_concurrent_requests` of them.
-    pub in_flight: std::sync::Arc<tokio::sync::Semaphore>,
-    pub max_concurrent_requests: usize,
-}
+pub mod state;
 
 pub use router::{openapi_json, router};
 pub use startup::Application;
+pub use state::AppState;

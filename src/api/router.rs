@@ -1,9 +1,9 @@
 //! Routes, layers and the OpenAPI document assembled from the handlers.
 
-use super::AppState;
 use super::auth::authenticate;
 use super::error::ApiError;
 use super::routes::{health, jobs, metrics, results, simulate, terrains};
+use super::state::AppState;
 use crate::jobs::Problem;
 use axum::Router;
 use axum::http::Request;
@@ -103,7 +103,7 @@ async fn not_found() -> ApiError {
 pub fn router(state: AppState) -> Router {
     let (v1, _) = v1_router()
         .layer(axum::middleware::from_fn_with_state(
-            state.clone(),
+            state.api_keys.clone(),
             authenticate,
         ))
         .split_for_parts();

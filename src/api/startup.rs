@@ -1,7 +1,8 @@
 //! Building and running the server (the zero-to-production `Application` shape:
 //! tests build it on port 0 and read the port back).
 
-use super::{AppState, router};
+use super::router::router;
+use super::state::AppState;
 use crate::config::Settings;
 use crate::jobs::Service;
 use axum::serve::ListenerExt;

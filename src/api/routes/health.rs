@@ -1,6 +1,6 @@
 //! Liveness and readiness.
 
-use crate::api::AppState;
+use crate::api::state::AppState;
 use axum::Json;
 use axum::extract::State;
 use axum::http::StatusCode;

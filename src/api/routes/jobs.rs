@@ -1,9 +1,9 @@
 //! `/v1/jobs` and `/v1/plan`: submit, read, list, stream and cancel planning jobs.
 
 use super::{blocking, read_body, require_json};
-use crate::api::AppState;
 use crate::api::auth::Owner;
 use crate::api::error::{ApiError, ApiResult};
+use crate::api::state::AppState;
 use crate::jobs::job::JobPage;
 use crate::jobs::{DecodeError, JobRequest, JobStatus, JobView, Problem, Submitted};
 use axum::Json;

@@ -1,6 +1,6 @@
 //! `/metrics`: Prometheus text exposition.
 
-use crate::api::AppState;
+use crate::api::state::AppState;
 use axum::extract::State;
 use axum::http::{HeaderValue, header};
 use axum::response::{IntoResponse, Response};

@@ -48,7 +48,7 @@ pub async fn blocking<T: Send + 'static>(
 /// Reads a whole body up to the configured limit: over it is a 413, a body that
 /// drips slower than `--body-timeout-ms` a 408, any other read failure a 400.
 pub async fn read_body(
-    state: &crate::api::AppState,
+    state: &crate::api::state::AppState,
     body: axum::body::Body,
 ) -> ApiResult<axum::body::Bytes> {
     read_body_limited(body, state.max_body_bytes, "max_body_bytes").await

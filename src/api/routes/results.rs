@@ -2,9 +2,9 @@
 //! stored terrain's map. The formats themselves live in `render` and `plan`.
 
 use super::blocking;
-use crate::api::AppState;
 use crate::api::auth::Owner;
 use crate::api::error::{ApiError, ApiResult};
+use crate::api::state::AppState;
 use crate::field::FieldError;
 use crate::jobs::job::JobResult;
 use crate::jobs::{JobStatus, Problem};

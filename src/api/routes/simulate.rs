@@ -1,9 +1,9 @@
 //! `/v1/simulate`: drive a client-supplied path with the rover model.
 
 use super::{blocking, read_body, require_json};
-use crate::api::AppState;
 use crate::api::auth::Owner;
 use crate::api::error::{ApiError, ApiResult};
+use crate::api::state::AppState;
 use crate::jobs::simulate::SimulateRequest;
 use crate::jobs::{DecodeError, Problem};
 use crate::rover::SimulationResult;

@@ -2,9 +2,9 @@
 //! generator), describe it, download its layers, delete it.
 
 use super::{blocking, read_body_limited};
-use crate::api::AppState;
 use crate::api::auth::Owner;
 use crate::api::error::{ApiError, ApiResult};
+use crate::api::state::AppState;
 use crate::field::FieldError;
 use crate::jobs::Problem;
 use crate::jobs::terrains::TerrainInfo;
