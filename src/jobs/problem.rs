@@ -62,14 +62,19 @@ impl Problem {
 
     /// The body is not well-formed JSON: 400.
     pub fn malformed(error: FieldError) -> Self {
+        Self::about_field(
+            "malformed-request",
+            "The request body is malformed",
+            400,
+            error,
+        )
+    }
+
+    /// A problem with one field, whose message is the detail.
+    fn about_field(kind: &str, title: &str, status: u16, error: FieldError) -> Self {
         Self {
             errors: vec![error.clone()],
-            ..Self::new(
-                "malformed-request",
-                "The request body is malformed",
-                400,
-                error.to_string(),
-            )
+            ..Self::new(kind, title, status, error.to_string())
         }
     }
 
@@ -157,24 +162,18 @@ impl From<ImportError> for Problem {
         match kind {
             ImportErrorKind::Malformed => Self::malformed(error),
             ImportErrorKind::Invalid => Self::invalid(vec![error]),
-            ImportErrorKind::Unsupported => Self {
-                errors: vec![error.clone()],
-                ..Self::new(
-                    "unsupported-terrain-format",
-                    "The terrain file uses a variant this service does not read",
-                    415,
-                    error.to_string(),
-                )
-            },
-            ImportErrorKind::TooLarge => Self {
-                errors: vec![error.clone()],
-                ..Self::new(
-                    "payload-too-large",
-                    "The terrain is larger than the configured limits",
-                    413,
-                    error.to_string(),
-                )
-            },
+            ImportErrorKind::Unsupported => Self::about_field(
+                "unsupported-terrain-format",
+                "The terrain file uses a variant this service does not read",
+                415,
+                error,
+            ),
+            ImportErrorKind::TooLarge => Self::about_field(
+                "payload-too-large",
+                "The terrain is larger than the configured limits",
+                413,
+                error,
+            ),
         }
     }
 }
