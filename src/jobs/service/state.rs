@@ -34,6 +34,7 @@ pub(super) struct Active {
     pub(super) done: Arc<Notify>,
 }
 
+/// What all clones of a [`Service`] share.
 pub(super) struct Inner {
     pub(super) config: ServiceConfig,
     pub(super) store: Store,
@@ -45,9 +46,8 @@ pub(super) struct Inner {
     pub(super) terrains: TerrainRegistry,
     /// Which keys may use which stored terrains.
     pub(super) owners: TerrainOwners,
-    /// Recently used inline terrains, by their canonical description, so a stream of
-    /// jobs on the same generator shares one grid and one set of layers.
-    /// Inline terrains by the SHA-256 of their description.
+    /// Recently used inline terrains, by the SHA-256 of their description, so a
+    /// stream of jobs on the same generator shares one grid and one set of layers.
     pub(super) inline: Mutex<lru::LruCache<[u8; 32], Arc<Terrain>>>,
     pub(super) idempotency_in_flight: Mutex<HashSet<(String, String)>>,
     pub(super) draining: AtomicBool,
