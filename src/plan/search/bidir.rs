@@ -25,11 +25,10 @@
 //! key and `L` a round old, see `ARCHITECTURE.md`. Comparisons against `L` leave a
 //! relative slack of 1e-10 for rounding in the keys.
 
+use super::budget::{Budget, POLL_EVERY, StopReason};
 use super::queue::{BucketQueue, KeyedList, RadixQueue};
-use super::{
-    Book, Budget, CLOSED_BIT, Outcome, POLL_EVERY, Report, SearchSpace, StopReason, Visit, Words,
-    improves, rec_g,
-};
+use super::space::{SearchSpace, Visit, each_bit, mask8, prefetch};
+use super::{Book, CLOSED_BIT, Outcome, Report, Words, improves, rec_g};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
@@ -197,7 +196,7 @@ impl<'a, S: SearchSpace<Payload = ()>, Q: KeyedList> Side<'a, S, Q> {
                 continue; // pruned: no path through `x` beats `L`
             }
             for next in [self.open.peek2(), self.open.peek()].into_iter().flatten() {
-                super::prefetch(self.mine, next as usize);
+                prefetch(self.mine, next as usize);
                 self.own.prefetch(next);
             }
             self.expanded += 1;
@@ -234,7 +233,7 @@ impl<'a, S: SearchSpace<Payload = ()>, Q: KeyedList> Side<'a, S, Q> {
         let (mut cost, mut meet) = (f64::INFINITY, u32::MAX);
         for (j, &(x, g)) in self.popped.iter().enumerate() {
             if let Some(&(ahead, _)) = self.popped.get(j + AHEAD) {
-                super::prefetch(theirs, ahead as usize);
+                prefetch(theirs, ahead as usize);
             }
             let c = g + cost_in(theirs, x);
             if c < cost {
@@ -276,13 +275,13 @@ impl<S: SearchSpace<Payload = ()>, Q: KeyedList> Visit<()> for SideRelax<'_, S, 
         (): (),
         h: impl Fn(usize) -> f64,
     ) {
-        let better = super::mask8(|m| {
+        let better = mask8(|m| {
             improves(
                 self.mine[next[m] as usize].load(Ordering::Relaxed),
                 self.g + step[m],
             )
         });
-        super::each_bit(valid & better, |m| self.relax(next[m], step[m], |_| h(m)));
+        each_bit(valid & better, |m| self.relax(next[m], step[m], |_| h(m)));
     }
 }
 
