@@ -28,7 +28,8 @@
 use super::budget::{Budget, POLL_EVERY, StopReason};
 use super::queue::{BucketQueue, KeyedList, RadixQueue};
 use super::space::{SearchSpace, Visit, each_bit, mask8, prefetch};
-use super::{Book, CLOSED_BIT, Outcome, Report, Words, improves, rec_g};
+use super::words::{CLOSED_BIT, Words, improves, mark, rec_g};
+use super::{Book, Outcome, Report};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
@@ -149,7 +150,7 @@ impl<'a, S: SearchSpace<Payload = ()>, Q: KeyedList> Side<'a, S, Q> {
     ) -> Self {
         open.push(own.heuristic(origin, &()), 0.0, origin);
         // The origin's word is written (closed) without a relaxation.
-        super::mark(dirty, origin as usize);
+        mark(dirty, origin as usize);
         Side {
             k,
             own,
@@ -293,7 +294,7 @@ impl<S: SearchSpace<Payload = ()>, Q: KeyedList> SideRelax<'_, S, Q> {
             return;
         }
         self.mine[y as usize].store(cand.to_bits(), Ordering::Relaxed);
-        super::mark(self.dirty, y as usize);
+        mark(self.dirty, y as usize);
         self.open.push(cand + h(self.own), cand, y);
     }
 }
