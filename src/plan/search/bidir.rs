@@ -26,10 +26,12 @@
 //! relative slack of 1e-10 for rounding in the keys.
 
 use super::budget::{Budget, POLL_EVERY, StopReason};
+use super::engine::walk_back;
 use super::queue::{BucketQueue, KeyedList, RadixQueue};
+use super::report::{Outcome, Report};
 use super::space::{SearchSpace, Visit, each_bit, mask8, prefetch};
+use super::store::Book;
 use super::words::{CLOSED_BIT, Words, improves, mark, rec_g};
-use super::{Book, Outcome, Report};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
@@ -462,9 +464,9 @@ pub fn bidirectional_on<S: SearchSpace<Payload = ()> + Sync>(
                 let x = w[j as usize];
                 (x & CLOSED_BIT != 0).then(|| rec_g(x))
             };
-            let mut path = super::walk_back(forward, start, m, g0, |j| closed(&fw, j), |_| ());
+            let mut path = walk_back(forward, start, m, g0, |j| closed(&fw, j), |_| ());
             path.reverse();
-            let tail = super::walk_back(backward, goal, m, g1, |j| closed(&bw, j), |_| ());
+            let tail = walk_back(backward, goal, m, g1, |j| closed(&bw, j), |_| ());
             path.extend_from_slice(&tail[1..]);
             Outcome::Found {
                 path,
