@@ -25,11 +25,13 @@
 //! key and `L` a round old, see `ARCHITECTURE.md`. Comparisons against `L` leave a
 //! relative slack of 1e-10 for rounding in the keys.
 
+use super::budget::{Budget, POLL_EVERY, StopReason};
+use super::engine::walk_back;
 use super::queue::{BucketQueue, KeyedList, RadixQueue};
-use super::{
-    Book, Budget, CLOSED_BIT, Outcome, POLL_EVERY, Report, SearchSpace, StopReason, Visit, Words,
-    improves, rec_g,
-};
+use super::report::{Outcome, Report};
+use super::space::{SearchSpace, Visit, each_bit, mask8, prefetch};
+use super::store::Book;
+use super::words::{CLOSED_BIT, Words, improves, mark, rec_g};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
@@ -150,7 +152,7 @@ impl<'a, S: SearchSpace<Payload = ()>, Q: KeyedList> Side<'a, S, Q> {
     ) -> Self {
         open.push(own.heuristic(origin, &()), 0.0, origin);
         // The origin's word is written (closed) without a relaxation.
-        super::mark(dirty, origin as usize);
+        mark(dirty, origin as usize);
         Side {
             k,
             own,
@@ -197,7 +199,7 @@ impl<'a, S: SearchSpace<Payload = ()>, Q: KeyedList> Side<'a, S, Q> {
                 continue; // pruned: no path through `x` beats `L`
             }
             for next in [self.open.peek2(), self.open.peek()].into_iter().flatten() {
-                super::prefetch(self.mine, next as usize);
+                prefetch(self.mine, next as usize);
                 self.own.prefetch(next);
             }
             self.expanded += 1;
@@ -234,7 +236,7 @@ impl<'a, S: SearchSpace<Payload = ()>, Q: KeyedList> Side<'a, S, Q> {
         let (mut cost, mut meet) = (f64::INFINITY, u32::MAX);
         for (j, &(x, g)) in self.popped.iter().enumerate() {
             if let Some(&(ahead, _)) = self.popped.get(j + AHEAD) {
-                super::prefetch(theirs, ahead as usize);
+                prefetch(theirs, ahead as usize);
             }
             let c = g + cost_in(theirs, x);
             if c < cost {
@@ -276,13 +278,13 @@ impl<S: SearchSpace<Payload = ()>, Q: KeyedList> Visit<()> for SideRelax<'_, S, 
         (): (),
         h: impl Fn(usize) -> f64,
     ) {
-        let better = super::mask8(|m| {
+        let better = mask8(|m| {
             improves(
                 self.mine[next[m] as usize].load(Ordering::Relaxed),
                 self.g + step[m],
             )
         });
-        super::each_bit(valid & better, |m| self.relax(next[m], step[m], |_| h(m)));
+        each_bit(valid & better, |m| self.relax(next[m], step[m], |_| h(m)));
     }
 }
 
@@ -294,7 +296,7 @@ impl<S: SearchSpace<Payload = ()>, Q: KeyedList> SideRelax<'_, S, Q> {
             return;
         }
         self.mine[y as usize].store(cand.to_bits(), Ordering::Relaxed);
-        super::mark(self.dirty, y as usize);
+        mark(self.dirty, y as usize);
         self.open.push(cand + h(self.own), cand, y);
     }
 }
@@ -462,9 +464,9 @@ pub fn bidirectional_on<S: SearchSpace<Payload = ()> + Sync>(
                 let x = w[j as usize];
                 (x & CLOSED_BIT != 0).then(|| rec_g(x))
             };
-            let mut path = super::walk_back(forward, start, m, g0, |j| closed(&fw, j), |_| ());
+            let mut path = walk_back(forward, start, m, g0, |j| closed(&fw, j), |_| ());
             path.reverse();
-            let tail = super::walk_back(backward, goal, m, g1, |j| closed(&bw, j), |_| ());
+            let tail = walk_back(backward, goal, m, g1, |j| closed(&bw, j), |_| ());
             path.extend_from_slice(&tail[1..]);
             Outcome::Found {
                 path,
