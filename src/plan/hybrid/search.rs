@@ -109,12 +109,8 @@ impl<'a> Search<'a> {
             heuristic::put(space.into_dist());
             return Err(no_path(
                 format!(
-                    "no path from start ({}, {}) m to within {} m of goal ({}, {}) m under {}: not even a grid path joins them (the {settled} cells connected to the goal region do not include the start's)",
-                    hp.start[0],
-                    hp.start[1],
-                    hp.pos_tol,
-                    hp.goal_xy[0],
-                    hp.goal_xy[1],
+                    "no path {} under {}: not even a grid path joins them (the {settled} cells connected to the goal region do not include the start's)",
+                    ends_text(hp),
                     limits_text(hp)
                 ),
                 0,
@@ -137,12 +133,8 @@ impl<'a> Search<'a> {
                 heuristic::put(space.into_dist());
                 return Err(no_path(
                     format!(
-                        "no kinematically feasible path from start ({}, {}) m to within {} m of goal ({}, {}) m with min_turning_radius_m {}{}{} under {}: all {} reachable (cell, heading) states were searched",
-                        hp.start[0],
-                        hp.start[1],
-                        hp.pos_tol,
-                        hp.goal_xy[0],
-                        hp.goal_xy[1],
+                        "no kinematically feasible path {} with min_turning_radius_m {}{}{} under {}: all {} reachable (cell, heading) states were searched",
+                        ends_text(hp),
                         hp.radius,
                         if hp.allow_reverse {
                             ", reverse"
@@ -234,6 +226,14 @@ fn no_path(detail: String, expanded: u64) -> PlanError {
         expanded,
         report: None,
     }
+}
+
+/// Where the path should have run, as the no-path messages quote it.
+fn ends_text(hp: &HybridSetup) -> String {
+    format!(
+        "from start ({}, {}) m to within {} m of goal ({}, {}) m",
+        hp.start[0], hp.start[1], hp.pos_tol, hp.goal_xy[0], hp.goal_xy[1]
+    )
 }
 
 /// The limits as the no-path messages quote them.
