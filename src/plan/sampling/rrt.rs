@@ -98,9 +98,7 @@ pub fn run(run: &mut Run) -> LoopResult {
         iterations,
         stop,
         tree_size: tree.len() as u64,
-        tree: p
-            .return_tree
-            .then(|| tree.export(|q| run.field.height(q).unwrap_or(f64::NAN))),
+        tree: run.tree_out(&tree),
         rejections: rej,
         first_solution,
         history,

@@ -3,6 +3,7 @@
 
 use super::setup::SamplingParams;
 use super::stats::{CostSample, SamplingStop, TreeOut};
+use super::tree::Tree;
 use super::validity::{Field, Rejections};
 use crate::plan::search::{Budget, StopReason};
 use rand::RngCore;
@@ -45,6 +46,13 @@ impl Run<'_> {
         }
         self.budget.progress.set(iteration);
         self.budget.interruption().map_or(Ok(()), Err)
+    }
+
+    /// The tree for the result, when the request asked for it (`return_tree`).
+    pub fn tree_out<const K: usize>(&self, tree: &Tree<K>) -> Option<TreeOut> {
+        self.params
+            .return_tree
+            .then(|| tree.export(|q| self.field.height(q).unwrap_or(f64::NAN)))
     }
 
     pub fn elapsed_ms(&self) -> f64 {
