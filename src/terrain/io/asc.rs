@@ -8,8 +8,8 @@
 //! must be right is the total. When it is not, the first line of the wrong length
 //! is named, which is where a hand-edited or truncated file goes wrong.
 
-use super::{ImportError, grid, positive_cell_size, shape};
-use crate::terrain::Grid;
+use super::error::{ImportError, grid, positive_cell_size, shape};
+use crate::terrain::grid::Grid;
 
 /// The header fields, before they are turned into a geometry.
 #[derive(Default)]
@@ -274,7 +274,7 @@ pub fn write(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::terrain::io::ImportErrorKind;
+    use crate::terrain::io::error::ImportErrorKind;
 
     #[test]
     fn north_row_first_and_corner_origin() {

@@ -5,8 +5,9 @@
 //! holes survives a round trip; an optional `nodata` height means missing too.
 //! Infinite values are refused: a missing cell must be said to be missing.
 
-use super::{ImportError, ImportOptions, grid, shape};
-use crate::terrain::Grid;
+use super::error::{ImportError, grid, shape};
+use super::options::ImportOptions;
+use crate::terrain::grid::Grid;
 
 /// Decodes raw f32 heights.
 pub fn read(bytes: &[u8], o: &ImportOptions, max_cells: usize) -> Result<Grid, ImportError> {
@@ -73,7 +74,7 @@ pub fn write(values: impl IntoIterator<Item = f64>) -> Vec<u8> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::terrain::io::ImportErrorKind;
+    use crate::terrain::io::error::ImportErrorKind;
 
     fn opts(rows: usize, cols: usize) -> ImportOptions {
         ImportOptions {

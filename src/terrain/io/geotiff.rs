@@ -12,10 +12,10 @@
 //! What cannot be a square-celled terrain is refused with a message that says why:
 //! several bands (415), rotated or sheared transforms and non-square pixels (422).
 
-use super::{
-    ImportError, ImportErrorKind, ImportOptions, grid, positive_cell_size, resample_square, shape,
-};
-use crate::terrain::Grid;
+use super::error::{ImportError, ImportErrorKind, grid, positive_cell_size, shape};
+use super::options::ImportOptions;
+use super::resample::resample_square;
+use crate::terrain::grid::Grid;
 use rayon::prelude::*;
 use std::io::Cursor;
 use tiff::decoder::{Decoder, DecodingResult, Limits};
@@ -526,7 +526,7 @@ mod tests {
         let e = read(&bytes, &ImportOptions::default(), 100).unwrap_err();
         assert!(e.error.message.contains("resample="), "{e}");
         let o = ImportOptions {
-            resample: Some(super::super::Resample::Bilinear),
+            resample: Some(super::super::resample::Resample::Bilinear),
             ..ImportOptions::default()
         };
         let g = read(&bytes, &o, 100).unwrap();
@@ -546,7 +546,7 @@ mod tests {
         }
         // A coarser cell on request; nearest takes source values only.
         let o = ImportOptions {
-            resample: Some(super::super::Resample::Nearest),
+            resample: Some(super::super::resample::Resample::Nearest),
             cell_size: Some(1.0),
             ..ImportOptions::default()
         };
@@ -559,7 +559,7 @@ mod tests {
         );
         // The resampled shape is held to the cell limit too.
         let o = ImportOptions {
-            resample: Some(super::super::Resample::Bilinear),
+            resample: Some(super::super::resample::Resample::Bilinear),
             cell_size: Some(0.01),
             ..ImportOptions::default()
         };

@@ -6,8 +6,9 @@
 //! 16-bit greyscale variant is read, since an 8-bit or colour image is almost always
 //! a rendering of a terrain and not its heights.
 
-use super::{ImportError, ImportErrorKind, ImportOptions, grid, shape};
-use crate::terrain::Grid;
+use super::error::{ImportError, ImportErrorKind, grid, shape};
+use super::options::ImportOptions;
+use crate::terrain::grid::Grid;
 use png::{BitDepth, ColorType, Decoder, DecodingError, Limits, Transformations};
 use std::io::Cursor;
 
