@@ -6,7 +6,7 @@ mod terrain_support;
 
 use proptest::prelude::*;
 use rover_planner::terrain::io::{self, Format, ImportOptions};
-use rover_planner::terrain::{Grid, content_id};
+use rover_planner::terrain::{Grid, content_id, import, source};
 use terrain_support::*;
 use tiff::encoder::Compression;
 use tiff::encoder::compression::DeflateLevel;
@@ -135,8 +135,7 @@ fn one_asymmetric_terrain_reads_back_identically_from_every_format() {
     let g = asymmetric(21, 37, 0.5, [1000.25, -20.5]);
     let id = content_id(&g);
     for (name, format, bytes, options) in encodings(&g) {
-        let got =
-            io::import(format, &bytes, &options, MAX).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let got = import(format, &bytes, &options, MAX).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_same_grid(&g, &got, name);
         // The same terrain is the same stored terrain, whatever it came as.
         assert_eq!(content_id(&got), id, "{name}");
@@ -181,12 +180,12 @@ proptest! {
             .into_iter()
             .filter(|(name, ..)| !name.contains("i16") && !name.contains("u16") && !name.contains("i32") && !name.contains("png"));
         for (name, format, bytes, options) in float_formats {
-            let got = io::import(format, &bytes, &options, MAX).map_err(|e| TestCaseError::fail(format!("{name}: {e}")))?;
+            let got = import(format, &bytes, &options, MAX).map_err(|e| TestCaseError::fail(format!("{name}: {e}")))?;
             assert_same_grid(&g, &got, name);
         }
         // PNG: grey = (z + 1000) * 4 stays within 0..=32000; 65535 marks missing.
         let png = to_png16(&g, 0.25, -1000.0, 65535);
-        let got = io::import(Format::Png16, &png, &png_options(&g, 0.25, -1000.0, 65535), MAX).unwrap();
+        let got = import(Format::Png16, &png, &png_options(&g, 0.25, -1000.0, 65535), MAX).unwrap();
         assert_same_grid(&g, &got, "png16");
     }
 
@@ -203,7 +202,7 @@ proptest! {
             ("u16", &up, to_tiff_u16(&up, Compression::Packbits, Predictor::None)),
             ("i32", &g, to_tiff_i32(&g, Compression::Deflate(DeflateLevel::Fast), Predictor::Horizontal)),
         ] {
-            let got = io::import(Format::GeoTiff, &bytes, &ImportOptions::default(), MAX).unwrap();
+            let got = import(Format::GeoTiff, &bytes, &ImportOptions::default(), MAX).unwrap();
             assert_same_grid(want, &got, name);
         }
     }
@@ -223,7 +222,7 @@ proptest! {
         if !g.heights().contains(&-9999.0) {
             assert_same_grid(&g, &got, "asc");
         }
-        let got = io::json::read(&to_json(&g), MAX).unwrap();
+        let got = source::read_json(&to_json(&g), MAX).unwrap();
         assert_same_grid(&g, &got, "json");
     }
 }

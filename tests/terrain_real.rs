@@ -4,15 +4,15 @@
 
 mod terrain_support;
 
-use rover_planner::terrain::io::{self, Format, ImportOptions};
+use rover_planner::terrain::io::{Format, ImportOptions};
 use rover_planner::terrain::layers::Limits;
-use rover_planner::terrain::{Grid, Layers};
+use rover_planner::terrain::{Grid, Layers, import};
 use terrain_support::{assert_same_grid, real};
 
 const MAX: usize = 1 << 24;
 
 fn load(name: &str, format: Format, options: &ImportOptions) -> Grid {
-    io::import(format, &real(name), options, MAX)
+    import(format, &real(name), options, MAX)
         .unwrap_or_else(|e| panic!("{name} does not load: {e}"))
 }
 

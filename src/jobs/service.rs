@@ -629,7 +629,7 @@ impl Service {
         bytes: &[u8],
         options: &ImportOptions,
     ) -> Result<(TerrainInfo, bool), Problem> {
-        let grid = crate::terrain::io::import(format, bytes, options, self.inner.config.max_cells)
+        let grid = crate::terrain::import(format, bytes, options, self.inner.config.max_cells)
             .map_err(import_problem)?;
         self.store_terrain(owner, grid)
     }

@@ -1,6 +1,7 @@
 //! What the ground is: height grids, where they come from, and the layers derived
 //! from them. Knows nothing of planning, jobs or HTTP.
 
+pub mod fuzzing;
 pub mod generate;
 pub mod grid;
 pub mod io;
@@ -10,8 +11,9 @@ pub mod stats;
 
 pub use generate::GeneratorSpec;
 pub use grid::{Grid, GridError};
+pub use io::FileFormat;
 pub use layers::Layers;
-pub use source::{EncodedTerrain, FileFormat, GridJson, TerrainError, TerrainSpec};
+pub use source::{EncodedTerrain, GridJson, TerrainError, TerrainSpec, import};
 pub use stats::TerrainStats;
 
 use sha2::{Digest, Sha256};

@@ -2,7 +2,7 @@
 
 use super::generate::{GenerateError, GeneratorSpec, Obstacle, apply_obstacles};
 use super::grid::{Grid, GridError, check_shape};
-use super::io::{self, Format, ImportOptions};
+use super::io::{self, FileFormat, Format, ImportError, ImportErrorKind, ImportOptions};
 use crate::field::{self, FieldError};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -39,32 +39,6 @@ pub struct GridJson {
 pub struct TerrainRef {
     /// The id returned by `POST /v1/terrains`.
     pub id: String,
-}
-
-/// The file formats a JSON request may carry inline (as `POST /v1/terrains` takes
-/// them by Content-Type).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
-#[serde(rename_all = "lowercase")]
-pub enum FileFormat {
-    /// ESRI ASCII grid.
-    Asc,
-    /// Single-band GeoTIFF.
-    Geotiff,
-    /// 16-bit greyscale PNG heightmap (needs `cell_size`).
-    Png16,
-    /// Raw little-endian f32, row 0 = south first (needs `rows`, `cols`, `cell_size`).
-    F32,
-}
-
-impl FileFormat {
-    pub fn format(self) -> Format {
-        match self {
-            FileFormat::Asc => Format::Asc,
-            FileFormat::Geotiff => Format::GeoTiff,
-            FileFormat::Png16 => Format::Png16,
-            FileFormat::F32 => Format::F32,
-        }
-    }
 }
 
 /// A terrain file carried inside a JSON request, base64-encoded, for clients that
@@ -141,7 +115,7 @@ impl EncodedTerrain {
         let bytes = base64::engine::general_purpose::STANDARD
             .decode(self.data_base64.trim())
             .map_err(|e| FieldError::new("data_base64", format!("not valid base64: {e}")))?;
-        let mut grid = io::import(format, &bytes, &options, max_cells).map_err(|e| {
+        let mut grid = io::import(self.format, &bytes, &options, max_cells).map_err(|e| {
             let field = if e.error.field == "body" {
                 "data_base64".to_string()
             } else {
@@ -235,6 +209,56 @@ impl TerrainSpec {
             TerrainSpec::File(f) => f.build(max_cells).map_err(Into::into),
         }
     }
+}
+
+/// Reads an upload of `format`: a JSON body is a terrain description (a grid or a
+/// generator, decoded as an inline job terrain is, so both accept the same bodies),
+/// anything else a file for [`io::import`].
+pub fn import(
+    format: Format,
+    bytes: &[u8],
+    options: &ImportOptions,
+    max_cells: usize,
+) -> Result<Grid, ImportError> {
+    match format.file() {
+        None => read_json(bytes, max_cells),
+        Some(file) => io::import(file, bytes, options, max_cells),
+    }
+}
+
+impl TerrainSpec {
+    /// Decodes a JSON terrain upload into its spec: syntax errors are malformed,
+    /// wrong shapes or values invalid, each naming its field.
+    pub fn from_upload(bytes: &[u8]) -> Result<Self, ImportError> {
+        let value: serde_json::Value = field::from_slice(bytes).map_err(|error| ImportError {
+            kind: ImportErrorKind::Malformed,
+            error,
+        })?;
+        let spec = TerrainSpec::from_value(value).map_err(|error| ImportError {
+            kind: ImportErrorKind::Invalid,
+            error,
+        })?;
+        if let TerrainSpec::Stored(_) = spec {
+            return Err(ImportError::invalid(
+                "id",
+                "a terrain upload is a grid or a generator, not a reference to a stored terrain",
+            ));
+        }
+        Ok(spec)
+    }
+}
+
+/// Decodes and builds a JSON terrain upload.
+pub fn read_json(bytes: &[u8], max_cells: usize) -> Result<Grid, ImportError> {
+    TerrainSpec::from_upload(bytes)?
+        .build(max_cells)
+        .map_err(|e| match e {
+            TerrainError::Invalid(error) => ImportError {
+                kind: ImportErrorKind::Invalid,
+                error,
+            },
+            TerrainError::Stored(id) => ImportError::invalid("id", format!("{id} is a reference")),
+        })
 }
 
 impl GridJson {
@@ -344,5 +368,26 @@ mod tests {
             panic!()
         };
         assert_eq!(e.field, "obstacles[0].mask.cells[0]");
+    }
+
+    #[test]
+    fn grids_and_generators_with_named_errors() {
+        let g = read_json(
+            br#"{"rows":1,"cols":2,"cell_size":1,"heights":[1,null]}"#,
+            10,
+        )
+        .unwrap();
+        assert_eq!(g.missing_count(), 1);
+        let g = read_json(br#"{"generator":"plane","rows":3,"cols":4}"#, 100).unwrap();
+        assert_eq!((g.rows(), g.cols()), (3, 4));
+        let e = read_json(br#"{"rows":1,"cols":2"#, 10).unwrap_err();
+        assert_eq!(e.kind, ImportErrorKind::Malformed);
+        let e = read_json(br#"{"rows":1,"cols":2,"cell_size":1,"heights":[1]}"#, 10).unwrap_err();
+        assert_eq!(
+            (e.kind, e.error.field.as_str()),
+            (ImportErrorKind::Invalid, "heights")
+        );
+        let e = read_json(br#"{"id":"t-1"}"#, 10).unwrap_err();
+        assert_eq!(e.error.field, "id");
     }
 }

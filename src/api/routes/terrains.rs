@@ -132,7 +132,7 @@ pub async fn create_terrain(
     let svc = state.service.clone();
     let (info, created) = blocking(move || match format {
         Format::Json => {
-            let spec = io::json::spec(&body).map_err(import_problem)?;
+            let spec = crate::terrain::TerrainSpec::from_upload(&body).map_err(import_problem)?;
             svc.add_terrain(&owner.0, &spec)
         }
         f => svc.add_terrain_file(&owner.0, f, &body, &options),

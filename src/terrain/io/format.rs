@@ -1,10 +1,15 @@
 //! The formats an upload may come in, by media type, and the query parameters
-//! each takes.
+//! each takes; [`FileFormat`] is the subset that is a file [`super::import`] reads
+//! (a JSON body is a terrain description, decoded by `terrain::source`).
+
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
 
 /// A terrain file format, as chosen by the upload's media type.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {
-    /// A JSON grid or generator (`GridJson`, `GeneratorSpec`).
+    /// A JSON grid or generator (`GridJson`, `GeneratorSpec`), decoded by
+    /// `terrain::source`: a description, not a file.
     Json,
     /// ESRI ASCII grid (`.asc`).
     Asc,
@@ -54,6 +59,45 @@ impl Format {
             Format::GeoTiff => &["cell_size", "x0", "y0", "resample"],
             Format::Png16 => &["cell_size", "z_scale", "z_offset", "x0", "y0", "nodata"],
             Format::F32 => &["rows", "cols", "cell_size", "x0", "y0", "nodata"],
+        }
+    }
+}
+
+/// The file formats a JSON request may carry inline (as `POST /v1/terrains` takes
+/// them by Content-Type).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum FileFormat {
+    /// ESRI ASCII grid.
+    Asc,
+    /// Single-band GeoTIFF.
+    Geotiff,
+    /// 16-bit greyscale PNG heightmap (needs `cell_size`).
+    Png16,
+    /// Raw little-endian f32, row 0 = south first (needs `rows`, `cols`, `cell_size`).
+    F32,
+}
+
+impl FileFormat {
+    pub fn format(self) -> Format {
+        match self {
+            FileFormat::Asc => Format::Asc,
+            FileFormat::Geotiff => Format::GeoTiff,
+            FileFormat::Png16 => Format::Png16,
+            FileFormat::F32 => Format::F32,
+        }
+    }
+}
+
+impl Format {
+    /// The file format this is, or `None` for JSON (a description, not a file).
+    pub fn file(self) -> Option<FileFormat> {
+        match self {
+            Format::Json => None,
+            Format::Asc => Some(FileFormat::Asc),
+            Format::GeoTiff => Some(FileFormat::Geotiff),
+            Format::Png16 => Some(FileFormat::Png16),
+            Format::F32 => Some(FileFormat::F32),
         }
     }
 }

@@ -12,6 +12,8 @@
 //! where ("data row 17 (line 23) has 99 values, expected NCOLS = 100"), and carry a
 //! [`ImportErrorKind`] that the service maps to its status code.
 //!
+//! JSON terrains are descriptions (a grid or a generator), not files: they are
+//! decoded by `terrain::source`, which also picks between the two for an upload.
 //! Here: the formats by media type (`format.rs`), the import parameters
 //! (`options.rs`), the errors and checks every importer shares (`error.rs`), and
 //! resampling to square cells (`resample.rs`).
@@ -20,33 +22,29 @@ pub mod asc;
 mod error;
 pub mod f32;
 mod format;
-pub mod fuzzing;
 pub mod geotiff;
-pub mod json;
 mod options;
 pub mod png16;
 mod resample;
 
 pub use error::{ImportError, ImportErrorKind};
-pub use format::Format;
+pub use format::{FileFormat, Format};
 pub use options::ImportOptions;
 pub use resample::Resample;
 
 use super::grid::Grid;
 
-/// Reads a terrain file of `format`. JSON bodies go through the same decoder as
-/// inline job terrains (a grid or a generator).
+/// Reads a terrain file of `format`.
 pub fn import(
-    format: Format,
+    format: FileFormat,
     bytes: &[u8],
     options: &ImportOptions,
     max_cells: usize,
 ) -> Result<Grid, ImportError> {
     match format {
-        Format::Json => json::read(bytes, max_cells),
-        Format::Asc => asc::read(bytes, max_cells),
-        Format::GeoTiff => geotiff::read(bytes, options, max_cells),
-        Format::Png16 => png16::read(bytes, options, max_cells),
-        Format::F32 => f32::read(bytes, options, max_cells),
+        FileFormat::Asc => asc::read(bytes, max_cells),
+        FileFormat::Geotiff => geotiff::read(bytes, options, max_cells),
+        FileFormat::Png16 => png16::read(bytes, options, max_cells),
+        FileFormat::F32 => f32::read(bytes, options, max_cells),
     }
 }

@@ -4,17 +4,17 @@
 //! run through the layers and statistics, which then see odd shapes and holes.
 #![doc(hidden)]
 
-use super::{
-    ImportOptions, asc as asc_io, f32 as f32_io, geotiff as tiff_io, json as json_io,
-    png16 as png_io,
+use super::io::{
+    ImportError, ImportOptions, asc as asc_io, f32 as f32_io, geotiff as tiff_io, png16 as png_io,
 };
+use super::source;
 use crate::terrain::{Grid, Terrain, TerrainStats};
 
 /// Small enough that no input can make a fuzz run allocate more than a few MiB
 /// per grid, large enough for every corpus file.
 pub const MAX_CELLS: usize = 1 << 16;
 
-fn exercise(g: Result<Grid, super::ImportError>) {
+fn exercise(g: Result<Grid, ImportError>) {
     if let Ok(g) = g {
         let t = Terrain::new(g);
         let _ = TerrainStats::compute(&t);
@@ -64,7 +64,7 @@ pub fn f32(data: &[u8]) {
 }
 
 pub fn json(data: &[u8]) {
-    exercise(json_io::read(data, MAX_CELLS));
+    exercise(source::read_json(data, MAX_CELLS));
 }
 
 /// A fuzz entry point.
