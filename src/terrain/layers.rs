@@ -27,7 +27,7 @@
 //! (slope, passability, costs) uses the derived value, so they all agree with each
 //! other exactly.
 
-use super::Grid;
+use super::grid::Grid;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::OnceLock;

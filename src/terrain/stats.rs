@@ -1,7 +1,7 @@
 //! Summary statistics of a terrain, computed once when it is stored, so that
 //! describing a terrain costs nothing however large it is.
 
-use super::Terrain;
+use super::content::Terrain;
 use super::layers::{Limits, Traversability};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -181,7 +181,7 @@ impl TerrainStats {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::terrain::Grid;
+    use crate::terrain::grid::Grid;
 
     #[test]
     fn a_tilted_plane_with_a_hole_has_the_expected_summary() {

@@ -6,7 +6,7 @@
 //! Every feature touches only the cells near it, and the total work is bounded
 //! before anything is computed, so a large `count` cannot stall the service.
 
-use super::{GenerateError, Geometry, Layer, finite, param, positive, within};
+use super::layer::{GenerateError, Geometry, Layer, finite, param, positive, within};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{RngCore, SeedableRng};
 use serde::{Deserialize, Serialize};

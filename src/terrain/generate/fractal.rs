@@ -13,7 +13,7 @@
 //! Randomness is ChaCha8 with one stream per (level, step, row), so the field is
 //! the same for a seed whatever the number of threads.
 
-use super::{GenerateError, Geometry, Layer, param, positive, within};
+use super::layer::{GenerateError, Geometry, Layer, param, positive, within};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{RngCore, SeedableRng};
 use rayon::prelude::*;

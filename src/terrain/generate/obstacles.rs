@@ -3,7 +3,7 @@
 //! traversable (`cost-model.md`), so no layer or planner needs to know about them.
 
 use crate::field::FieldError;
-use crate::terrain::Grid;
+use crate::terrain::grid::Grid;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 

@@ -1,7 +1,7 @@
 //! Closed-form shapes: the thesis preset, planes, ramps, sine waves, MATLAB's peaks
 //! and Gaussian hills. Each is evaluated at cell centres and added to the heights.
 
-use super::{GenerateError, Geometry, Layer, finite, param, positive};
+use super::layer::{GenerateError, Geometry, Layer, finite, param, positive};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
