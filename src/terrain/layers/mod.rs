@@ -26,18 +26,23 @@
 //! model's 1e-6 and the planners' 1e-9 against an independent solver. Every reader
 //! (slope, passability, costs) uses the derived value, so they all agree with each
 //! other exactly.
+//!
+//! The surface records are computed in `surface.rs`, step and roughness in
+//! `wheel.rs`; the limits a cell is judged by and the counts are in
+//! `traversability.rs`.
+
+mod surface;
+mod traversability;
+mod wheel;
+
+pub use surface::{normal_and_z, nz_of, slope_deg_of};
+pub use traversability::{Limits, Traversability, Verdict};
+pub use wheel::{DEFAULT_ROUGHNESS_WINDOW, MAX_ROUGHNESS_WINDOW, check_window, roughness};
 
 use super::grid::Grid;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 use std::sync::OnceLock;
-use utoipa::ToSchema;
-
-/// The default roughness window: the 3 x 3 neighbourhood the other layers use.
-pub const DEFAULT_ROUGHNESS_WINDOW: usize = 3;
-/// Largest roughness window: beyond it a "local" plane is no longer local, and the
-/// cost (window squared per cell) stops being reasonable for a large terrain.
-pub const MAX_ROUGHNESS_WINDOW: usize = 31;
+use wheel::Wheel;
 
 /// Layers derived from a [`Grid`]. A cell without a defined value has NaN entries.
 ///
@@ -56,72 +61,6 @@ pub struct Layers {
     pub roughness_window: usize,
 }
 
-/// What a wheel meets: step height and roughness, f32 per cell.
-#[derive(Debug, Clone)]
-struct Wheel {
-    step_m: Vec<f32>,
-    roughness_m: Vec<f32>,
-}
-
-/// The slope angle of a unit normal with z component `nz`, in degrees (NaN for a
-/// NaN normal): the cost model's `acos(n.z)`, the one definition every slope test
-/// and display uses.
-#[inline]
-pub fn slope_deg_of(nz: f64) -> f64 {
-    nz.acos().to_degrees()
-}
-
-/// The z component of a unit normal from its x and y: `sqrt(1 - n_x^2 - n_y^2)`,
-/// NaN where they are. The absolute value only matters for a near-vertical normal,
-/// where rounding may leave the difference a hair below zero.
-#[inline(always)]
-pub fn nz_of(nx: f64, ny: f64) -> f64 {
-    (1.0 - nx * nx - ny * ny).abs().sqrt()
-}
-
-/// A surface record's unit normal (z derived, [`nz_of`]) and height.
-#[inline(always)]
-pub fn normal_and_z(rec: [f64; 3]) -> ([f64; 3], f64) {
-    let [nx, ny, z] = rec;
-    ([nx, ny, nz_of(nx, ny)], z)
-}
-
-/// The surface records `[n_x, n_y, z]` of every cell, row-parallel.
-fn surface(grid: &Grid) -> Vec<[f64; 3]> {
-    let (rows, cols, s) = (grid.rows(), grid.cols(), grid.cell_size());
-    let z = grid.heights();
-    // Every cell is written below, so the zeroed allocation needs no NaN pre-fill.
-    let mut surface = crate::hugepages::zeroed::<[f64; 3]>(rows * cols);
-    surface
-        .par_chunks_mut(cols)
-        .enumerate()
-        .for_each(|(r, row)| {
-            let at = |rr: isize, c: isize| -> Option<f64> {
-                (rr >= 0 && (rr as usize) < rows && c >= 0 && (c as usize) < cols)
-                    .then(|| z[rr as usize * cols + c as usize])
-                    .and_then(some)
-            };
-            let ri = r as isize;
-            for (c, n) in row.iter_mut().enumerate() {
-                let here = z[r * cols + c];
-                let ci = c as isize;
-                let d = (!here.is_nan()).then(|| {
-                    let dx = derivative(at(ri, ci - 1), here, at(ri, ci + 1), s);
-                    let dy = derivative(at(ri - 1, ci), here, at(ri + 1, ci), s);
-                    dx.zip(dy)
-                });
-                *n = match d.flatten() {
-                    Some((dx, dy)) => {
-                        let norm = (dx * dx + dy * dy + 1.0).sqrt();
-                        [-dx / norm, -dy / norm, here]
-                    }
-                    None => [f64::NAN, f64::NAN, here],
-                };
-            }
-        });
-    surface
-}
-
 /// How layers are computed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct LayerConfig {
@@ -137,270 +76,6 @@ impl Default for LayerConfig {
     }
 }
 
-/// Checks a roughness window size, saying what is allowed.
-pub fn check_window(window: usize) -> Result<usize, String> {
-    if window % 2 == 1 && (3..=MAX_ROUGHNESS_WINDOW).contains(&window) {
-        Ok(window)
-    } else {
-        Err(format!(
-            "the roughness window must be odd and between 3 and {MAX_ROUGHNESS_WINDOW} cells (got {window})"
-        ))
-    }
-}
-
-/// One axis' derivative at a cell from the heights before and after it.
-#[inline]
-fn derivative(prev: Option<f64>, here: f64, next: Option<f64>, s: f64) -> Option<f64> {
-    match (prev, next) {
-        (Some(p), Some(n)) => Some((n - p) / (2.0 * s)),
-        (None, Some(n)) => Some((n - here) / s),
-        (Some(p), None) => Some((here - p) / s),
-        (None, None) => None,
-    }
-}
-
-#[inline]
-fn some(h: f64) -> Option<f64> {
-    (!h.is_nan()).then_some(h)
-}
-
-/// Least-squares plane `z = a + b x + c y` through points given relative to the
-/// window centre; returns the RMS residual. Falls back to a line, then to the mean,
-/// where the points do not span a plane (a one-row grid, holes), because fewer
-/// unknowns still give the honest residual of the best such surface.
-fn plane_residual(pts: &[(f64, f64, f64)]) -> f64 {
-    let n = pts.len() as f64;
-    if pts.len() <= 1 {
-        return 0.0;
-    }
-    let (mut sx, mut sy, mut sz, mut sxx, mut sxy, mut syy, mut sxz, mut syz) =
-        (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-    for &(x, y, z) in pts {
-        sx += x;
-        sy += y;
-        sz += z;
-        sxx += x * x;
-        sxy += x * y;
-        syy += y * y;
-        sxz += x * z;
-        syz += y * z;
-    }
-    // Centre the sums: the system decouples into the mean and a 2 x 2 for (b, c).
-    let (mx, my, mz) = (sx / n, sy / n, sz / n);
-    let cxx = sxx - n * mx * mx;
-    let cyy = syy - n * my * my;
-    let cxy = sxy - n * mx * my;
-    let cxz = sxz - n * mx * mz;
-    let cyz = syz - n * my * mz;
-    let scale = cxx.max(cyy).max(f64::MIN_POSITIVE);
-    let det = cxx * cyy - cxy * cxy;
-    let (b, c) = if det > 1e-9 * scale * scale {
-        ((cxz * cyy - cyz * cxy) / det, (cyz * cxx - cxz * cxy) / det)
-    } else if cxx > 1e-9 * scale {
-        (cxz / cxx, 0.0)
-    } else if cyy > 1e-9 * scale {
-        (0.0, cyz / cyy)
-    } else {
-        (0.0, 0.0)
-    };
-    let ss: f64 = pts
-        .iter()
-        .map(|&(x, y, z)| {
-            let e = z - (mz + b * (x - mx) + c * (y - my));
-            e * e
-        })
-        .sum();
-    (ss / n).sqrt()
-}
-
-/// Roughness of every cell over a `window` x `window` neighbourhood (odd, checked by
-/// the caller with [`check_window`]).
-pub fn roughness(grid: &Grid, window: usize) -> Vec<f32> {
-    let (rows, cols, s) = (grid.rows(), grid.cols(), grid.cell_size());
-    let z = grid.heights();
-    let k = (window / 2) as isize;
-    let mut out = vec![f32::NAN; rows * cols];
-    out.par_chunks_mut(cols).enumerate().for_each_init(
-        || Vec::with_capacity(window * window),
-        |pts, (r, row)| {
-            for (c, o) in row.iter_mut().enumerate() {
-                let here = z[r * cols + c];
-                if here.is_nan() {
-                    continue;
-                }
-                pts.clear();
-                for dr in -k..=k {
-                    let rr = r as isize + dr;
-                    if rr < 0 || rr as usize >= rows {
-                        continue;
-                    }
-                    for dc in -k..=k {
-                        let cc = c as isize + dc;
-                        if cc < 0 || cc as usize >= cols {
-                            continue;
-                        }
-                        let h = z[rr as usize * cols + cc as usize];
-                        if !h.is_nan() {
-                            pts.push((dc as f64 * s, dr as f64 * s, h - here));
-                        }
-                    }
-                }
-                *o = plane_residual(pts) as f32;
-            }
-        },
-    );
-    out
-}
-
-/// RMS residual of the plane fit over a full 3 x 3 window. The symmetric window
-/// decouples the fit, with sum x^2 = sum y^2 = 6 in cell units, and heights taken
-/// relative to the centre keep the subtraction free of cancellation:
-/// residual sum of squares = szz - sz^2 / 9 - (sxz^2 + syz^2) / 6.
-#[inline]
-fn full_window_roughness(w: &[[f64; 3]; 3], here: f64) -> f32 {
-    let (mut sz, mut szz, mut sxz, mut syz) = (0.0, 0.0, 0.0, 0.0);
-    for (dr, wr) in w.iter().enumerate() {
-        for (dc, &h) in wr.iter().enumerate() {
-            let d = h - here;
-            sz += d;
-            szz += d * d;
-            sxz += (dc as f64 - 1.0) * d;
-            syz += (dr as f64 - 1.0) * d;
-        }
-    }
-    let ss = szz - sz * sz * (1.0 / 9.0) - (sxz * sxz + syz * syz) * (1.0 / 6.0);
-    (ss.max(0.0) * (1.0 / 9.0)).sqrt() as f32
-}
-
-impl Wheel {
-    /// Step and roughness in one pass over the 3 x 3 neighbourhoods, row-parallel; a
-    /// roughness window other than 3 x 3 takes a second pass.
-    fn compute(grid: &Grid, roughness_window: usize) -> Self {
-        let (rows, cols, s) = (grid.rows(), grid.cols(), grid.cell_size());
-        let z = grid.heights();
-        let n = rows * cols;
-        // Zeroed allocations come straight from the allocator's zero pages; every
-        // cell is written below, so no NaN pre-fill pass is needed.
-        let mut step_m = crate::hugepages::zeroed::<f32>(n);
-        let mut roughness_m = crate::hugepages::zeroed::<f32>(n);
-        let fused_roughness = roughness_window == 3;
-        step_m
-            .par_chunks_mut(cols)
-            .zip(roughness_m.par_chunks_mut(cols))
-            .enumerate()
-            .for_each(|(r, (st_row, ro_row))| {
-                // The three rows around r, NaN beyond the edges.
-                let row_at = |rr: isize| -> Option<&[f64]> {
-                    (rr >= 0 && (rr as usize) < rows)
-                        .then(|| &z[rr as usize * cols..(rr as usize + 1) * cols])
-                };
-                let (below, here_row, above) = (
-                    row_at(r as isize - 1),
-                    row_at(r as isize).unwrap(),
-                    row_at(r as isize + 1),
-                );
-                let get = |row: Option<&[f64]>, c: isize| -> f64 {
-                    match row {
-                        Some(row) if c >= 0 && (c as usize) < cols => row[c as usize],
-                        _ => f64::NAN,
-                    }
-                };
-                let mut pts = Vec::with_capacity(9);
-                for c in 0..cols {
-                    let here = here_row[c];
-                    if here.is_nan() {
-                        st_row[c] = f32::NAN;
-                        ro_row[c] = f32::NAN;
-                        continue;
-                    }
-                    // Interior cell with all eight neighbours: the common case, with
-                    // no edge or hole logic. The arithmetic is the general path's
-                    // (same operations in the same order), so results are identical.
-                    if let (Some(b), Some(a)) = (below, above)
-                        && c > 0
-                        && c + 1 < cols
-                    {
-                        let (b, m, a) =
-                            (&b[c - 1..c + 2], &here_row[c - 1..c + 2], &a[c - 1..c + 2]);
-                        let any = b[0] + b[1] + b[2] + m[0] + m[2] + a[0] + a[1] + a[2];
-                        // A sum of finite values is NaN only if one of them is.
-                        if !any.is_nan() {
-                            let w = [[b[0], b[1], b[2]], [m[0], here, m[2]], [a[0], a[1], a[2]]];
-                            let mut step = 0.0f64;
-                            for (dr, wr) in w.iter().enumerate() {
-                                for (dc, &h) in wr.iter().enumerate() {
-                                    if dr != 1 || dc != 1 {
-                                        step = step.max((h - here).abs());
-                                    }
-                                }
-                            }
-                            st_row[c] = step as f32;
-                            ro_row[c] = if fused_roughness {
-                                full_window_roughness(&w, here)
-                            } else {
-                                0.0
-                            };
-                            continue;
-                        }
-                    }
-                    let ci = c as isize;
-                    // w[dr + 1][dc + 1] = height at (r + dr, c + dc), NaN if none.
-                    let w = [
-                        [get(below, ci - 1), get(below, ci), get(below, ci + 1)],
-                        [
-                            get(Some(here_row), ci - 1),
-                            here,
-                            get(Some(here_row), ci + 1),
-                        ],
-                        [get(above, ci - 1), get(above, ci), get(above, ci + 1)],
-                    ];
-                    let mut step = f64::NAN;
-                    let mut full = true;
-                    for (dr, wr) in w.iter().enumerate() {
-                        for (dc, &h) in wr.iter().enumerate() {
-                            if dr == 1 && dc == 1 {
-                                continue;
-                            }
-                            if h.is_nan() {
-                                full = false;
-                            } else {
-                                // `max` skips the NaN that `step` starts as.
-                                step = step.max((h - here).abs());
-                            }
-                        }
-                    }
-                    st_row[c] = step as f32;
-                    ro_row[c] = if !fused_roughness {
-                        0.0
-                    } else if full {
-                        full_window_roughness(&w, here)
-                    } else {
-                        pts.clear();
-                        for (dr, wr) in w.iter().enumerate() {
-                            for (dc, &h) in wr.iter().enumerate() {
-                                if !h.is_nan() {
-                                    pts.push((
-                                        (dc as f64 - 1.0) * s,
-                                        (dr as f64 - 1.0) * s,
-                                        h - here,
-                                    ));
-                                }
-                            }
-                        }
-                        plane_residual(&pts) as f32
-                    };
-                }
-            });
-        if !fused_roughness {
-            roughness_m = roughness(grid, roughness_window);
-        }
-        Self {
-            step_m,
-            roughness_m,
-        }
-    }
-}
-
 impl Layers {
     /// Computes the layers with the default configuration.
     pub fn compute(grid: &Grid) -> Self {
@@ -411,7 +86,7 @@ impl Layers {
     /// reader.
     pub fn compute_with(grid: &Grid, config: &LayerConfig) -> Self {
         Self {
-            surface: surface(grid),
+            surface: surface::surface(grid),
             wheel: OnceLock::new(),
             roughness_window: config.roughness_window,
         }
@@ -533,70 +208,9 @@ impl Layers {
         self.surface.len() * (std::mem::size_of::<[f64; 3]>() + 2 * 4)
     }
 }
-
-/// Limits a cell is judged by. The slope limit is the cost model's; a step or
-/// roughness limit here is per cell (the largest step to any neighbour), so a cell
-/// refused for its step may still be entered by a planner from its lower side; the
-/// summary is deliberately conservative.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
-pub struct Limits {
-    /// Largest slope, degrees (default 30, as `cost-model.md`).
-    pub max_slope_deg: f64,
-    /// Largest step to a neighbour, metres (default: no limit).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub max_step_m: Option<f64>,
-    /// Largest roughness, metres (default: no limit).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub max_roughness_m: Option<f64>,
-}
-
-impl Default for Limits {
-    fn default() -> Self {
-        Self {
-            max_slope_deg: 30.0,
-            max_step_m: None,
-            max_roughness_m: None,
-        }
-    }
-}
-
-/// The first reason a cell fails, or `Ok`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Verdict {
-    Ok = 0,
-    Missing = 1,
-    NoNormal = 2,
-    TooSteep = 3,
-    StepTooHigh = 4,
-    TooRough = 5,
-}
-
-/// How much of a terrain a rover may enter under some limits; every cell is counted
-/// once, under the first reason it fails.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-pub struct Traversability {
-    /// The limits the cells were judged by.
-    pub limits: Limits,
-    /// Cells in the grid (rows x cols).
-    pub cells: usize,
-    /// Cells that pass every limit.
-    pub traversable: usize,
-    /// `traversable / cells`.
-    pub share: f64,
-    /// Cells without a height (nodata or obstacles).
-    pub missing: usize,
-    /// Cells with a height but no neighbour along x or y, so no slope.
-    pub no_normal: usize,
-    /// Cells steeper than `limits.max_slope_deg`.
-    pub too_steep: usize,
-    /// Cells whose largest step to a neighbour exceeds `limits.max_step_m`.
-    pub step_too_high: usize,
-    /// Cells rougher than `limits.max_roughness_m`.
-    pub too_rough: usize,
-}
-
 #[cfg(test)]
 mod tests {
+    use super::surface::{derivative, some};
     use super::*;
 
     #[test]
@@ -821,16 +435,6 @@ mod tests {
     }
 
     #[test]
-    fn derived_nz_keeps_nan_and_survives_a_cliff() {
-        assert!(nz_of(f64::NAN, f64::NAN).is_nan());
-        // A gradient of 1e9: n_x^2 rounds to 1, and n_z is still a tiny non-NaN.
-        let norm = (1e18f64 + 1.0).sqrt();
-        let nz = nz_of(-1e9 / norm, 0.0);
-        assert!((0.0..1e-7).contains(&nz), "{nz}");
-        assert_eq!(nz_of(0.0, 0.0), 1.0);
-    }
-
-    #[test]
     fn step_and_roughness_wait_for_their_first_reader() {
         let g = Grid::from_fn(6, 5, 0.5, [0.0, 0.0], |x, y| 0.2 * x * y).unwrap();
         let l = Layers::compute(&g);
@@ -846,11 +450,5 @@ mod tests {
             l.wheel.get().unwrap().step_m.as_ptr()
         );
         assert_eq!(l.step_m(&g), &step[..]);
-    }
-
-    #[test]
-    fn window_sizes_are_checked() {
-        assert!(check_window(3).is_ok() && check_window(31).is_ok());
-        assert!(check_window(4).is_err() && check_window(1).is_err() && check_window(33).is_err());
     }
 }
