@@ -43,7 +43,7 @@ impl Service {
         bytes: &[u8],
         options: &ImportOptions,
     ) -> Result<(TerrainInfo, bool), Problem> {
-        let grid = crate::terrain::io::import(format, bytes, options, self.inner.config.max_cells)?;
+        let grid = crate::terrain::import(format, bytes, options, self.inner.config.max_cells)?;
         self.store_terrain(owner, grid)
     }
 
