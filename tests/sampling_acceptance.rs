@@ -395,3 +395,43 @@ fn bad_parameters_are_refused_with_their_field_names() {
         let _ = plan_req(&t, &r);
     }
 }
+
+/// One smoothing field for every family: `smoothing: none` turns the RRT family's
+/// smoothing off as the deprecated `smooth: false` does, the two names must agree,
+/// and the grid keeps `none` as its default.
+#[test]
+fn one_smoothing_field_for_every_family() {
+    use rover_planner::plan::Smoothing;
+    let t = thesis_terrain();
+    let run = |set: fn(&mut plan::PlannerSpec)| {
+        let mut r = req(Algorithm::Rrt, None);
+        set(&mut r.planner);
+        plan_req(&t, &r).unwrap().sampling.unwrap()
+    };
+    let default = run(|_| {});
+    let none = run(|p| p.smoothing = Some(Smoothing::None));
+    let old_none = run(|p| p.smooth = Some(false));
+    let any = run(|p| p.smoothing = Some(Smoothing::AnyAngle));
+    assert!(default.smoothing.applied, "the RRT family smooths by default");
+    // Wall times differ between runs; the seeded path and what smoothing did do not.
+    assert_eq!((&any.vertices, &any.smoothing), (&default.vertices, &default.smoothing));
+    assert!(!none.smoothing.applied);
+    assert_eq!(
+        (&none.vertices, &none.smoothing),
+        (&old_none.vertices, &old_none.smoothing),
+        "`smooth: false` is `smoothing: none`"
+    );
+
+    let mut clash = req(Algorithm::Rrt, None);
+    clash.planner.smoothing = Some(Smoothing::None);
+    clash.planner.smooth = Some(true);
+    let errs = plan::validate_params(&clash);
+    assert!(errs.iter().any(|e| e.field == "planner.smooth"), "{errs:?}");
+
+    let mut grid = req(Algorithm::Astar, None);
+    let plain = plan_req(&t, &grid).unwrap();
+    assert!(plain.smoothing.is_none(), "grid planners do not smooth unasked");
+    grid.planner.smooth = Some(true);
+    let smoothed = plan_req(&t, &grid).unwrap();
+    assert!(smoothed.smoothing.is_some(), "`smooth: true` is `any-angle`");
+}
