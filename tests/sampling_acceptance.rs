@@ -412,9 +412,15 @@ fn one_smoothing_field_for_every_family() {
     let none = run(|p| p.smoothing = Some(Smoothing::None));
     let old_none = run(|p| p.smooth = Some(false));
     let any = run(|p| p.smoothing = Some(Smoothing::AnyAngle));
-    assert!(default.smoothing.applied, "the RRT family smooths by default");
+    assert!(
+        default.smoothing.applied,
+        "the RRT family smooths by default"
+    );
     // Wall times differ between runs; the seeded path and what smoothing did do not.
-    assert_eq!((&any.vertices, &any.smoothing), (&default.vertices, &default.smoothing));
+    assert_eq!(
+        (&any.vertices, &any.smoothing),
+        (&default.vertices, &default.smoothing)
+    );
     assert!(!none.smoothing.applied);
     assert_eq!(
         (&none.vertices, &none.smoothing),
@@ -430,8 +436,14 @@ fn one_smoothing_field_for_every_family() {
 
     let mut grid = req(Algorithm::Astar, None);
     let plain = plan_req(&t, &grid).unwrap();
-    assert!(plain.smoothing.is_none(), "grid planners do not smooth unasked");
+    assert!(
+        plain.smoothing.is_none(),
+        "grid planners do not smooth unasked"
+    );
     grid.planner.smooth = Some(true);
     let smoothed = plan_req(&t, &grid).unwrap();
-    assert!(smoothed.smoothing.is_some(), "`smooth: true` is `any-angle`");
+    assert!(
+        smoothed.smoothing.is_some(),
+        "`smooth: true` is `any-angle`"
+    );
 }
