@@ -1,5 +1,6 @@
-//! The shape of `src/`, checked: no import cycle between its files, and no file
-//! longer than ARCHITECTURE.md allows. Reads the sources with `syn`; runs nothing.
+//! The shape of `src/`, checked: no import cycle between its files, no file longer
+//! than ARCHITECTURE.md allows, and no two OpenAPI schemas of one name. Reads the
+//! sources with `syn`; runs nothing.
 //!
 //! A file depends on another when it names an item of it: a `use` (re-exports
 //! included) or a path in code (`crate::a::b::f`, `super::x`, `child::y`). `mod x;`

@@ -446,4 +446,12 @@ fn one_smoothing_field_for_every_family() {
         smoothed.smoothing.is_some(),
         "`smooth: true` is `any-angle`"
     );
+
+    let mut hybrid = req(Algorithm::HybridAstar, None);
+    hybrid.planner.smooth = Some(true);
+    let errs = plan::validate_params(&hybrid);
+    assert!(
+        errs.iter().any(|e| e.field == "planner.smoothing"),
+        "hybrid-astar takes only `none`, under either name: {errs:?}"
+    );
 }

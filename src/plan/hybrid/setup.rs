@@ -81,7 +81,7 @@ pub fn validate(req: &PlanRequest) -> Vec<FieldError> {
     if p.smoothing_or(Smoothing::None) != Smoothing::None {
         errs.push(FieldError::new(
             "planner.smoothing",
-            "applies only to grid planners; hybrid-astar paths are already curvature-bounded",
+            "applies only to grid and RRT-family planners; hybrid-astar paths are already curvature-bounded",
         ));
     }
     if let Some(b) = p.heading_bins
