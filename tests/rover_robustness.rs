@@ -126,3 +126,34 @@ proptest! {
         }
     }
 }
+
+/// A rover that can barely steer (`max_steer_deg` 1e-9) once sent pure pursuit
+/// looking for a reachable carrot along turning circles of ~1e11 m, a step at a
+/// time: the run never ended. It must end, and within a generous watchdog.
+#[test]
+fn a_rover_that_can_barely_steer_still_finishes() {
+    let body = json!({
+        "controller": {"algorithm": "pure-pursuit"},
+        "dt_s": 0.05,
+        "initial_heading_deg": -303.26899135275926,
+        "max_duration_s": 200,
+        "max_samples": 20,
+        "rover": {"max_steer_deg": 1e-9, "preset": "thesis-six-wheel", "wheel_radius_m": 1.647408748490238}
+    });
+    let s = SimulationSettings::from_value(body).unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let path = [
+            [3.0, 3.0, 0.0],
+            [10.0, 8.0, 0.0],
+            [12.0, 15.0, 0.0],
+            [4.0, 16.0, 0.0],
+        ];
+        let _ = tx.send(simulate(&terrain(), &path, &s).map(|o| o.metrics.duration_s));
+    });
+    let duration = rx
+        .recv_timeout(std::time::Duration::from_secs(60))
+        .expect("the simulation ended")
+        .unwrap();
+    assert!(duration <= 200.0 + 1e-9, "{duration}");
+}

@@ -178,6 +178,9 @@ fn to_goal(track: &Track, view: &View) -> f64 {
     (track.length() - view.s).max((g[0] - view.x).hypot(g[1] - view.y))
 }
 
+/// Most carrots farther along the path that pure pursuit tries for a reachable one.
+const MAX_CARROT_TRIES: u32 = 10_000;
+
 /// Pure pursuit: carrot at `s + L` with `L = clamp(v t, L_min, L_max)`, curvature
 /// `2 y_c / (x_c^2 + y_c^2)` in the rover frame; heading error = bearing of the carrot.
 ///
@@ -213,7 +216,12 @@ pub fn pure_pursuit(
         let limit = l + 4.0 / kappa_max;
         let step = (0.25 * l).max(0.05);
         let mut extra = l + step;
-        while extra <= limit {
+        // A rover that can barely steer has turning circles of astronomical size;
+        // the search then stops after `MAX_CARROT_TRIES` carrots (a 125 m circle at
+        // the smallest step), where it once ran for hours.
+        let mut tries = 0;
+        while extra <= limit && tries < MAX_CARROT_TRIES {
+            tries += 1;
             let (x, y) = carrot(extra);
             let k = curvature((x, y));
             if x > 0.0 && k.abs() <= kappa_max {
