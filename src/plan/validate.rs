@@ -169,6 +169,9 @@ fn foreign_fields(req: &PlanRequest) -> Vec<FieldError> {
     let p = &req.planner;
     let c = &req.constraints;
     let mut errs = Vec::new();
+    if p.algorithm.family() == Family::Hybrid {
+        return errs;
+    }
     // `min_turning_radius_m` and `goal_tolerance_m` are shared with other planners.
     let given: [(&str, bool); 13] = [
         ("allow_reverse", p.allow_reverse.is_some()),
@@ -194,9 +197,6 @@ fn foreign_fields(req: &PlanRequest) -> Vec<FieldError> {
             p.analytic_expansion_max_length_m.is_some(),
         ),
     ];
-    if p.algorithm.family() == Family::Hybrid {
-        return errs;
-    }
     for (name, set) in given {
         if set {
             errs.push(FieldError::new(
