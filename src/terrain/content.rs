@@ -43,6 +43,13 @@ pub fn content_id(grid: &Grid) -> String {
     h.update(grid.cell_size().to_le_bytes());
     h.update(grid.origin()[0].to_le_bytes());
     h.update(grid.origin()[1].to_le_bytes());
+    // Only georeferenced grids hash their CRS, so ids of local grids are unchanged.
+    if let Some(crs) = grid.crs() {
+        h.update(b"crs");
+        h.update((crs.proj.len() as u64).to_le_bytes());
+        h.update(crs.proj.as_bytes());
+        h.update(crs.code.as_deref().unwrap_or("").as_bytes());
+    }
     // Hash in blocks: one `update` per height costs more than the hashing itself.
     let mut block = Vec::with_capacity(8 * 4096);
     for chunk in grid.heights().chunks(4096) {

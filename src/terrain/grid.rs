@@ -4,7 +4,9 @@
 //! metres, `origin` = centre of cell (0, 0), `x = x0 + c*s`, `y = y0 + r*s`, so the
 //! row index grows with y (row 0 is the south edge). A missing height is NaN.
 
+use super::crs::Crs;
 use rayon::prelude::*;
+use std::sync::Arc;
 use thiserror::Error;
 
 /// Largest grid accepted anywhere (cells). Callers impose their own, smaller limits;
@@ -19,6 +21,8 @@ pub struct Grid {
     cell_size: f64,
     origin: [f64; 2],
     heights: Vec<f64>,
+    /// What x/y mean on a body's surface; `None` is local metres (no georeference).
+    crs: Option<Arc<Crs>>,
 }
 
 /// Why a grid could not be built; each variant names the offending field.
@@ -97,7 +101,19 @@ impl Grid {
             cell_size,
             origin,
             heights,
+            crs: None,
         })
+    }
+
+    /// The grid with its coordinates declared to be in `crs`.
+    pub fn with_crs(mut self, crs: Option<Crs>) -> Self {
+        self.crs = crs.map(Arc::new);
+        self
+    }
+
+    /// The coordinate reference system of x/y, if the terrain has one.
+    pub fn crs(&self) -> Option<&Crs> {
+        self.crs.as_deref()
     }
 
     /// Builds a grid by evaluating `f(x, y)` at every cell centre.

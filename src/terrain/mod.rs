@@ -2,6 +2,7 @@
 //! from them. Knows nothing of planning, jobs or HTTP.
 
 mod content;
+pub mod crs;
 pub mod fuzzing;
 pub mod generate;
 pub mod grid;

@@ -55,10 +55,19 @@ impl Format {
     /// as `cellsize` is an error and not a silently ignored default.
     pub fn params(self) -> &'static [&'static str] {
         match self {
-            Format::Json | Format::Asc => &[],
-            Format::GeoTiff => &["cell_size", "x0", "y0", "resample"],
-            Format::Png16 => &["cell_size", "z_scale", "z_offset", "x0", "y0", "nodata"],
-            Format::F32 => &["rows", "cols", "cell_size", "x0", "y0", "nodata"],
+            Format::Json => &[],
+            Format::Asc => &["crs"],
+            Format::GeoTiff => &["cell_size", "x0", "y0", "resample", "crs"],
+            Format::Png16 => &[
+                "cell_size",
+                "z_scale",
+                "z_offset",
+                "x0",
+                "y0",
+                "nodata",
+                "crs",
+            ],
+            Format::F32 => &["rows", "cols", "cell_size", "x0", "y0", "nodata", "crs"],
         }
     }
 }

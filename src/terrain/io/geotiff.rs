@@ -13,8 +13,10 @@
 //! several bands (415), rotated or sheared transforms and non-square pixels (422).
 
 use super::error::{ImportError, ImportErrorKind, grid, positive_cell_size, shape};
+use super::geographic::{DegreeRaster, to_metric};
 use super::options::ImportOptions;
-use super::resample::resample_square;
+use super::resample::{Resample, resample_square};
+use crate::terrain::crs::geokeys::GeoKeys;
 use crate::terrain::grid::Grid;
 use rayon::prelude::*;
 use std::io::Cursor;
@@ -24,8 +26,6 @@ use tiff::{TiffError, TiffFormatError};
 
 /// GDAL's private tag holding the nodata value as ASCII text.
 const GDAL_NODATA: u16 = 42113;
-/// GeoKey `GTRasterTypeGeoKey`: 1 = PixelIsArea (default), 2 = PixelIsPoint.
-const GT_RASTER_TYPE: u16 = 1025;
 
 /// Relative tolerance for "square" pixels: GDAL writes scales that went through
 /// decimal text, so exact equality would refuse ordinary files.
@@ -154,24 +154,23 @@ fn affine(dec: &mut Decoder<Cursor<&[u8]>>) -> Result<Option<Affine>, ImportErro
     }
 }
 
-/// Whether GeoKeys say PixelIsPoint (the transform then locates pixel centres).
-fn pixel_is_point(dec: &mut Decoder<Cursor<&[u8]>>) -> Result<bool, ImportError> {
+/// The GeoKeys, if the file has any (directory, double and ASCII parameters).
+fn geokeys(dec: &mut Decoder<Cursor<&[u8]>>) -> Result<GeoKeys, ImportError> {
     let Some(v) = dec.find_tag(Tag::GeoKeyDirectoryTag).map_err(tiff_error)? else {
-        return Ok(false);
+        return Ok(GeoKeys::default());
     };
-    let keys = v
+    let dir = v
         .into_u16_vec()
         .map_err(|_| ImportError::malformed("GeoKeyDirectoryTag", "expected a list of shorts"))?;
-    // Header [version, revision, minor, count], then [id, location, count, value].
-    let Some(&count) = keys.get(3) else {
-        return Ok(false);
+    let doubles = tag_f64s(dec, Tag::GeoDoubleParamsTag)?.unwrap_or_default();
+    let ascii = match dec.find_tag(Tag::GeoAsciiParamsTag).map_err(tiff_error)? {
+        Some(v) => v
+            .into_string()
+            .map_err(|_| ImportError::malformed("GeoAsciiParamsTag", "expected ASCII text"))?,
+        None => String::new(),
     };
-    for k in keys[4..].chunks_exact(4).take(count as usize) {
-        if k[0] == GT_RASTER_TYPE && k[1] == 0 {
-            return Ok(k[3] == 2);
-        }
-    }
-    Ok(false)
+    GeoKeys::parse(&dir, &doubles, &ascii)
+        .map_err(|m| ImportError::malformed("GeoKeyDirectoryTag", m))
 }
 
 fn nodata(dec: &mut Decoder<Cursor<&[u8]>>) -> Result<Option<f64>, ImportError> {
@@ -267,7 +266,21 @@ pub fn read(bytes: &[u8], o: &ImportOptions, max_cells: usize) -> Result<Grid, I
     }
     let nodata = nodata(&mut dec)?;
     let geo = affine(&mut dec)?;
-    let point = pixel_is_point(&mut dec)?;
+    let keys = geokeys(&mut dec)?;
+    let point = keys.pixel_is_point();
+    // An explicit crs wins over the file's keys (which then need not be readable).
+    let crs = match &o.crs {
+        Some(c) => Some(c.clone()),
+        None => keys.crs().map_err(|e| {
+            ImportError::invalid(
+                "GeoKeyDirectoryTag",
+                format!("{}; pass crs=... to name the system", e.0),
+            )
+        })?,
+    };
+    let geographic = crs.as_ref().is_some_and(|c| c.is_geographic());
+    // (lon, lat of the south-west centre, degrees per column and row) of a degree grid.
+    let mut degrees = None;
     // (method, pixel width, pixel height, target cell) when resampling on request.
     let mut resampling = None;
     let (cell, flip, origin) = match geo {
@@ -285,7 +298,7 @@ pub fn read(bytes: &[u8], o: &ImportOptions, max_cells: usize) -> Result<Grid, I
                 ));
             }
             let square = (a.dx - a.dy.abs()).abs() <= SQUARE_TOLERANCE * a.dx;
-            if !square && o.resample.is_none() {
+            if !square && o.resample.is_none() && !geographic {
                 return Err(ImportError::invalid(
                     "ModelPixelScaleTag",
                     format!(
@@ -297,6 +310,7 @@ pub fn read(bytes: &[u8], o: &ImportOptions, max_cells: usize) -> Result<Grid, I
             }
             let s = a.dx;
             if o.resample.is_none()
+                && !geographic
                 && let Some(q) = o.cell_size
                 && (q - s).abs() > SQUARE_TOLERANCE * s
             {
@@ -320,7 +334,9 @@ pub fn read(bytes: &[u8], o: &ImportOptions, max_cells: usize) -> Result<Grid, I
                 a.x_corner + a.dx * half,
                 a.y_corner + a.dy * (south_row + half),
             ];
-            if let Some(method) = o.resample {
+            if geographic {
+                degrees = Some((origin, a.dx, a.dy.abs()));
+            } else if let Some(method) = o.resample {
                 let target = match o.cell_size {
                     Some(q) => positive_cell_size("cell_size", q)?,
                     None => a.dx.min(a.dy.abs()),
@@ -396,12 +412,26 @@ pub fn read(bytes: &[u8], o: &ImportOptions, max_cells: usize) -> Result<Grid, I
             ));
         }
     };
+    if let (Some((o0, dlon, dlat)), Some(c)) = (degrees, crs.as_ref()) {
+        let raster = DegreeRaster {
+            rows: height,
+            cols: width,
+            lon0: o0[0],
+            lat0: o0[1],
+            dlon,
+            dlat,
+            heights: &z,
+            crs: c,
+        };
+        let method = o.resample.unwrap_or(Resample::Bilinear);
+        return to_metric(raster, o.cell_size, method, max_cells);
+    }
     if let Some((method, dx, dy, target)) = resampling {
         let (rows, cols, z) =
             resample_square(&z, height, width, dx, dy, target, method, max_cells)?;
-        return grid(rows, cols, target, origin, z);
+        return grid(rows, cols, target, origin, z).map(|g| g.with_crs(crs));
     }
-    grid(height, width, cell, origin, z)
+    grid(height, width, cell, origin, z).map(|g| g.with_crs(crs))
 }
 
 #[cfg(test)]
@@ -576,11 +606,8 @@ mod tests {
             ];
             d.write_tag(Tag::ModelTransformationTag, &m[..]).unwrap();
             // GeoKey directory: version 1.1.0, one key: GTRasterTypeGeoKey = 2.
-            d.write_tag(
-                Tag::GeoKeyDirectoryTag,
-                &[1u16, 1, 0, 1, GT_RASTER_TYPE, 0, 1, 2][..],
-            )
-            .unwrap();
+            d.write_tag(Tag::GeoKeyDirectoryTag, &[1u16, 1, 0, 1, 1025, 0, 1, 2][..])
+                .unwrap();
         });
         let g = read(&bytes, &ImportOptions::default(), 100).unwrap();
         assert_eq!(g.origin(), [10.0, 20.0]);

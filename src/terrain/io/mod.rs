@@ -22,7 +22,9 @@ pub mod asc;
 mod error;
 pub mod f32;
 mod format;
+mod geographic;
 pub mod geotiff;
+pub mod geotiff_write;
 mod options;
 pub mod png16;
 mod resample;
@@ -41,10 +43,54 @@ pub fn import(
     options: &ImportOptions,
     max_cells: usize,
 ) -> Result<Grid, ImportError> {
-    match format {
+    let grid = match format {
         FileFormat::Asc => asc::read(bytes, max_cells),
-        FileFormat::Geotiff => geotiff::read(bytes, options, max_cells),
+        // The GeoTIFF reader applies `crs` itself: it decides how pixels are read.
+        FileFormat::Geotiff => {
+            return geotiff::read(bytes, options, max_cells).and_then(has_heights);
+        }
         FileFormat::Png16 => png16::read(bytes, options, max_cells),
         FileFormat::F32 => f32::read(bytes, options, max_cells),
+    }?;
+    georeference(grid, options, max_cells).and_then(has_heights)
+}
+
+/// Applies an explicit `crs` to a format that cannot carry one; a degree grid
+/// (cell size and origin in degrees) is resampled onto metres.
+fn georeference(grid: Grid, o: &ImportOptions, max_cells: usize) -> Result<Grid, ImportError> {
+    let Some(crs) = &o.crs else { return Ok(grid) };
+    if !crs.is_geographic() {
+        return Ok(grid.with_crs(Some(crs.clone())));
     }
+    let raster = geographic::DegreeRaster {
+        rows: grid.rows(),
+        cols: grid.cols(),
+        lon0: grid.origin()[0],
+        lat0: grid.origin()[1],
+        dlon: grid.cell_size(),
+        dlat: grid.cell_size(),
+        heights: grid.heights(),
+        crs,
+    };
+    geographic::to_metric(
+        raster,
+        None,
+        o.resample.unwrap_or(Resample::Bilinear),
+        max_cells,
+    )
+}
+
+/// Refuses a terrain with no height at all: nothing could be planned on it, and it
+/// is almost always a nodata value or CRS given wrongly.
+pub fn has_heights(grid: Grid) -> Result<Grid, ImportError> {
+    if grid.missing_count() == grid.len() {
+        return Err(ImportError::invalid(
+            "body",
+            format!(
+                "the terrain has no valid height: all {} cells are missing (nodata)",
+                grid.len()
+            ),
+        ));
+    }
+    Ok(grid)
 }

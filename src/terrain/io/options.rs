@@ -5,6 +5,7 @@ use super::error::{ImportError, positive_cell_size};
 use super::format::Format;
 use super::resample::Resample;
 use crate::field::FieldError;
+use crate::terrain::crs::Crs;
 
 /// Parameters a file cannot carry itself (query parameters of an upload).
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -24,6 +25,9 @@ pub struct ImportOptions {
     /// GeoTIFF: resample to square cells of `cell_size` (default: the smaller pixel
     /// side). Without it, non-square pixels are refused rather than silently stretched.
     pub resample: Option<Resample>,
+    /// The coordinate system of x/y (overrides a GeoTIFF's own keys). A geographic
+    /// one (degrees) makes the importer resample onto metres.
+    pub crs: Option<Crs>,
 }
 
 impl ImportOptions {
@@ -67,6 +71,9 @@ impl ImportOptions {
                 "z_scale" => o.z_scale = Some(number()?),
                 "z_offset" => o.z_offset = Some(number()?),
                 "nodata" => o.nodata = Some(number()?),
+                "crs" => {
+                    o.crs = Some(Crs::parse(v).map_err(|e| FieldError::new("crs", e.0))?);
+                }
                 "resample" => {
                     o.resample = Some(Resample::parse(v).ok_or_else(|| {
                         FieldError::new(
@@ -116,7 +123,7 @@ mod tests {
         let e =
             ImportOptions::from_pairs(Format::Png16, &pairs(&[("z_scale", "inf")])).unwrap_err();
         assert_eq!(e.field, "z_scale");
-        let e = ImportOptions::from_pairs(Format::Asc, &pairs(&[("rows", "3")])).unwrap_err();
+        let e = ImportOptions::from_pairs(Format::Json, &pairs(&[("rows", "3")])).unwrap_err();
         assert!(e.message.contains("takes none"), "{e}");
         let o = ImportOptions::from_pairs(
             Format::F32,
