@@ -42,6 +42,10 @@ pub struct FileOptions {
     /// GeoTIFF: `bilinear` or `nearest` to resample non-square pixels.
     #[arg(long)]
     resample: Option<String>,
+    /// Coordinate system of the file's x/y: EPSG:n, an IAU code, a PROJ string or
+    /// WKT (overrides a GeoTIFF's keys; degrees are resampled onto metres).
+    #[arg(long)]
+    crs: Option<String>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -88,8 +92,12 @@ impl FileOptions {
         let body = read_input(path)?;
         let format = match kind {
             FileKind::Json => {
-                return crate::field::from_slice(&body)
-                    .map_err(|f| problem_exit(&Problem::malformed(f), 2));
+                let mut v: serde_json::Value = crate::field::from_slice(&body)
+                    .map_err(|f| problem_exit(&Problem::malformed(f), 2))?;
+                if let (Some(c), Some(o)) = (&self.crs, v.as_object_mut()) {
+                    o.insert("crs".into(), serde_json::json!(c));
+                }
+                return Ok(v);
             }
             FileKind::Asc => "asc",
             FileKind::Geotiff => "geotiff",
@@ -120,6 +128,9 @@ impl FileOptions {
         }
         if let Some(r) = &self.resample {
             v["resample"] = serde_json::json!(r);
+        }
+        if let Some(c) = &self.crs {
+            v["crs"] = serde_json::json!(c);
         }
         Ok(v)
     }

@@ -36,6 +36,9 @@ pub struct PlanArgs {
     /// Output form: the result JSON, GeoJSON, the waypoint CSV or a PNG map.
     #[arg(long, value_enum, default_value = "json")]
     format: OutFormat,
+    /// GeoJSON in the terrain's own CRS (with a `crs` member) instead of WGS 84.
+    #[arg(long)]
+    native: bool,
     /// Write the output to this file instead of standard output.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -163,8 +166,19 @@ pub fn plan(args: PlanArgs) -> ExitCode {
                     s.into_bytes()
                 }
                 OutFormat::Geojson => {
-                    let mut s = crate::render::geojson::plan_feature_collection(&out.plan, None)
-                        .to_string();
+                    let fc = crate::render::geojson::plan_feature_collection(
+                        &out.plan,
+                        None,
+                        out.crs.as_ref(),
+                        args.native,
+                    );
+                    let mut s = match fc {
+                        Ok(fc) => fc.to_string(),
+                        Err(m) => {
+                            eprintln!("cannot write GeoJSON: {m}");
+                            return ExitCode::from(2);
+                        }
+                    };
                     s.push('\n');
                     s.into_bytes()
                 }

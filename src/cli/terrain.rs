@@ -32,8 +32,9 @@ pub struct TerrainArgs {
 pub struct ImportArgs {
     #[command(flatten)]
     terrain: TerrainArgs,
-    /// Write the heights here, in the format its extension names: .json (a grid),
-    /// .asc (ESRI ASCII, centre convention) or .f32 (raw, row 0 = south first).
+    /// Write the heights here, in the format its extension names: .json (a grid,
+    /// with its crs), .tif (GeoTIFF with georeference and CRS), .asc (ESRI ASCII,
+    /// centre convention) or .f32 (raw, row 0 = south first).
     #[arg(long)]
     out: Option<PathBuf>,
 }
@@ -99,6 +100,20 @@ pub fn terrain(cmd: TerrainCommand) -> ExitCode {
                         -9999.0,
                     )
                     .into_bytes(),
+                    Some("tif") | Some("tiff") => match crate::terrain::io::geotiff_write::write(
+                        g.rows(),
+                        g.cols(),
+                        g.cell_size(),
+                        g.origin(),
+                        g.heights(),
+                        g.crs(),
+                    ) {
+                        Ok(b) => b,
+                        Err(m) => {
+                            let p = Problem::invalid(vec![crate::field::FieldError::new("out", m)]);
+                            return problem_exit(&p, 2);
+                        }
+                    },
                     Some("f32") | Some("bin") | Some("raw") => {
                         crate::terrain::io::f32::write(g.heights().iter().copied())
                     }
@@ -115,11 +130,14 @@ pub fn terrain(cmd: TerrainCommand) -> ExitCode {
                             origin: Some(g.origin()),
                             nodata: None,
                             obstacles: None,
+                            crs: g
+                                .crs()
+                                .map(|c| c.code.clone().unwrap_or_else(|| c.proj.clone())),
                         };
                         serde_json::to_vec(&grid).expect("grids serialize")
                     }
                     _ => {
-                        eprintln!("--out must end in .asc, .f32 or .json");
+                        eprintln!("--out must end in .asc, .f32, .tif or .json");
                         return ExitCode::from(2);
                     }
                 };

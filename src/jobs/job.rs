@@ -42,6 +42,10 @@ pub struct JobResult {
     /// Present when the request set `simulate`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub simulation: Option<SimulationResult>,
+    /// The terrain's CRS (present when it has one), kept with the result so the
+    /// GeoJSON, GPX and KML forms place the path even after the terrain is gone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub crs: Option<crate::terrain::crs::Crs>,
 }
 
 /// A job as `GET /v1/jobs/{id}` shows it.

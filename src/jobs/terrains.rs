@@ -12,6 +12,7 @@
 //! format whatever was uploaded, and the id can be re-derived from it on load to
 //! catch a damaged file.
 
+use crate::terrain::crs::Crs;
 use crate::terrain::{Grid, Terrain, TerrainStats, content_id, is_content_id};
 use parking_lot::Mutex;
 use serde::{Deserialize, Serialize};
@@ -36,8 +37,12 @@ pub struct TerrainInfo {
     pub cols: usize,
     /// Metres per cell.
     pub cell_size: f64,
-    /// Centre of cell (0, 0) in metres.
+    /// Centre of cell (0, 0) in metres (in `crs` when there is one).
     pub origin: [f64; 2],
+    /// What x/y mean on a body's surface: `null` for local metres (no georeference).
+    /// Degree DEMs are resampled on import onto a local transverse Mercator, which is
+    /// then the CRS reported here (see docs/maps.md).
+    pub crs: Option<Crs>,
     /// Lowest height present, m (absent when every cell is missing).
     pub height_min: Option<f64>,
     /// Highest height present, m (absent when every cell is missing).
@@ -64,6 +69,7 @@ impl TerrainInfo {
             cols: g.cols(),
             cell_size: g.cell_size(),
             origin: g.origin(),
+            crs: g.crs().cloned(),
             height_min: stats.height_min,
             height_max: stats.height_max,
             nodata_count: stats.nodata_count,
@@ -190,6 +196,9 @@ struct StoredHeader {
     cols: usize,
     cell_size: f64,
     origin: [f64; 2],
+    /// Absent for local grids (and in headers written before CRSs were kept).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    crs: Option<Crs>,
 }
 
 const STORED_FORMAT: &str = "rover-planner-grid-f64le-v1";
@@ -342,6 +351,7 @@ impl TerrainRegistry {
             cols: grid.cols(),
             cell_size: grid.cell_size(),
             origin: grid.origin(),
+            crs: grid.crs().cloned(),
         };
         let json = serde_json::to_vec_pretty(&header).expect("a header serializes");
         write(&header_path, &json)
@@ -385,7 +395,8 @@ impl TerrainRegistry {
             .map(|b| f64::from_le_bytes(b.try_into().expect("chunks of 8")))
             .collect();
         let grid = Grid::new(h.rows, h.cols, h.cell_size, h.origin, heights)
-            .map_err(|e| damaged(e.to_string()))?;
+            .map_err(|e| damaged(e.to_string()))?
+            .with_crs(h.crs);
         let actual = content_id(&grid);
         if actual != id {
             return Err(damaged(format!("its content has id {actual}")));

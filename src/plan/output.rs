@@ -44,6 +44,13 @@ pub struct Endpoint {
     pub y: f64,
     /// Terrain height at the cell, m.
     pub z: f64,
+    /// Longitude of the cell centre, degrees (WGS 84 on the Earth, planetocentric
+    /// elsewhere); present when the terrain has a CRS.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lon: Option<f64>,
+    /// Latitude of the cell centre, degrees; present with `lon`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lat: Option<f64>,
 }
 
 /// One leg of a mission with via points.
@@ -111,16 +118,34 @@ pub struct PlanOutput {
     pub hybrid: Option<HybridStats>,
 }
 
-/// The cell's centre and height as a result endpoint.
+/// The cell's centre and height as a result endpoint (the centre's lon/lat too
+/// when the terrain has a CRS).
 pub fn endpoint_at(terrain: &Terrain, (row, col): (usize, usize)) -> Endpoint {
     let g = &terrain.grid;
     let (x, y) = g.xy(row, col);
+    endpoint_point(terrain, (row, col), [x, y, g.heights()[g.index(row, col)]])
+}
+
+/// An endpoint at an exact point (SE(2) planners end off cell centres), echoed in
+/// lon/lat too when the terrain has a CRS.
+pub fn endpoint_point(
+    terrain: &Terrain,
+    (row, col): (usize, usize),
+    [x, y, z]: [f64; 3],
+) -> Endpoint {
+    let lonlat = terrain
+        .grid
+        .crs()
+        .and_then(|c| c.lonlat().ok())
+        .and_then(|t| t.to_lonlat(x, y).ok());
     Endpoint {
         row,
         col,
         x,
         y,
-        z: g.heights()[g.index(row, col)],
+        z,
+        lon: lonlat.map(|l| l.0),
+        lat: lonlat.map(|l| l.1),
     }
 }
 

@@ -65,6 +65,8 @@ fn endpoint(
             col: Some(c),
             x: None,
             y: None,
+            lon: None,
+            lat: None,
         }) => {
             if *r < 0 || *c < 0 || *r as usize >= rows || *c as usize >= cols {
                 return Err(FieldError::new(
@@ -79,6 +81,8 @@ fn endpoint(
             col: None,
             x: Some(x),
             y: Some(y),
+            lon: None,
+            lat: None,
         }) => {
             if !(x.is_finite() && y.is_finite()) {
                 return Err(FieldError::new(
@@ -102,7 +106,7 @@ fn endpoint(
         Some(_) => {
             return Err(FieldError::new(
                 name,
-                "give either `row` and `col`, or `x` and `y` (metres)",
+                "give one of: `row` and `col`; `x` and `y` (metres, terrain CRS); `lon` and `lat` (degrees)",
             ));
         }
     };
@@ -116,12 +120,84 @@ fn endpoint(
     Ok((r, c))
 }
 
+/// `{lon, lat}` as the terrain's `{x, y}`; other locations as they are.
+fn from_lonlat(terrain: &Terrain, loc: &Location, name: &str) -> Result<Location, FieldError> {
+    let (lon, lat) = match (loc.lon, loc.lat) {
+        (None, None) => return Ok(loc.clone()),
+        (Some(lon), Some(lat))
+            if loc.row.is_none() && loc.col.is_none() && loc.x.is_none() && loc.y.is_none() =>
+        {
+            (lon, lat)
+        }
+        _ => {
+            return Err(FieldError::new(
+                name,
+                "give `lon` with `lat`, and neither with `row`/`col` or `x`/`y`",
+            ));
+        }
+    };
+    let Some(crs) = terrain.grid.crs() else {
+        return Err(FieldError::new(
+            name,
+            "the terrain has no CRS, so lon/lat cannot be placed on it: give row/col or x/y, or upload it with crs=...",
+        ));
+    };
+    let (x, y) = crs
+        .lonlat()
+        .and_then(|t| t.from_lonlat(lon, lat))
+        .map_err(|e| FieldError::new(name, format!("{name} ({lon}, {lat}): {}", e.0)))?;
+    Ok(Location {
+        x: Some(x),
+        y: Some(y),
+        ..Location::default()
+    })
+}
+
+/// The request with every lon/lat location turned into terrain x/y, or the
+/// request itself when it has none.
+fn resolve_lonlat<'a>(
+    terrain: &Terrain,
+    req: &'a PlanRequest,
+) -> Result<std::borrow::Cow<'a, PlanRequest>, Vec<FieldError>> {
+    let has = |l: &Location| l.lon.is_some() || l.lat.is_some();
+    if !(req
+        .start
+        .iter()
+        .chain(req.goal.iter())
+        .chain(req.via.iter())
+        .any(has))
+    {
+        return Ok(std::borrow::Cow::Borrowed(req));
+    }
+    let mut out = req.clone();
+    let mut errs = Vec::new();
+    let mut fix = |l: &mut Location, name: &str| match from_lonlat(terrain, l, name) {
+        Ok(v) => *l = v,
+        Err(e) => errs.push(e),
+    };
+    if let Some(s) = out.start.as_mut() {
+        fix(s, "start");
+    }
+    if let Some(g) = out.goal.as_mut() {
+        fix(g, "goal");
+    }
+    for (i, v) in out.via.iter_mut().enumerate() {
+        fix(v, &format!("via[{i}]"));
+    }
+    if errs.is_empty() {
+        Ok(std::borrow::Cow::Owned(out))
+    } else {
+        Err(errs)
+    }
+}
+
 /// Validates a request against a terrain, producing the setup to solve.
 pub fn prepare(terrain: &Terrain, req: &PlanRequest) -> Result<Prepared, PlanError> {
     let mut errs = validate_params(req);
     if !errs.is_empty() {
         return Err(PlanError::Invalid(errs));
     }
+    let req = &*resolve_lonlat(terrain, req).map_err(PlanError::Invalid)?;
     let grid = &terrain.grid;
     let max_slope = req.constraints.max_slope_deg;
     let corner = (grid.rows() - 1, grid.cols() - 1);

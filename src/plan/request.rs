@@ -308,8 +308,11 @@ impl Default for CostSpec {
     }
 }
 
-/// A start or goal: either a cell `{row, col}` or a point `{x, y}` in metres
-/// (snapped to the nearest cell centre).
+/// A start, goal or via point: a cell `{row, col}`, a point `{x, y}` in the
+/// terrain's CRS (metres), or `{lon, lat}` in degrees (WGS 84 on the Earth,
+/// planetocentric on other bodies) for a terrain with a CRS. Points are snapped to
+/// the nearest cell centre; row 0 is the southern row (a GDAL pixel line counts
+/// from the north).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Location {
@@ -327,6 +330,13 @@ pub struct Location {
     /// Point y, m (terrain frame), on the grid; give with `x`, not with `row`/`col`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub y: Option<f64>,
+    /// Longitude, degrees east (WGS 84 on the Earth, planetocentric elsewhere);
+    /// give with `lat`, for a terrain with a CRS.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lon: Option<f64>,
+    /// Latitude, degrees north; give with `lon`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lat: Option<f64>,
 }
 
 impl Location {

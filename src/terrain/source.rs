@@ -1,5 +1,6 @@
 //! Where a job's terrain comes from: a stored id, an inline grid, or a generator.
 
+use super::crs::Crs;
 use super::generate::{GenerateError, GeneratorSpec, Obstacle, apply_obstacles};
 use super::grid::{Grid, GridError, check_shape};
 use super::io::{self, FileFormat, Format, ImportError, ImportErrorKind, ImportOptions};
@@ -31,6 +32,10 @@ pub struct GridJson {
     /// become missing.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub obstacles: Option<Vec<Obstacle>>,
+    /// Coordinate system of `origin` and `cell_size`: `EPSG:n`, an IAU code, a PROJ
+    /// string or WKT. A geographic one (degrees) is resampled onto metres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub crs: Option<String>,
 }
 
 /// A stored terrain, referenced by the id `POST /v1/terrains` returned.
@@ -83,6 +88,9 @@ pub struct EncodedTerrain {
     /// Areas that are not traversable: their cells become missing.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub obstacles: Option<Vec<Obstacle>>,
+    /// Coordinate system of the file's x/y, overriding a GeoTIFF's own keys.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub crs: Option<String>,
 }
 
 impl EncodedTerrain {
@@ -106,6 +114,7 @@ impl EncodedTerrain {
         put("z_offset", self.z_offset.map(|v| v.to_string()));
         put("nodata", self.nodata.map(|v| v.to_string()));
         put("resample", self.resample.clone());
+        put("crs", self.crs.clone());
         let options = ImportOptions::from_pairs(format, &pairs).map_err(|e| {
             FieldError::new(
                 e.field.clone(),
@@ -292,8 +301,13 @@ impl GridJson {
             heights,
         )
         .map_err(grid_error)?;
+        if let Some(text) = &self.crs {
+            let crs = Crs::parse(text).map_err(|e| FieldError::new("crs", e.0))?;
+            grid = io::georeference(grid, Some(&crs), io::Resample::Bilinear, max_cells)
+                .map_err(|e| e.error)?;
+        }
         apply_obstacles(&mut grid, self.obstacles.as_deref().unwrap_or(&[]))?;
-        Ok(grid)
+        io::has_heights(grid).map_err(|e| FieldError::new("heights", e.error.message))
     }
 }
 
@@ -339,6 +353,7 @@ mod tests {
             origin: None,
             nodata: Some(-9999.0),
             obstacles: None,
+            crs: None,
         };
         let grid = g.build(100).unwrap();
         assert_eq!(grid.missing_count(), 2);

@@ -24,6 +24,8 @@ enum Format {
     GeoJson,
     Csv,
     Png,
+    Gpx,
+    Kml,
 }
 
 impl Format {
@@ -33,10 +35,12 @@ impl Format {
             "geojson" => Format::GeoJson,
             "csv" => Format::Csv,
             "png" => Format::Png,
+            "gpx" => Format::Gpx,
+            "kml" => Format::Kml,
             other => {
                 return Err(ApiError(Problem::invalid(vec![FieldError::new(
                     "format",
-                    format!("must be one of json, geojson, csv, png (got {other:?})"),
+                    format!("must be one of json, geojson, csv, png, gpx, kml (got {other:?})"),
                 )])));
             }
         })
@@ -46,9 +50,14 @@ impl Format {
 #[derive(Debug, Deserialize, IntoParams)]
 #[into_params(parameter_in = Query)]
 pub struct ResultQuery {
-    /// `json` (default, the result as in the job), `geojson` (FeatureCollection in
-    /// terrain x/y metres), `csv` (the waypoint table) or `png` (map and profile).
+    /// `json` (default, the result as in the job), `geojson` (FeatureCollection:
+    /// RFC 7946 WGS 84 lon/lat when the terrain has an Earth CRS, else the terrain's
+    /// coordinates), `csv` (the waypoint table), `png` (map and profile), `gpx` or
+    /// `kml` (WGS 84 track; Earth CRSs only, 422 otherwise).
     pub format: Option<String>,
+    /// For `geojson`: `native` writes the terrain's own CRS coordinates with a
+    /// top-level `crs` member naming it, instead of WGS 84 lon/lat.
+    pub crs: Option<String>,
     /// For `png`: draw cells as traversable or not at this slope, degrees in [0, 90].
     pub max_slope_deg: Option<String>,
 }
@@ -88,7 +97,7 @@ fn with_type(body: impl IntoResponse, content_type: &'static str) -> Response {
 #[utoipa::path(get, path = "/v1/jobs/{id}/result", tag = "jobs",
     params(("id" = String, Path, description = "Job id"), ResultQuery),
     responses(
-        (status = 200, description = "The result: application/json, application/geo+json, text/csv or image/png"),
+        (status = 200, description = "The result: application/json, application/geo+json, text/csv, image/png, application/gpx+xml or application/vnd.google-earth.kml+xml"),
         (status = 401, body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job for this caller, or (png) its terrain is no longer held", body = Problem, content_type = "application/problem+json"),
         (status = 409, description = "The job is queued or running (`not-finished`), or failed or was cancelled (`no-result`)", body = Problem, content_type = "application/problem+json"),
@@ -102,6 +111,18 @@ pub async fn job_result(
 ) -> ApiResult<Response> {
     let uuid = Uuid::parse_str(&id).map_err(|_| ApiError(Problem::not_found("job", &id)))?;
     let format = Format::parse(q.format.as_deref())?;
+    let native = match q.crs.as_deref() {
+        None => false,
+        Some("native") => true,
+        Some(other) => {
+            return Err(ApiError(Problem::invalid(vec![FieldError::new(
+                "crs",
+                format!(
+                    "the only value is `native` (got {other:?}); leave it out for WGS 84 lon/lat"
+                ),
+            )])));
+        }
+    };
     let limit = parse_limit(q.max_slope_deg.as_deref())?;
     let view = state
         .service
@@ -139,8 +160,30 @@ pub async fn job_result(
     match format {
         Format::Json => unreachable!("answered above"),
         Format::GeoJson => {
-            let fc = render::geojson::plan_feature_collection(&result.plan, Some(&view.terrain_id));
+            let fc = render::geojson::plan_feature_collection(
+                &result.plan,
+                Some(&view.terrain_id),
+                result.crs.as_ref(),
+                native,
+            )
+            .map_err(|m| ApiError(Problem::invalid(vec![FieldError::new("format", m)])))?;
             Ok(with_type(fc.to_string(), "application/geo+json"))
+        }
+        Format::Gpx | Format::Kml => {
+            let (bytes, media) = if format == Format::Gpx {
+                (
+                    render::geo::gpx(&result.plan, result.crs.as_ref()),
+                    "application/gpx+xml",
+                )
+            } else {
+                (
+                    render::geo::kml(&result.plan, result.crs.as_ref()),
+                    "application/vnd.google-earth.kml+xml",
+                )
+            };
+            let bytes = bytes
+                .map_err(|m| ApiError(Problem::invalid(vec![FieldError::new("format", m)])))?;
+            Ok(with_type(bytes, media))
         }
         Format::Csv => Ok(with_type(
             waypoints_csv(&result.plan.waypoints),

@@ -90,7 +90,8 @@ fn precheck_raw(o: &ImportOptions, headers: &HeaderMap, max_cells: usize) -> Api
         ("z_offset" = Option<f64>, Query, description = "PNG: height of grey level 0 (default 0)"),
         ("nodata" = Option<f64>, Query, description = "PNG: grey level, raw f32: height, that means missing"),
         ("x0" = Option<f64>, Query, description = "x of the south-west cell centre (default 0)"),
-        ("y0" = Option<f64>, Query, description = "y of the south-west cell centre (default 0)")),
+        ("y0" = Option<f64>, Query, description = "y of the south-west cell centre (default 0)"),
+        ("crs" = Option<String>, Query, description = "Coordinate system of x/y: `EPSG:n`, an IAU code (`IAU_2015:49910`), a PROJ string or WKT (an ESRI .prj); overrides a GeoTIFF's GeoKeys. Geographic systems (degrees) are resampled onto a local transverse Mercator in metres")),
     request_body(description = "The terrain, in the format its Content-Type names", content(
         (crate::terrain::TerrainSpec = "application/json"),
         ("text/plain"),
@@ -187,20 +188,30 @@ const LAYERS: [&str; 5] = ["height", "slope", "step", "roughness", "normals"];
 
 /// Download one layer of a stored terrain.
 ///
+/// The forms a layer is downloaded in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum LayerFormat {
+    F32,
+    Asc,
+    GeoTiff,
+}
+
 /// `format=f32` (default): little-endian f32, row 0 = south first, NaN where
 /// undefined, three values (nx, ny, nz) per cell for `normals`; the shape is in the
 /// `X-Terrain-*` headers, and the file reads back with `POST /v1/terrains` as
-/// `application/octet-stream`. `format=asc`: an ESRI ASCII grid (not for normals),
+/// `application/octet-stream`. `format=geotiff`: a float32 GeoTIFF with the
+/// terrain's transform and CRS, which GIS tools lay over the source DEM (not for
+/// normals). `format=asc`: an ESRI ASCII grid (not for normals),
 /// undefined cells as NODATA_VALUE -9999. `slope` is in degrees, `height`, `step`
 /// and `roughness` in metres; `window` recomputes roughness over another odd window.
 #[utoipa::path(get, path = "/v1/terrains/{id}/layers/{layer}", tag = "terrains",
     params(
         ("id" = String, Path, description = "Terrain id"),
         ("layer" = String, Path, description = "height | slope | step | roughness | normals"),
-        ("format" = Option<String>, Query, description = "f32 (default) or asc"),
+        ("format" = Option<String>, Query, description = "f32 (default), asc, or geotiff (float32, DEFLATE, with the terrain's georeference and CRS as GeoKeys; not for normals)"),
         ("window" = Option<usize>, Query, description = "Roughness window in cells: odd, 3..=31 (default 3)")),
     responses(
-        (status = 200, description = "The layer", content(("application/octet-stream"), ("application/x-esri-ascii-grid")),
+        (status = 200, description = "The layer", content(("application/octet-stream"), ("application/x-esri-ascii-grid"), ("image/tiff")),
             headers(
                 ("X-Terrain-Rows" = usize), ("X-Terrain-Cols" = usize), ("X-Terrain-Cell-Size" = f64),
                 ("X-Terrain-X0" = f64), ("X-Terrain-Y0" = f64),
@@ -221,17 +232,18 @@ pub async fn get_layer(
             format!("no layer {layer:?}; layers are {LAYERS:?}"),
         )));
     }
-    let mut asc = false;
+    let mut kind = LayerFormat::F32;
     let mut window = None;
     for (k, v) in query_pairs(&uri)? {
         match k.as_str() {
             "format" => match v.as_str() {
-                "f32" => asc = false,
-                "asc" => asc = true,
+                "f32" => kind = LayerFormat::F32,
+                "asc" => kind = LayerFormat::Asc,
+                "geotiff" | "tif" | "tiff" => kind = LayerFormat::GeoTiff,
                 _ => {
                     return Err(ApiError(Problem::invalid(vec![FieldError::new(
                         "format",
-                        format!("`{v}` is not a layer format; use f32 or asc"),
+                        format!("`{v}` is not a layer format; use f32, asc or geotiff"),
                     )])));
                 }
             },
@@ -251,10 +263,10 @@ pub async fn get_layer(
             }
         }
     }
-    if asc && layer == "normals" {
+    if kind != LayerFormat::F32 && layer == "normals" {
         return Err(ApiError(Problem::invalid(vec![FieldError::new(
             "format",
-            "normals have three components per cell, which an ASCII grid cannot hold; use format=f32",
+            "normals have three components per cell, which an ASCII grid or a one-band GeoTIFF cannot hold; use format=f32",
         )])));
     }
     let svc = state.service.clone();
@@ -277,19 +289,32 @@ pub async fn get_layer(
             },
             _ => Box::new(l.normals().flatten()),
         };
-        let bytes = if asc {
-            let values: Vec<f64> = values.collect();
-            io::asc::write(
-                g.rows(),
-                g.cols(),
-                g.cell_size(),
-                g.origin(),
-                &values,
-                -9999.0,
-            )
-            .into_bytes()
-        } else {
-            io::f32::write(values)
+        let bytes = match kind {
+            LayerFormat::Asc => {
+                let values: Vec<f64> = values.collect();
+                io::asc::write(
+                    g.rows(),
+                    g.cols(),
+                    g.cell_size(),
+                    g.origin(),
+                    &values,
+                    -9999.0,
+                )
+                .into_bytes()
+            }
+            LayerFormat::GeoTiff => {
+                let values: Vec<f64> = values.collect();
+                io::geotiff_write::write(
+                    g.rows(),
+                    g.cols(),
+                    g.cell_size(),
+                    g.origin(),
+                    &values,
+                    g.crs(),
+                )
+                .map_err(|m| Problem::invalid(vec![FieldError::new("format", m)]))?
+            }
+            LayerFormat::F32 => io::f32::write(values),
         };
         Ok((bytes, t))
     })
@@ -297,17 +322,13 @@ pub async fn get_layer(
     let g = &t.grid;
     let mut res = Response::new(Body::from(bytes));
     let h = res.headers_mut();
-    let content_type = if asc {
-        "application/x-esri-ascii-grid"
-    } else {
-        "application/octet-stream"
+    let (content_type, ext) = match kind {
+        LayerFormat::Asc => ("application/x-esri-ascii-grid", "asc"),
+        LayerFormat::GeoTiff => ("image/tiff; application=geotiff", "tif"),
+        LayerFormat::F32 => ("application/octet-stream", "f32"),
     };
     h.insert(header::CONTENT_TYPE, HeaderValue::from_static(content_type));
-    let file = format!(
-        "attachment; filename=\"{}-{layer}.{}\"",
-        t.id,
-        if asc { "asc" } else { "f32" }
-    );
+    let file = format!("attachment; filename=\"{}-{layer}.{ext}\"", t.id);
     let meta = [
         ("x-terrain-rows", g.rows().to_string()),
         ("x-terrain-cols", g.cols().to_string()),

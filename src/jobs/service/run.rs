@@ -80,7 +80,11 @@ impl ReadyJob {
             ),
             None => None,
         };
-        Ok(JobResult { plan, simulation })
+        Ok(JobResult {
+            plan,
+            simulation,
+            crs: self.terrain.grid.crs().cloned(),
+        })
     }
 }
 

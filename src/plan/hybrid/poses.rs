@@ -9,7 +9,7 @@ use super::replay::{Replay, Sample};
 use super::search::Found;
 use super::space::HybridSpace;
 use super::stats::{Direction, HybridStats, Pose};
-use crate::plan::output::{Draft, Endpoint, Extras};
+use crate::plan::output::{Draft, Extras, endpoint_point};
 use crate::plan::request::Algorithm;
 use crate::terrain::Terrain;
 
@@ -79,7 +79,7 @@ impl Poses {
                 .ground
                 .probe(x, y)
                 .map_or_else(|| terrain.grid.height(row, col).unwrap_or(0.0), |p| p.z);
-            Endpoint { row, col, x, y, z }
+            endpoint_point(terrain, (row, col), [x, y, z])
         };
         let start = endpoint(hp.start[0], hp.start[1]);
         let goal = endpoint(hp.goal_xy[0], hp.goal_xy[1]);

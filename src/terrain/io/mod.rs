@@ -52,13 +52,19 @@ pub fn import(
         FileFormat::Png16 => png16::read(bytes, options, max_cells),
         FileFormat::F32 => f32::read(bytes, options, max_cells),
     }?;
-    georeference(grid, options, max_cells).and_then(has_heights)
+    let method = options.resample.unwrap_or(Resample::Bilinear);
+    georeference(grid, options.crs.as_ref(), method, max_cells).and_then(has_heights)
 }
 
-/// Applies an explicit `crs` to a format that cannot carry one; a degree grid
+/// Applies an explicit `crs` to a grid whose format cannot carry one; a degree grid
 /// (cell size and origin in degrees) is resampled onto metres.
-fn georeference(grid: Grid, o: &ImportOptions, max_cells: usize) -> Result<Grid, ImportError> {
-    let Some(crs) = &o.crs else { return Ok(grid) };
+pub fn georeference(
+    grid: Grid,
+    crs: Option<&crate::terrain::crs::Crs>,
+    method: Resample,
+    max_cells: usize,
+) -> Result<Grid, ImportError> {
+    let Some(crs) = crs else { return Ok(grid) };
     if !crs.is_geographic() {
         return Ok(grid.with_crs(Some(crs.clone())));
     }
@@ -72,12 +78,7 @@ fn georeference(grid: Grid, o: &ImportOptions, max_cells: usize) -> Result<Grid,
         heights: grid.heights(),
         crs,
     };
-    geographic::to_metric(
-        raster,
-        None,
-        o.resample.unwrap_or(Resample::Bilinear),
-        max_cells,
-    )
+    geographic::to_metric(raster, None, method, max_cells)
 }
 
 /// Refuses a terrain with no height at all: nothing could be planned on it, and it
