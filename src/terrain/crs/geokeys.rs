@@ -140,14 +140,6 @@ impl GeoKeys {
 
     /// The system the keys describe, if they describe one.
     pub fn crs(&self) -> Result<Option<Crs>, CrsError> {
-        for id in [PCS_CITATION, CITATION, GEOG_CITATION] {
-            if let Some(wkt) = self
-                .ascii(id)
-                .and_then(|s| s.strip_prefix("ESRI PE String = "))
-            {
-                return Crs::from_wkt(wkt).map(Some);
-            }
-        }
         if let Some(u) = self.short(LINEAR_UNITS)
             && u != METRE
             && u != USER_DEFINED
@@ -162,6 +154,25 @@ impl GeoKeys {
             && p != 0
         {
             return Crs::epsg(u32::from(p)).map(Some);
+        }
+        if model == Some(2)
+            && let Some(g) = self.short(GEOGRAPHIC_TYPE)
+            && g != USER_DEFINED
+            && g != 0
+        {
+            return Crs::epsg(u32::from(g)).map(Some);
+        }
+        // An ESRI-flavoured writer puts the whole WKT in a citation.
+        for id in [PCS_CITATION, CITATION, GEOG_CITATION] {
+            if let Some(s) = self.ascii(id)
+                && let Some(at) = s.find("ESRI PE String = ")
+            {
+                let wkt = s[at + "ESRI PE String = ".len()..]
+                    .split('|')
+                    .next()
+                    .unwrap_or("");
+                return Crs::from_wkt(wkt).map(Some);
+            }
         }
         if model == Some(2) || (model.is_none() && self.short(GEOGRAPHIC_TYPE).is_some()) {
             return match self.short(GEOGRAPHIC_TYPE) {
@@ -375,18 +386,30 @@ fn user_defined(crs: &Crs, keys: &mut Vec<(u16, Value)>) -> Result<(), CrsError>
         .map_err(|e| CrsError(format!("PROJ string `{}` is not usable: {e}", crs.proj)))?;
     let (a, b) = proj.ellipse_parameters();
     let one = |v: f64| Value::Doubles(vec![v]);
-    keys.extend([
-        (GEOGRAPHIC_TYPE, Value::Short(USER_DEFINED)),
-        (
-            GEOG_CITATION,
-            Value::Ascii(format!("{} (geographic)", crs.body)),
-        ),
-        (GEOG_DATUM, Value::Short(USER_DEFINED)),
-        (GEOG_ANGULAR_UNITS, Value::Short(DEGREE)),
-        (GEOG_ELLIPSOID, Value::Short(USER_DEFINED)),
-        (SEMI_MAJOR, one(a)),
-        (SEMI_MINOR, one(b)),
-    ]);
+    let datum = p.iter().find(|(k, _)| *k == "datum").map(|(_, v)| *v);
+    match datum {
+        // A known datum by its EPSG geographic system, so readers keep the datum.
+        Some("WGS84") => keys.push((GEOGRAPHIC_TYPE, Value::Short(4326))),
+        Some("NAD83") => keys.push((GEOGRAPHIC_TYPE, Value::Short(4269))),
+        _ => {
+            // GDAL's citation layout, which it reads back as the names.
+            let citation = match iau::geographic_names(crs) {
+                Some((gcs, datum)) => format!(
+                    "GCS Name = {gcs}|Datum = {datum}|Ellipsoid = {datum}|Primem = Reference Meridian"
+                ),
+                None => format!("GCS Name = {} (geographic)", crs.body),
+            };
+            keys.extend([
+                (GEOGRAPHIC_TYPE, Value::Short(USER_DEFINED)),
+                (GEOG_CITATION, Value::Ascii(citation)),
+                (GEOG_DATUM, Value::Short(USER_DEFINED)),
+                (GEOG_ANGULAR_UNITS, Value::Short(DEGREE)),
+                (GEOG_ELLIPSOID, Value::Short(USER_DEFINED)),
+                (SEMI_MAJOR, one(a)),
+                (SEMI_MINOR, one(b)),
+            ]);
+        }
+    }
     if crs.is_geographic() {
         return Ok(());
     }

@@ -81,6 +81,22 @@ pub fn crs(n: u32) -> Result<Crs, CrsError> {
     Ok(c)
 }
 
+/// The names of an IAU system's geographic CRS and datum (as the registry spells
+/// them), for writers that carry names.
+pub fn geographic_names(crs: &Crs) -> Option<(String, String)> {
+    let n = crs
+        .code
+        .as_deref()?
+        .strip_prefix("IAU_2015:")?
+        .parse::<u32>()
+        .ok()?;
+    let (_, body, _) = BODIES.iter().find(|b| b.0 == n / 100)?;
+    Some((
+        format!("{body} (2015) - Sphere / Ocentric"),
+        format!("{body} (2015) - Sphere"),
+    ))
+}
+
 /// The IAU 2015 code of a system on a known body's sphere with this PROJ string,
 /// if it is one of the table's (so a GeoTIFF's parameters find their code again).
 pub fn find(proj: &str) -> Option<Crs> {
