@@ -3,7 +3,8 @@
 //! projections DEM producers use), and the WKT an ESRI-flavoured writer puts in a
 //! citation.
 
-use super::{Crs, CrsError, iau};
+use super::iau;
+use super::system::{Crs, CrsError};
 
 pub const MODEL_TYPE: u16 = 1024;
 pub const RASTER_TYPE: u16 = 1025;

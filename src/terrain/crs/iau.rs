@@ -4,7 +4,7 @@
 //! strings on each body's reference sphere. Only the sphere-based (planetocentric)
 //! entries are listed: they are what HiRISE, CTX, HRSC and LOLA products use.
 
-use super::{Crs, CrsError};
+use super::system::{Crs, CrsError};
 
 /// A body of the table: NAIF number, name, reference sphere radius (m).
 const BODIES: [(u32, &str, f64); 2] = [(499, "Mars", 3_396_190.0), (301, "Moon", 1_737_400.0)];

@@ -1,7 +1,7 @@
 //! Between a terrain's x/y and longitude/latitude in degrees: WGS 84 on the Earth,
 //! planetocentric degrees of the same body elsewhere.
 
-use super::{Crs, CrsError};
+use super::system::{Crs, CrsError};
 use proj4rs::Proj;
 use proj4rs::transform::transform;
 
@@ -92,6 +92,13 @@ impl LonLat {
             None => lat,
         };
         convert(&self.geo, &self.native, lon, lat)
+    }
+}
+
+impl Crs {
+    /// The lon/lat transform for this system, or why there is none.
+    pub fn lonlat(&self) -> Result<LonLat, CrsError> {
+        LonLat::new(self)
     }
 }
 
