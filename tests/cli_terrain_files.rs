@@ -182,3 +182,60 @@ fn plan_on_a_terrain_file_equals_plan_on_the_same_heights_inline() {
         "{stderr}"
     );
 }
+
+#[test]
+fn terrain_import_keeps_the_crs_in_json_and_geotiff_and_takes_one_for_asc() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = real_dir().join("lidar_dem.tif");
+    let js = dir.path().join("dem.json");
+    let tif = dir.path().join("dem.tif");
+    let first = json_of(&ok(
+        bin()
+            .args(["terrain", "import", "--terrain", s(&src), "--out", s(&js)])
+            .output()
+            .unwrap(),
+        "import to json",
+    ));
+    assert_eq!(first["crs"]["epsg"], 26915);
+    for (from, to) in [(&js, &tif), (&tif, &js)] {
+        let info = json_of(&ok(
+            bin()
+                .args(["terrain", "import", "--terrain", s(from), "--out", s(to)])
+                .output()
+                .unwrap(),
+            "round trip",
+        ));
+        assert_eq!(info["crs"], first["crs"], "{}", from.display());
+        assert_eq!(info["id"], first["id"], "the CRS is part of the content");
+    }
+    // An ASCII grid has no CRS of its own: --crs gives it one.
+    let asc = real_dir().join("lidar1m.asc");
+    let info = json_of(&ok(
+        bin()
+            .args([
+                "terrain",
+                "info",
+                "--terrain",
+                s(&asc),
+                "--crs",
+                "EPSG:26915",
+            ])
+            .output()
+            .unwrap(),
+        "asc with --crs",
+    ));
+    assert_eq!(info["crs"]["name"], "NAD83 / UTM zone 15N");
+    let bad = bin()
+        .args([
+            "terrain",
+            "info",
+            "--terrain",
+            s(&asc),
+            "--crs",
+            "EPSG:nope",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("crs"));
+}

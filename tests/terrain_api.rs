@@ -228,7 +228,7 @@ async fn stats_and_layers_of_a_tilted_plane_are_exact() {
             "format",
         ),
         (
-            format!("/v1/terrains/{id}/layers/slope?format=tiff"),
+            format!("/v1/terrains/{id}/layers/slope?format=png"),
             422,
             "format",
         ),
@@ -548,7 +548,7 @@ async fn bad_uploads_get_problems_that_say_what_and_where() {
             inline("asc", SHORT_ROW_ASC, json!({"cell_size": 1})),
             422,
             "cell_size",
-            "takes none",
+            "expected one of [\"crs\"]",
         ),
         (
             "/v1/terrains".into(),
@@ -627,9 +627,10 @@ async fn a_real_dem_as_geotiff_and_as_ascii_grid_is_one_terrain() {
     .await;
     assert_eq!(a.status().as_u16(), 201);
     let a: Value = a.json().await.unwrap();
+    // The GeoTIFF's CRS is part of its content; the ASCII grid says it in the query.
     let b = post(
         &app,
-        "/v1/terrains",
+        "/v1/terrains?crs=EPSG:26915",
         "application/x-esri-ascii-grid",
         real("lidar1m.asc"),
     )
