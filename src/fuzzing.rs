@@ -1,12 +1,12 @@
 //! Every fuzz target's entry point, for `fuzz/` (cargo-fuzz, nightly) and for the
 //! stable smoke test (`tests/terrain_fuzz_smoke.rs`), so both drive the code the
-//! same way: the terrain parsers (`terrain::fuzzing`) and the job request
+//! same way: the terrain parsers and the CRS parser (`terrain::fuzzing`) and the job request
 //! decoder. Each takes arbitrary bytes, may fail, and must never panic or hang.
 #![doc(hidden)]
 
 use crate::jobs::{JobRequest, ServiceConfig, run_once_with};
 use crate::plan::search::Budget;
-pub use crate::terrain::fuzzing::{MAX_CELLS, Target, asc, f32, geotiff, json, png16};
+pub use crate::terrain::fuzzing::{MAX_CELLS, Target, asc, crs, f32, geotiff, json, png16};
 use std::time::Duration;
 
 /// The request decoder, and whatever it accepts run end to end (terrain built under
@@ -31,8 +31,9 @@ pub fn request(data: &[u8]) {
 }
 
 /// Every target, by the name of its corpus directory.
-pub const TARGETS: [(&str, Target); 6] = [
+pub const TARGETS: [(&str, Target); 7] = [
     ("asc", asc),
+    ("crs", crs),
     ("geotiff", geotiff),
     ("png16", png16),
     ("f32", f32),

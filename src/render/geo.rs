@@ -45,8 +45,11 @@ impl Frame {
     }
 }
 
+/// A path in WGS 84 `[lon, lat, z]`, and its start and goal.
+type Wgs84Path = (Vec<[f64; 3]>, [[f64; 3]; 2]);
+
 /// The path and endpoints in WGS 84, or why a GPS format cannot hold them.
-fn wgs84(plan: &PlanOutput, crs: Option<&Crs>) -> Result<(Vec<[f64; 3]>, [[f64; 3]; 2]), String> {
+fn wgs84(plan: &PlanOutput, crs: Option<&Crs>) -> Result<Wgs84Path, String> {
     let t = match crs {
         Some(c) if c.is_earth() => c.lonlat().map_err(|e| e.0)?,
         Some(c) => {

@@ -21,6 +21,18 @@ fn exercise(g: Result<Grid, ImportError>) {
     }
 }
 
+/// A CRS text (`crs=` of an upload), and whatever parses, transformed both ways.
+pub fn crs(data: &[u8]) {
+    let text = String::from_utf8_lossy(data);
+    if let Ok(c) = super::crs::Crs::parse(&text)
+        && let Ok(t) = c.lonlat()
+    {
+        let _ = t.to_lonlat(1234.5, -6789.0);
+        let _ = t.from_lonlat(10.0, 60.0);
+        let _ = super::crs::geokeys::write(&c);
+    }
+}
+
 pub fn asc(data: &[u8]) {
     exercise(asc_io::read(data, MAX_CELLS));
 }
