@@ -201,6 +201,49 @@ async fn layers_come_back_as_geotiffs_with_the_source_georeference() {
             run_py("same_georef.py", &[ours.as_path(), source.as_path()]);
         }
     }
+    // The map PNG's world file: six numbers, square pixels over the terrain.
+    let (_, info) = upload(&app, terrain_support::real("lidar_dem.tif"), "").await;
+    let id = info["id"].as_str().unwrap();
+    let pgw = app
+        .get(&format!("/v1/terrains/{id}/render.pgw"))
+        .await
+        .text()
+        .await
+        .unwrap();
+    let w: Vec<f64> = pgw.lines().map(|l| l.parse().unwrap()).collect();
+    assert_eq!(w.len(), 6, "{pgw}");
+    assert!(
+        w[0] > 0.0 && (w[0] + w[3]).abs() < 1e-12 && w[1] == 0.0 && w[2] == 0.0,
+        "{pgw}"
+    );
+    // The top-left pixel lies up and to the left of the DEM's north-west corner.
+    assert!(w[4] < 429_252.313 && w[5] > 5_150_885.425, "{pgw}");
+    if python_gis() {
+        let dir = std::env::temp_dir().join(format!("rover-maps-pgw-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let png = app
+            .get(&format!("/v1/terrains/{id}/render.png"))
+            .await
+            .bytes()
+            .await
+            .unwrap();
+        std::fs::write(dir.join("map.png"), &png).unwrap();
+        std::fs::write(dir.join("map.pgw"), &pgw).unwrap();
+        // GDAL picks the world file up beside the PNG.
+        let out = std::process::Command::new("python3")
+            .args([
+                "-c",
+                "import rasterio,sys; print(tuple(rasterio.open(sys.argv[1]).transform)[:6])",
+            ])
+            .arg(dir.join("map.png"))
+            .output()
+            .unwrap();
+        let t = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            t.contains(&format!("{:?}", w[0])),
+            "GDAL read {t} from {pgw}"
+        );
+    }
     let res = app
         .get("/v1/terrains/t-000000000000000000000000/layers/normals?format=geotiff")
         .await;

@@ -71,6 +71,7 @@ fn v1_router() -> OpenApiRouter<AppState> {
         .routes(routes!(simulate::simulate_path))
         .routes(routes!(results::job_result))
         .routes(routes!(results::render_terrain))
+        .routes(routes!(results::render_world_file))
 }
 
 /// Open routes: health, metrics.

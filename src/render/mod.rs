@@ -108,6 +108,23 @@ impl Layout {
     }
 }
 
+/// An ESRI world file (`.pgw`) for the map PNG: pixel size in x, two rotation terms
+/// (0), minus the pixel size in y, then the centre of the image's top-left pixel, in
+/// the terrain's coordinates. The map panel sits at the same place with or without
+/// the profile, so one world file serves the terrain render and a job's PNG.
+pub fn world_file(terrain: &Terrain) -> String {
+    let g = &terrain.grid;
+    let layout = Layout::new(g.rows(), g.cols(), false);
+    let s = g.cell_size();
+    let a = s * g.cols() as f64 / layout.map_w as f64;
+    let e = s * g.rows() as f64 / layout.map_h as f64;
+    let left = g.origin()[0] - 0.5 * s;
+    let top = g.origin()[1] + (g.rows() as f64 - 0.5) * s;
+    let c = left + (0.5 - layout.map_x as f64) * a;
+    let f = top + (layout.map_y as f64 - 0.5) * e;
+    format!("{a:?}\n0.0\n0.0\n{:?}\n{c:?}\n{f:?}\n", -e)
+}
+
 /// Renders a terrain map, with the path and its profile when `overlay` is given,
 /// as PNG bytes. Deterministic: the same inputs give the same bytes.
 pub fn map_png(terrain: &Terrain, overlay: Option<&Overlay>, opts: &MapOptions) -> Vec<u8> {
@@ -383,6 +400,23 @@ mod tests {
         };
         let png = map_png(&t, Some(&o), &opts);
         assert!(decode(&png).0 > 0);
+    }
+
+    #[test]
+    fn the_world_file_places_pixels_where_the_drawing_puts_them() {
+        let g = Grid::from_fn(30, 50, 2.0, [1000.0, 500.0], |_, _| 0.0).unwrap();
+        let t = Terrain::new(g);
+        let w: Vec<f64> = world_file(&t).lines().map(|l| l.parse().unwrap()).collect();
+        let layout = Layout::new(30, 50, false);
+        for (x, y) in [(1000.0, 500.0), (1098.0, 558.0), (1040.0, 520.0)] {
+            // pixel_of gives continuous image coordinates: pixel (i, j) spans [i, i+1).
+            let (px, py) = layout.pixel_of(&t, x, y);
+            let (wx, wy) = (w[4] + (px - 0.5) * w[0], w[5] + (py - 0.5) * w[3]);
+            assert!(
+                (wx - x).abs() < 1e-9 && (wy - y).abs() < 1e-9,
+                "({x}, {y}) -> ({wx}, {wy})"
+            );
+        }
     }
 }
 

@@ -210,6 +210,26 @@ pub async fn job_result(
     }
 }
 
+/// The world file (`.pgw`) of a terrain's map PNG, and of its jobs' PNGs: six lines
+/// that place the picture in the terrain's coordinates (its CRS is in
+/// `GET /v1/terrains/{id}`), so GIS tools lay the PNG over the DEM.
+#[utoipa::path(get, path = "/v1/terrains/{id}/render.pgw", tag = "terrains",
+    params(("id" = String, Path, description = "Terrain id")),
+    responses(
+        (status = 200, description = "ESRI world file", content_type = "text/plain"),
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 404, body = Problem, content_type = "application/problem+json")),
+    security(("bearer" = [])))]
+pub async fn render_world_file(
+    State(state): State<AppState>,
+    Extension(owner): Extension<Owner>,
+    Path(id): Path<String>,
+) -> ApiResult<Response> {
+    let svc = state.service.clone();
+    let text = blocking(move || Ok(render::world_file(&*svc.terrain_for(&owner.0, &id)?))).await?;
+    Ok(with_type(text, "text/plain; charset=utf-8"))
+}
+
 /// A stored terrain's map: hillshade with slope colouring and a colour bar, or
 /// traversable / not-traversable classes at `max_slope_deg`. Row 0 (south) is at
 /// the bottom.
