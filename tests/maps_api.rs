@@ -88,6 +88,20 @@ async fn the_real_utm_dem_speaks_lon_lat() {
         assert!((f(&e["lon"]) - f(&p["lon"])).abs() < 1e-7, "{e} {p}");
         assert!((f(&e["lat"]) - f(&p["lat"])).abs() < 1e-7, "{e} {p}");
     }
+    // A via point in lon/lat too: the leg ends at the centre cell, echoed in lon/lat.
+    let centre = &pts[4];
+    let mut with_via = job(ll(sw), ll(ne));
+    with_via["via"] = json!([ll(centre)]);
+    let v = plan(&app, with_via).await;
+    let to = &v["result"]["legs"][0]["to"];
+    assert!(
+        (f(&to["x"]) - f(&centre["x"])).abs() <= 0.5,
+        "{to} {centre}"
+    );
+    assert!(
+        (f(&to["lon"]) - f(&centre["lon"])).abs() < 1e-5,
+        "{to} {centre}"
+    );
     let jid = by_ll["id"].as_str().unwrap();
 
     // RFC 7946: WGS 84 lon/lat, no crs member; the endpoints agree with pyproj.
@@ -278,7 +292,7 @@ async fn a_degree_dem_plans_in_metres_and_its_length_is_geodesic() {
         info["rows"].as_u64().unwrap() as usize,
         info["cols"].as_u64().unwrap() as usize,
     );
-    let mut checked = 0;
+    let (mut checked, mut lo, mut hi) = (0, f32::MAX, f32::MIN);
     for r in 5..rows - 5 {
         for c in 5..cols - 5 {
             let near = (r - 2..=r + 2)
@@ -287,10 +301,12 @@ async fn a_degree_dem_plans_in_metres_and_its_length_is_geodesic() {
                 let s = slope[r * cols + c];
                 assert!((s - 10.0).abs() <= 0.2, "slope {s} at ({r}, {c})");
                 checked += 1;
+                (lo, hi) = (lo.min(s), hi.max(s));
             }
         }
     }
     assert!(checked > 90_000, "{checked}");
+    eprintln!("plane slope over {checked} cells: {lo} .. {hi} degrees");
     // A diagonal path between two lon/lat points inside the plane.
     let job = json!({"terrain": {"id": id},
         "start": {"lon": 10.01, "lat": 60.01}, "goal": {"lon": 10.055, "lat": 60.055},
@@ -312,6 +328,10 @@ async fn a_degree_dem_plans_in_metres_and_its_length_is_geodesic() {
     assert!(
         (reported / geodesic - 1.0).abs() < 0.005,
         "reported {reported} m, geodesic {geodesic} m"
+    );
+    eprintln!(
+        "plane path: reported {reported} m, geodesic {geodesic} m, ratio - 1 = {:e}",
+        reported / geodesic - 1.0
     );
     // The start echoes the requested lon/lat to within half a cell.
     let s = &v["result"]["start"];
