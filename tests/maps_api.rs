@@ -144,6 +144,10 @@ async fn the_real_utm_dem_speaks_lon_lat() {
     assert_eq!(g.waypoints.len(), 2);
     let (status, kml_text) = result(&app, jid, "format=kml").await;
     assert_eq!(status, 200, "{kml_text}");
+    assert!(
+        kml_text.contains(r#"<kml xmlns="http://www.opengis.net/kml/2.2">"#),
+        "{kml_text}"
+    );
     let k: kml::Kml = kml_text.parse().expect("KML parses");
     assert!(format!("{k:?}").contains("LineString"));
 
@@ -162,6 +166,12 @@ async fn the_real_utm_dem_speaks_lon_lat() {
         );
         eprintln!("{out}");
         eprintln!("{}", run_py("read_geojson.py", &[gj.as_path()]));
+        // GDAL's GPX and KML drivers read the tracks too, in WGS 84.
+        for (name, text) in [("utm.gpx", &gpx_text), ("utm.kml", &kml_text)] {
+            let out = run_py("read_geojson.py", &[temp(name, text.as_bytes()).as_path()]);
+            assert!(out.contains("crs: EPSG:4326"), "{name}: {out}");
+            eprintln!("{out}");
+        }
     }
 }
 

@@ -138,6 +138,12 @@ pub fn kml(plan: &PlanOutput, crs: Option<&Crs>) -> Result<Vec<u8>, String> {
     let point = |p: [f64; 3]| Geometry::Point(Point::from(coord(p)));
     let doc = kml::Kml::KmlDocument(kml::KmlDocument {
         version: kml::KmlVersion::V22,
+        // The writer takes the namespace from the attributes, not the version.
+        attrs: [(
+            "xmlns".to_string(),
+            "http://www.opengis.net/kml/2.2".to_string(),
+        )]
+        .into(),
         elements: vec![kml::Kml::Document {
             attrs: Default::default(),
             elements: vec![
@@ -148,7 +154,7 @@ pub fn kml(plan: &PlanOutput, crs: Option<&Crs>) -> Result<Vec<u8>, String> {
         }],
         ..kml::KmlDocument::default()
     });
-    let mut out = Vec::new();
+    let mut out = b"<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n".to_vec();
     kml::KmlWriter::from_writer(&mut out)
         .write(&doc)
         .map_err(|e| format!("cannot write KML: {e}"))?;

@@ -1,7 +1,10 @@
 #!/usr/bin/env python3
-"""Open a GeoJSON with fiona (GDAL's OGR) and print the CRS it detects and the bounds.
+"""Open a GeoJSON (or GPX, KML: any vector file GDAL's OGR reads) with fiona and print
+the CRS it detects and the bounds.
 
-    python3 tests/gis/read_geojson.py FILE.geojson
+    python3 tests/gis/read_geojson.py FILE.geojson [LAYER]
+
+LAYER picks a layer of a multi-layer file (GPX: waypoints, tracks, track_points, ...).
 
 Exit 0 when GDAL reads it and it has at least one feature, 1 otherwise.
 """
@@ -10,7 +13,7 @@ import sys
 
 
 def main(argv):
-    if len(argv) != 2:
+    if len(argv) not in (2, 3):
         print(__doc__.strip(), file=sys.stderr)
         return 2
     try:
@@ -18,9 +21,16 @@ def main(argv):
     except ImportError as err:
         print(f"read_geojson: {err} (pip install -r tests/gis/requirements.txt)", file=sys.stderr)
         return 2
+    # GDAL's read-only KML driver is built into fiona's wheel but not on its list.
+    fiona.drvsupport.supported_drivers.setdefault("KML", "r")
     try:
-        with fiona.open(argv[1]) as src:
-            n = len(src)
+        layer = argv[2] if len(argv) == 3 else None
+        with fiona.open(argv[1], layer=layer) as src:
+            try:
+                n = len(src)
+            except Exception:
+                # Some drivers (GPX) cannot count without reading.
+                n = sum(1 for _ in src)
             crs = src.crs
             auth = crs.to_authority() if crs else None
             geoms = sorted({f.geometry.type for f in src if f.geometry is not None})
