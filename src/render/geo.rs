@@ -152,7 +152,6 @@ pub fn kml(plan: &PlanOutput, crs: Option<&Crs>) -> Result<Vec<u8>, String> {
                 placemark("goal", point(ends[1])),
             ],
         }],
-        ..kml::KmlDocument::default()
     });
     let mut out = b"<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n".to_vec();
     kml::KmlWriter::from_writer(&mut out)
