@@ -7,47 +7,11 @@ use rover_planner::plan::{
     PlanRequest, PlannerSpec,
 };
 use rover_planner::terrain::{Grid, Terrain};
+mod oracle_support;
+
+use oracle_support::*;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
-
-#[derive(Debug)]
-struct Case {
-    rows: usize,
-    cols: usize,
-    s: f64,
-    z: Vec<f64>,
-    max_slope: f64,
-    max_step: Option<f64>,
-    k: f64,
-    conn: u8,
-    start: (usize, usize),
-    goal: (usize, usize),
-}
-
-/// The oracle's normal of a cell, straight from the spec; `None` = not traversable.
-fn normal(c: &Case, r: usize, col: usize) -> Option<[f64; 3]> {
-    let h = |r: i64, q: i64| -> Option<f64> {
-        if r < 0 || q < 0 || r >= c.rows as i64 || q >= c.cols as i64 {
-            return None;
-        }
-        let v = c.z[r as usize * c.cols + q as usize];
-        if v.is_nan() { None } else { Some(v) }
-    };
-    let (r, q) = (r as i64, col as i64);
-    let here = h(r, q)?;
-    let d = |a: Option<f64>, b: Option<f64>| -> Option<f64> {
-        match (a, b) {
-            (Some(a), Some(b)) => Some((b - a) / (2.0 * c.s)),
-            (None, Some(b)) => Some((b - here) / c.s),
-            (Some(a), None) => Some((here - a) / c.s),
-            (None, None) => None,
-        }
-    };
-    let dx = d(h(r, q - 1), h(r, q + 1))?;
-    let dy = d(h(r - 1, q), h(r + 1, q))?;
-    let n = (dx * dx + dy * dy + 1.0).sqrt();
-    Some([-dx / n, -dy / n, 1.0 / n])
-}
 
 /// Some(optimal cost) or None when the goal is unreachable or an endpoint is blocked.
 fn oracle(c: &Case) -> Option<f64> {
@@ -125,23 +89,6 @@ fn oracle_tol(c: &Case, tol: f64) -> Option<f64> {
     None
 }
 
-#[derive(PartialEq, Clone, Copy)]
-struct Ord64(f64);
-impl Eq for Ord64 {}
-impl PartialOrd for Ord64 {
-    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Ord64 {
-    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-        self.0.total_cmp(&o.0)
-    }
-}
-fn ordered(x: f64) -> Ord64 {
-    Ord64(x)
-}
-
 /// What the library says: Ok(cost), Err(true) = no path, Err(false) = endpoint refused.
 fn library(c: &Case, algorithm: Algorithm) -> Result<f64, bool> {
     library_with(
@@ -176,6 +123,7 @@ fn library_with(c: &Case, planner: PlannerSpec) -> Result<(f64, bool), bool> {
             ..CostSpec::default()
         },
         waypoints: 30,
+        cost_parameters: Default::default(),
     };
     let prepared = match plan::prepare(&t, &req) {
         Ok(p) => p,
@@ -263,93 +211,6 @@ fn path_cost(c: &Case, cells: &[[usize; 2]]) -> f64 {
         total += (horiz * horiz + dz * dz).sqrt() * (1.0 + c.k * (1.0 - dot));
     }
     total
-}
-
-fn case() -> impl Strategy<Value = Case> {
-    case_in(2..11)
-}
-
-/// White-noise cases with `sizes` rows and columns.
-fn case_in(sizes: std::ops::Range<usize>) -> impl Strategy<Value = Case> {
-    cases_with(sizes, white_noise)
-}
-
-/// Rolling ground cases, `sizes` cells a side.
-fn rolling_case_in(sizes: std::ops::Range<usize>) -> impl Strategy<Value = Case> {
-    cases_with(sizes, rolling)
-}
-
-/// Random cases with `sizes` rows and columns and heights from `heights`; limits,
-/// cost weight, connectivity and endpoints drawn the same way for every terrain.
-fn cases_with(
-    sizes: std::ops::Range<usize>,
-    heights: fn(usize, usize) -> BoxedStrategy<Vec<f64>>,
-) -> impl Strategy<Value = Case> {
-    (sizes.clone(), sizes).prop_flat_map(move |(rows, cols)| {
-        (
-            heights(rows, cols),
-            0.3f64..2.0,
-            15.0f64..75.0,
-            prop_oneof![Just(None), (0.2f64..2.5).prop_map(Some)],
-            prop_oneof![Just(0.0), 0.0f64..3.0],
-            prop_oneof![Just(4u8), Just(8u8)],
-            (0..rows, 0..cols, 0..rows, 0..cols),
-        )
-            .prop_map(
-                move |(z, s, max_slope, max_step, k, conn, (sr, sc, gr, gc))| Case {
-                    rows,
-                    cols,
-                    s,
-                    z,
-                    max_slope,
-                    max_step,
-                    k,
-                    conn,
-                    start: (sr, sc),
-                    goal: (gr, gc),
-                },
-            )
-    })
-}
-
-/// Independent heights in [-3, 3] m, one in ten missing.
-fn white_noise(rows: usize, cols: usize) -> BoxedStrategy<Vec<f64>> {
-    prop::collection::vec(
-        prop_oneof![9 => (-3.0f64..3.0).prop_map(Some), 1 => Just(None)],
-        rows * cols,
-    )
-    .prop_map(|z| z.into_iter().map(|h| h.unwrap_or(f64::NAN)).collect())
-    .boxed()
-}
-
-/// Rolling ground (two waves plus noise) with 6 % holes: unlike [`white_noise`],
-/// wide enough open ground that long paths exist.
-fn rolling(rows: usize, cols: usize) -> BoxedStrategy<Vec<f64>> {
-    (
-        (
-            0.0f64..3.0,
-            0.05f64..0.5,
-            0.0f64..3.0,
-            0.05f64..0.5,
-            0.0f64..0.3,
-        ),
-        prop::collection::vec((0.0f64..1.0, 0.0f64..1.0), rows * cols),
-    )
-        .prop_map(move |((a, fa, b, fb, noise), cells)| {
-            cells
-                .iter()
-                .enumerate()
-                .map(|(i, &(u, hole))| {
-                    let (r, q) = ((i / cols) as f64, (i % cols) as f64);
-                    if hole < 0.06 {
-                        f64::NAN
-                    } else {
-                        a * (fa * r).sin() + b * (fb * q + 1.0).cos() + noise * (u - 0.5)
-                    }
-                })
-                .collect()
-        })
-        .boxed()
 }
 
 proptest! {

@@ -1,6 +1,7 @@
 //! Running plans as work: requests, the queue, the worker pool and job state.
 //! Uses `terrain` and `plan`; knows nothing of HTTP.
 
+pub mod cost;
 pub mod job;
 pub mod metrics;
 pub mod owner;

@@ -111,6 +111,9 @@ impl JobRequest {
             priority: w.priority,
             deadline_ms: w.deadline_ms,
         };
+        if let Err(e) = super::cost::resolve(&req.cost) {
+            return Err(DecodeError::Invalid(vec![e]));
+        }
         let mut errs = crate::plan::validate_params(&req.plan_request());
         if req.deadline_ms == Some(0) {
             errs.push(FieldError::new("deadline_ms", "must be at least 1"));
@@ -132,6 +135,9 @@ impl JobRequest {
             constraints: self.constraints.clone(),
             cost: self.cost.clone(),
             waypoints: self.waypoints,
+            // An unknown preset was refused by `from_json`; a request built in code
+            // with one plans on the default preset's figures.
+            cost_parameters: super::cost::resolve(&self.cost).unwrap_or_default(),
         }
     }
 }

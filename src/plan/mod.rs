@@ -12,6 +12,7 @@ pub mod error;
 pub mod grid;
 pub mod hybrid;
 pub mod memory;
+pub mod objective;
 pub mod output;
 pub mod prepare;
 pub mod request;
@@ -26,8 +27,8 @@ pub use error::{BlockedBy, NoPathReport, PlanError};
 pub use output::{Endpoint, Leg, PathOut, PlanOutput, PlanStats};
 pub use prepare::{Prepared, prepare};
 pub use request::{
-    Algorithm, Constraints, CostSpec, Family, GoalHeading, HeuristicKind, Location, PlanRequest,
-    PlannerSpec, Smoothing,
+    Algorithm, Constraints, CostModel, CostSpec, EnergySpec, Family, GoalHeading, HeuristicKind,
+    Location, PlanRequest, PlannerSpec, Smoothing, TimeSpec,
 };
 pub use search::{Budget, CancelToken, Progress, StopReason};
 pub use solve::solve;

@@ -3,6 +3,7 @@
 //! statistics and the timing are made here, the same way for all.
 
 use super::hybrid::stats::{HybridStats, Pose};
+use super::objective::CostParameters;
 use super::request::Algorithm;
 use super::sampling::stats::SamplingStats;
 use super::smooth::SmoothingReport;
@@ -19,8 +20,16 @@ pub struct PathOut {
     pub cells: Vec<[usize; 2]>,
     /// The same path as `[x, y, z]` in metres.
     pub points: Vec<[f64; 3]>,
-    /// Sum of `reference-v1` move costs.
+    /// Sum of the objective's move costs (`cost.model`: `reference-v1` by default;
+    /// Wh for `energy-v1`, s for `time-v1`).
     pub cost: f64,
+    /// Electrical energy of the path under `energy-v1`, Wh (whatever the objective;
+    /// parameters in `cost_parameters`).
+    #[serde(default)]
+    pub energy_wh: f64,
+    /// Driving time of the path under `time-v1`, s (whatever the objective).
+    #[serde(default)]
+    pub time_s: f64,
     /// Horizontal (2-D) length, metres.
     pub length_m: f64,
     /// Length along the ground (3-D), metres.
@@ -116,6 +125,10 @@ pub struct PlanOutput {
     /// `hybrid-astar` only: what the SE(2) search did.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub hybrid: Option<HybridStats>,
+    /// The rover preset and the `energy-v1` / `time-v1` parameters that
+    /// `path.energy_wh` and `path.time_s` (and an energy or time objective) used.
+    #[serde(default)]
+    pub cost_parameters: CostParameters,
 }
 
 /// The cell's centre and height as a result endpoint (the centre's lon/lat too
@@ -195,6 +208,9 @@ impl Draft {
                 cells: self.cells,
                 points: traj.points,
                 cost: self.cost,
+                // Filled by `plan::solve`, which knows the parameters.
+                energy_wh: 0.0,
+                time_s: 0.0,
                 length_m: traj.length_2d_m,
                 length_3d_m: traj.length_3d_m,
                 optimal: self.optimal,
@@ -216,6 +232,7 @@ impl Draft {
             sampling,
             poses,
             hybrid,
+            cost_parameters: CostParameters::default(),
         }
     }
 }

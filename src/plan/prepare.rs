@@ -6,6 +6,7 @@ use super::cost::{CellVerdict, cell_verdict};
 use super::error::PlanError;
 use super::grid::setup::GridSetup;
 use super::hybrid::setup::{self as hybrid, HybridSetup};
+use super::objective::PathCosts;
 use super::request::{Family, Location, PlanRequest};
 use super::sampling::setup::SamplingSetup;
 use super::validate::validate_params;
@@ -36,6 +37,15 @@ impl Prepared {
             Prepared::Grid(g) => g.goal,
             Prepared::Sampling(s) => s.goal,
             Prepared::Hybrid(h) => h.goal_cell,
+        }
+    }
+
+    /// What the result's energy and time are measured with.
+    pub fn costs(&self) -> &PathCosts {
+        match self {
+            Prepared::Grid(g) => &g.costs,
+            Prepared::Sampling(s) => &s.costs,
+            Prepared::Hybrid(h) => &h.costs,
         }
     }
 

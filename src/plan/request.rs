@@ -1,6 +1,7 @@
 //! The planning part of a job request: what to plan with, under which limits.
 //! Terrain is not here: a planner only ever sees a resolved [`crate::terrain::Terrain`].
 
+use super::objective::{CostParameters, PathCosts};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -281,22 +282,41 @@ impl Default for Constraints {
     }
 }
 
-/// Cost models; `reference-v1` is the exact model of `cost-model.md`.
+/// Cost models of `cost-model.md`: what a search minimises.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
 pub enum CostModel {
+    /// `sqrt(d^2 + dz^2) * (1 + k (1 - n_a . n_b))`, metres-like (the default).
     #[default]
     #[serde(rename = "reference-v1")]
     ReferenceV1,
+    /// Electrical energy drawn, Wh: rolling resistance and lift over the drive
+    /// efficiency, regeneration downhill (grid planners `astar`, `dijkstra`).
+    #[serde(rename = "energy-v1")]
+    EnergyV1,
+    /// Driving time, s: slower on slopes (grid planners `astar`, `dijkstra`).
+    #[serde(rename = "time-v1")]
+    TimeV1,
 }
 
-/// Move cost: `sqrt(d^2 + dz^2) * (1 + normal_weight * (1 - n_a . n_b))`.
+/// The objective and its parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct CostSpec {
-    /// Cost model (default `reference-v1`, the only one).
+    /// Cost model (default `reference-v1`). Whatever it is, every result reports its
+    /// path's `energy_wh` and `time_s`.
     pub model: CostModel,
-    /// `k` of eq. 4.0, >= 0 (default 1).
+    /// `k` of eq. 4.0, >= 0 (default 1); `reference-v1` only.
     pub normal_weight: f64,
+    /// Rover preset the `energy` and `time` parameters default to:
+    /// `thesis-six-wheel` (default), `perseverance` or `open-source-rover`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rover: Option<String>,
+    /// `energy-v1` parameters; each absent one is the preset's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub energy: Option<EnergySpec>,
+    /// `time-v1` parameters; each absent one is the preset's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time: Option<TimeSpec>,
 }
 
 impl Default for CostSpec {
@@ -304,8 +324,44 @@ impl Default for CostSpec {
         Self {
             model: CostModel::ReferenceV1,
             normal_weight: 1.0,
+            rover: None,
+            energy: None,
+            time: None,
         }
     }
+}
+
+/// `energy-v1` parameters as a request gives them.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct EnergySpec {
+    /// Rover mass, kg, in (0, 1e6].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass_kg: Option<f64>,
+    /// Gravity, m/s^2, in (0, 100] (Earth 9.80665, Mars 3.721, Moon 1.62).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gravity_m_s2: Option<f64>,
+    /// Rolling-resistance coefficient, in [0, 2].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rolling_resistance: Option<f64>,
+    /// Drive efficiency, in (0, 1].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drive_efficiency: Option<f64>,
+    /// Regeneration efficiency, in [0, 1] (default 0: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub regen_efficiency: Option<f64>,
+}
+
+/// `time-v1` parameters as a request gives them.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSpec {
+    /// Top speed, m/s, in (0, 100].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_speed_m_s: Option<f64>,
+    /// Speed floor as a share of the top speed, in (0, 1] (default 0.1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_speed_fraction: Option<f64>,
 }
 
 /// A start, goal or via point: a cell `{row, col}`, a point `{x, y}` in the
@@ -339,6 +395,16 @@ pub struct Location {
     pub lat: Option<f64>,
 }
 
+impl PlanRequest {
+    /// What the result's energy and time are measured with.
+    pub fn path_costs(&self) -> PathCosts {
+        PathCosts {
+            params: self.cost_parameters.clone(),
+            max_slope_deg: self.constraints.max_slope_deg,
+        }
+    }
+}
+
 impl Location {
     pub fn cell(row: i64, col: i64) -> Self {
         Self {
@@ -360,4 +426,7 @@ pub struct PlanRequest {
     pub constraints: Constraints,
     pub cost: CostSpec,
     pub waypoints: usize,
+    /// `cost.energy` and `cost.time` resolved against the rover preset (by the job
+    /// layer, which knows the presets).
+    pub cost_parameters: CostParameters,
 }

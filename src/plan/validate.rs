@@ -3,7 +3,7 @@
 //! fields given to a family that would ignore them.
 
 use super::hybrid::setup as hybrid;
-use super::request::{Algorithm, Family, PlanRequest, PlannerSpec};
+use super::request::{Algorithm, CostModel, Family, PlanRequest, PlannerSpec, Smoothing};
 use super::sampling::setup as sampling;
 use crate::field::FieldError;
 
@@ -11,6 +11,93 @@ use crate::field::FieldError;
 pub const MAX_WAYPOINTS: usize = 100_000;
 /// Most via points in one mission.
 pub const MAX_VIA: usize = 64;
+
+/// The objective's parameters, and the planners that minimise it exactly.
+fn objective_checks(req: &PlanRequest) -> Vec<FieldError> {
+    let mut errs = Vec::new();
+    let c = &req.cost_parameters;
+    let (e, t) = (&c.energy, &c.time);
+    let ranges = [
+        ("cost.energy.mass_kg", e.mass_kg, 0.0, 1e6, false),
+        (
+            "cost.energy.gravity_m_s2",
+            e.gravity_m_s2,
+            0.0,
+            100.0,
+            false,
+        ),
+        (
+            "cost.energy.rolling_resistance",
+            e.rolling_resistance,
+            0.0,
+            2.0,
+            true,
+        ),
+        (
+            "cost.energy.drive_efficiency",
+            e.drive_efficiency,
+            0.0,
+            1.0,
+            false,
+        ),
+        (
+            "cost.energy.regen_efficiency",
+            e.regen_efficiency,
+            0.0,
+            1.0,
+            true,
+        ),
+        (
+            "cost.time.max_speed_m_s",
+            t.max_speed_m_s,
+            0.0,
+            100.0,
+            false,
+        ),
+        (
+            "cost.time.min_speed_fraction",
+            t.min_speed_fraction,
+            0.0,
+            1.0,
+            false,
+        ),
+    ];
+    for (field, v, lo, hi, lo_in) in ranges {
+        let ok = v.is_finite() && (if lo_in { v >= lo } else { v > lo }) && v <= hi;
+        if !ok {
+            let open = if lo_in { "[" } else { "(" };
+            errs.push(FieldError::new(
+                field,
+                format!("must lie in {open}{lo}, {hi}] (got {v})"),
+            ));
+        }
+    }
+    if req.cost.model != CostModel::ReferenceV1 {
+        let name = match req.cost.model {
+            CostModel::EnergyV1 => "energy-v1",
+            _ => "time-v1",
+        };
+        if !matches!(
+            req.planner.algorithm,
+            Algorithm::Astar | Algorithm::Dijkstra
+        ) {
+            errs.push(FieldError::new(
+                "cost.model",
+                format!(
+                    "{name} is planned exactly by the grid planners astar and dijkstra; {:?} minimises reference-v1",
+                    req.planner.algorithm
+                ),
+            ));
+        }
+        if req.planner.smoothing_or(Smoothing::None) != Smoothing::None {
+            errs.push(FieldError::new(
+                "planner.smoothing",
+                format!("any-angle smoothing keeps shortcuts by their reference-v1 cost; leave it out with {name}"),
+            ));
+        }
+    }
+    errs
+}
 
 /// Checks parameters that do not depend on the terrain.
 pub fn validate_params(req: &PlanRequest) -> Vec<FieldError> {
@@ -85,6 +172,7 @@ pub fn validate_params(req: &PlanRequest) -> Vec<FieldError> {
         Family::Hybrid => errs.extend(hybrid::validate(req)),
     }
     errs.extend(foreign_fields(req));
+    errs.extend(objective_checks(req));
     let k = req.cost.normal_weight;
     if !(k.is_finite() && k >= 0.0) {
         errs.push(FieldError::new(

@@ -69,6 +69,7 @@ pub fn request(algorithm: Algorithm, goal: (i64, i64)) -> PlanRequest {
         cost: CostSpec::default(),
         waypoints: 30,
         via: Vec::new(),
+        cost_parameters: Default::default(),
     }
 }
 

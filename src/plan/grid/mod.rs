@@ -1,7 +1,8 @@
 //! The 8- or 4-connected grid of `reference-v1` as a node type of the one engine,
 //! and the grid planners built on it: A*, Dijkstra, weighted A*, the thesis's A*.
 //!
-//! - [`setup`]: the validated setup; [`space`]: the `SearchSpace`; [`run`]: one
+//! - [`setup`]: the validated setup; [`space`]: the `SearchSpace`, generic over the
+//!   [`objective`] (`reference-v1`, `energy-v1`, `time-v1`); [`run`]: one
 //!   search, one- or two-sided; [`explain`]: why there is no path; [`legs`]: a whole
 //!   mission (via points, smoothing) into the result body.
 //!
@@ -14,6 +15,7 @@
 
 pub mod explain;
 pub mod legs;
+pub mod objective;
 pub mod run;
 pub mod setup;
 pub mod space;

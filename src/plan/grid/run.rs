@@ -1,10 +1,11 @@
 //! One grid search (a leg): one-sided or two-sided on the engine, and what it found.
 
 use super::explain::explain;
+use super::objective::{Energy, MoveCost, Reference, Time};
 use super::setup::{Connectivity, GridSetup};
 use super::space::GridSpace;
 use crate::plan::error::NoPathReport;
-use crate::plan::request::{Algorithm, HeuristicKind};
+use crate::plan::request::{Algorithm, CostModel, HeuristicKind};
 use crate::plan::search::{self, Budget, Outcome, Settings, StopReason};
 use crate::terrain::Terrain;
 
@@ -62,9 +63,38 @@ pub fn two_sided_wanted(asked: Option<bool>, cells: usize) -> bool {
     asked.unwrap_or(cells >= TWO_SIDED_AUTO_CELLS)
 }
 
-/// Plans on the grid. Endpoints must already be validated as passable.
+/// Plans on the grid under the setup's cost model. Endpoints must already be
+/// validated as passable.
 pub fn plan(terrain: &Terrain, p: &GridSetup, budget: &Budget) -> Result<GridPlan, GridFailure> {
-    let space = GridSpace::new(terrain, p);
+    let grid = &terrain.grid;
+    match p.model {
+        CostModel::ReferenceV1 => plan_with(terrain, p, budget, Reference),
+        CostModel::EnergyV1 => {
+            let goal_z =
+                (p.goal_tolerance_m == 0.0).then(|| grid.heights()[grid.index(p.goal.0, p.goal.1)]);
+            let obj = Energy {
+                p: p.costs.params.energy,
+                goal_z,
+            };
+            plan_with(terrain, p, budget, obj)
+        }
+        CostModel::TimeV1 => {
+            let obj = Time {
+                p: p.costs.params.time,
+                theta_lim_deg: p.constraints.max_slope_deg,
+            };
+            plan_with(terrain, p, budget, obj)
+        }
+    }
+}
+
+fn plan_with<O: MoveCost>(
+    terrain: &Terrain,
+    p: &GridSetup,
+    budget: &Budget,
+    obj: O,
+) -> Result<GridPlan, GridFailure> {
+    let space = GridSpace::with(terrain, p, obj);
     let grid = &terrain.grid;
     let start = grid.index(p.start.0, p.start.1) as u32;
     let weight = if p.algorithm == Algorithm::Dijkstra {
@@ -76,7 +106,9 @@ pub fn plan(terrain: &Terrain, p: &GridSetup, budget: &Budget) -> Result<GridPla
     let settings = Settings { weight, consistent };
     // Both ends at once where the one-sided search would be exact: the pruning
     // needs consistent heuristics both ways and one goal cell.
+    // Only `reference-v1`'s two-sided search is benchmarked and tested.
     let two_sided = two_sided_wanted(p.bidirectional, grid.len())
+        && p.model == CostModel::ReferenceV1
         && consistent
         && weight == 1.0
         && p.goal_tolerance_m == 0.0
@@ -84,7 +116,7 @@ pub fn plan(terrain: &Terrain, p: &GridSetup, budget: &Budget) -> Result<GridPla
     let report = if two_sided {
         let mut back = p.clone();
         (back.start, back.goal) = (p.goal, p.start);
-        let bspace = GridSpace::new(terrain, &back);
+        let bspace = GridSpace::with(terrain, &back, obj);
         let goal = grid.index(p.goal.0, p.goal.1) as u32;
         let r = search::bidir::bidirectional(&space, &bspace, start, goal, budget);
         if r.outcome == Outcome::Exhausted {
@@ -98,8 +130,12 @@ pub fn plan(terrain: &Terrain, p: &GridSetup, budget: &Budget) -> Result<GridPla
     };
     match report.outcome {
         Outcome::Found { path, cost } => Ok(GridPlan {
+            cost: cost
+                + obj.offset(
+                    grid.heights()[path[0] as usize],
+                    grid.heights()[*path.last().expect("a path has a cell") as usize],
+                ),
             cells: path.iter().map(|&s| grid.cell_of(s as usize)).collect(),
-            cost,
             expanded: report.expanded,
             optimal: consistent && weight == 1.0,
             suboptimality_bound: consistent.then_some(weight),

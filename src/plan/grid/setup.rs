@@ -1,7 +1,10 @@
 //! The grid family's setup: a request with its endpoints resolved to
 //! cells and its parameters checked, ready for any number of searches.
 
-use crate::plan::request::{Algorithm, Constraints, HeuristicKind, PlanRequest, Smoothing};
+use crate::plan::objective::PathCosts;
+use crate::plan::request::{
+    Algorithm, Constraints, CostModel, HeuristicKind, PlanRequest, Smoothing,
+};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Connectivity {
@@ -31,8 +34,13 @@ pub struct GridSetup {
     pub connectivity: Connectivity,
     pub weight: f64,
     pub constraints: Constraints,
-    /// `k` of the cost model.
+    /// What the search minimises.
+    pub model: CostModel,
+    /// `k` of `reference-v1`.
     pub normal_weight: f64,
+    /// The parameters of `energy-v1` and `time-v1`, and what the result's energy
+    /// and time are measured with.
+    pub costs: PathCosts,
     /// Thesis heuristic weights (alpha, beta, gamma).
     pub thesis_weights: [f64; 3],
     /// Cells to pass through, in order, between start and goal.
@@ -67,7 +75,9 @@ impl GridSetup {
             },
             weight: p.weight,
             constraints: req.constraints.clone(),
+            model: req.cost.model,
             normal_weight: req.cost.normal_weight,
+            costs: req.path_costs(),
             thesis_weights: [p.alpha, p.beta, p.gamma],
             goal_tolerance_m: p.goal_tolerance_m.unwrap_or(0.0),
             via,

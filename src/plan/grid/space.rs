@@ -1,8 +1,9 @@
 //! The grid as a [`SearchSpace`]: passability from the surface records, the eight
 //! (or four) moves costed branch-free, and the grid heuristics.
 
+use super::objective::{MoveCost, Reference};
 use super::setup::{Connectivity, GridSetup};
-use crate::plan::cost::{MOVES, min_normal_z, move_cost};
+use crate::plan::cost::{MOVES, min_normal_z};
 use crate::plan::request::{Algorithm, HeuristicKind};
 use crate::plan::search::{self, EveryMove, SearchSpace, Visit};
 use crate::terrain::Terrain;
@@ -12,7 +13,9 @@ use crate::terrain::layers::{normal_and_z as end, nz_of, slope_deg_of};
 /// passability is read off the terrain's shared surface records (a NaN normal for
 /// missing cells and cells without a normal, so one comparison covers every cell
 /// verdict), so a short search on a large map costs only what it touches.
-pub struct GridSpace<'a> {
+pub struct GridSpace<'a, O: MoveCost = Reference> {
+    /// What a move costs: `reference-v1` unless the job asks for another model.
+    obj: O,
     /// `[n_x, n_y, z]` per cell: [`crate::terrain::layers::Layers::surface`].
     surf: &'a [[f64; 3]],
     rows: usize,
@@ -25,6 +28,7 @@ pub struct GridSpace<'a> {
     max_step: f64,
     /// Index offset and squared horizontal length of each move.
     offsets: [isize; 8],
+    d: [f64; 8],
     d2: [f64; 8],
     k: f64,
     goal: usize,
@@ -55,15 +59,24 @@ enum Heuristic {
     Thesis { alpha: f64, beta: f64, gamma: f64 },
 }
 
-impl<'a> GridSpace<'a> {
+impl<'a> GridSpace<'a, Reference> {
+    /// The space of a `reference-v1` setup.
     pub fn new(terrain: &'a Terrain, p: &GridSetup) -> Self {
+        Self::with(terrain, p, Reference)
+    }
+}
+
+impl<'a, O: MoveCost> GridSpace<'a, O> {
+    /// The space of a setup under the objective `obj`.
+    pub fn with(terrain: &'a Terrain, p: &GridSetup, obj: O) -> Self {
         let grid = &terrain.grid;
         let (rows, cols, s) = (grid.rows(), grid.cols(), grid.cell_size());
         let icols = cols as isize;
         let offsets = MOVES.map(|(dr, dc)| dr * icols + dc);
         // d = s (straight) or s * sqrt(2) (diagonal) exactly as the cost model writes it.
         let diag = s * std::f64::consts::SQRT_2;
-        let d2 = [0, 1, 2, 3, 4, 5, 6, 7].map(|m| if m < 4 { s * s } else { diag * diag });
+        let d = [0, 1, 2, 3, 4, 5, 6, 7].map(|m| if m < 4 { s } else { diag });
+        let d2 = d.map(|d| d * d);
         let heuristic = match p.algorithm {
             Algorithm::Dijkstra => Heuristic::Zero,
             Algorithm::Astar => Heuristic::Kind(p.heuristic, s),
@@ -83,6 +96,7 @@ impl<'a> GridSpace<'a> {
         let goal = grid.index(p.goal.0, p.goal.1);
         let tol_cells = p.goal_tolerance_m / s;
         Self {
+            obj,
             surf: terrain.layers.surface(),
             rows,
             cols,
@@ -95,6 +109,7 @@ impl<'a> GridSpace<'a> {
             },
             max_step: p.constraints.max_step_m.unwrap_or(f64::INFINITY),
             offsets,
+            d,
             d2,
             k: p.normal_weight,
             goal,
@@ -122,6 +137,15 @@ impl<'a> GridSpace<'a> {
     #[inline(always)]
     fn heuristic_at(&self, r: f64, c: f64, i: usize) -> f64 {
         let (dr, dc) = ((r - self.goal_rc.0).abs(), (c - self.goal_rc.1).abs());
+        if !O::DISTANCE_HEURISTICS {
+            if let Heuristic::Zero = self.heuristic {
+                return 0.0;
+            }
+            let dist = self.d[0] * (dr * dr + dc * dc).sqrt();
+            return self
+                .obj
+                .bound((dist - self.tol_m).max(0.0), end(self.surf[i]).1);
+        }
         let h = match self.heuristic {
             Heuristic::Zero => return 0.0,
             Heuristic::Kind(kind, s) => match kind {
@@ -157,7 +181,7 @@ impl<'a> GridSpace<'a> {
     }
 }
 
-impl SearchSpace for GridSpace<'_> {
+impl<O: MoveCost> SearchSpace for GridSpace<'_, O> {
     type Payload = ();
 
     fn num_states(&self) -> usize {
@@ -190,6 +214,9 @@ impl SearchSpace for GridSpace<'_> {
     /// the move's length for every distance heuristic). Steep moves cost more and
     /// overflow the ring now and then.
     fn key_span(&self) -> Option<f64> {
+        if !O::DISTANCE_HEURISTICS {
+            return None;
+        }
         let span = self.d2[7].sqrt() * (2.0 + 2.0 * self.k.max(0.0));
         (span > 0.0 && span.is_finite()).then_some(span)
     }
@@ -197,7 +224,7 @@ impl SearchSpace for GridSpace<'_> {
     /// `reference-v1` is symmetric, and so is its arithmetic here bit for bit: the
     /// reverse move sees `-dz` (same square), the same length and the same products
     /// in the dot (multiplication commutes exactly), and the same cells to pass.
-    const REVERSIBLE: bool = true;
+    const REVERSIBLE: bool = O::SYMMETRIC;
 
     /// The surface records of the three rows around `state` (72 B a row: never
     /// more than two cache lines, since records start 8-byte aligned).
@@ -246,7 +273,7 @@ impl SearchSpace for GridSpace<'_> {
             for m in 0..8 {
                 nz[m] = nz_of(nx[m], ny[m]);
                 let b = ([nx[m], ny[m], nz[m]], zb[m]);
-                step[m] = move_cost(self.d2[m], self.k, a, b);
+                step[m] = self.obj.cost(self.d[m], self.d2[m], self.k, a, b);
             }
             let pass = u32::from(search::mask8(|m| self.passes(nz[m])));
             let low = u32::from(search::mask8(|m| (zb[m] - a.1).abs() <= self.max_step));
@@ -280,7 +307,11 @@ impl SearchSpace for GridSpace<'_> {
             let j = (i as isize + self.offsets[m]) as usize;
             let b = end(self.surf[j]);
             if (b.1 - a.1).abs() <= self.max_step {
-                v.offer(j as u32, move_cost(self.d2[m], self.k, a, b), ());
+                v.offer(
+                    j as u32,
+                    self.obj.cost(self.d[m], self.d2[m], self.k, a, b),
+                    (),
+                );
             }
         }
     }

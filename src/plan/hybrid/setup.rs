@@ -4,6 +4,7 @@
 use super::curve::wrap_2pi;
 use super::ground::{Ground, Limits, tilt};
 use crate::field::FieldError;
+use crate::plan::objective::PathCosts;
 use crate::plan::request::{GoalHeading, Location, PlanRequest, Smoothing};
 use crate::terrain::Terrain;
 use std::f64::consts::{PI, TAU};
@@ -54,6 +55,8 @@ pub struct HybridSetup {
     pub limits: Limits,
     pub normal_weight: f64,
     pub weight: f64,
+    /// What the result's energy and time are measured with.
+    pub costs: PathCosts,
 }
 
 /// Checks the SE(2) parameters that do not depend on the terrain.
@@ -237,6 +240,7 @@ pub fn prepare(
         return Err(errs);
     }
     Ok(HybridSetup {
+        costs: req.path_costs(),
         start_cell: start,
         goal_cell: goal,
         start: [sx, sy, start_heading],

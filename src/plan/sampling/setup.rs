@@ -2,6 +2,7 @@
 //! applied, and its own checks.
 
 use crate::field::FieldError;
+use crate::plan::objective::PathCosts;
 use crate::plan::request::{Algorithm, Constraints, PlanRequest, Smoothing};
 
 /// The thesis's RRT inputs (`thesis.md`), the defaults of every RRT-family planner.
@@ -103,6 +104,8 @@ pub struct SamplingSetup {
     /// The request's grid connectivity, reported in the result's stats.
     pub connectivity: u8,
     pub params: SamplingParams,
+    /// What the result's energy and time are measured with.
+    pub costs: PathCosts,
 }
 
 impl SamplingSetup {
@@ -115,6 +118,7 @@ impl SamplingSetup {
             normal_weight: req.cost.normal_weight,
             connectivity: req.planner.connectivity,
             params: SamplingParams::resolve(req).expect("a sampling algorithm"),
+            costs: req.path_costs(),
         }
     }
 }
