@@ -67,6 +67,15 @@ pub struct BlockedBy {
     pub no_normal: u64,
     /// Diagonal refused because it would cut a blocked corner.
     pub corner: u64,
+    /// Target cell in a keep-out zone (`constraints.keep_out`).
+    #[serde(default)]
+    pub keep_out: u64,
+    /// Target cell nearer than `constraints.clearance_m` to an impassable cell.
+    #[serde(default)]
+    pub clearance: u64,
+    /// Target cell impassable on a weighted layer (`cost.layers`).
+    #[serde(default)]
+    pub layer: u64,
 }
 
 /// The no-path error of a grid leg, with the limits that applied and what the
@@ -89,7 +98,7 @@ pub fn no_path(
     let b = &report.blocked_by;
     PlanError::NoPath {
         detail: format!(
-            "no path from ({},{}) to ({},{}) under {limits}: {} cells are reachable; the nearest to the goal is ({},{}) at {:.2} m. Moves out of the reachable region were refused by slope {} times, step {} times, nodata/obstacles {} times, missing normals {} times and corner cutting {} times",
+            "no path from ({},{}) to ({},{}) under {limits}: {} cells are reachable; the nearest to the goal is ({},{}) at {:.2} m. Moves out of the reachable region were refused by slope {} times, step {} times, nodata/obstacles {} times, missing normals {} times and corner cutting {} times{}",
             from.0,
             from.1,
             to.0,
@@ -102,7 +111,15 @@ pub fn no_path(
             b.step,
             b.nodata,
             b.no_normal,
-            b.corner
+            b.corner,
+            if b.keep_out + b.clearance + b.layer > 0 {
+                format!(
+                    "; the job's zones refused {} moves into keep-outs, {} within clearance_m and {} onto impassable layer cells",
+                    b.keep_out, b.clearance, b.layer
+                )
+            } else {
+                String::new()
+            }
         ),
         expanded,
         report: Some(Box::new(report)),

@@ -22,13 +22,14 @@ pub mod smooth;
 pub mod solve;
 pub mod trajectory;
 pub mod validate;
+pub mod zones;
 
 pub use error::{BlockedBy, NoPathReport, PlanError};
 pub use output::{Endpoint, Leg, PathOut, PlanOutput, PlanStats};
 pub use prepare::{Prepared, prepare};
 pub use request::{
-    Algorithm, Constraints, CostModel, CostSpec, EnergySpec, Family, GoalHeading, HeuristicKind,
-    Location, PlanRequest, PlannerSpec, Smoothing, TimeSpec,
+    Algorithm, Constraints, CostModel, CostSpec, EnergySpec, Family, Frame, GoalHeading,
+    HeuristicKind, LayerWeight, Location, PlanRequest, PlannerSpec, Smoothing, TimeSpec, Zone,
 };
 pub use search::{Budget, CancelToken, Progress, StopReason};
 pub use solve::solve;

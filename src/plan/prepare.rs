@@ -10,6 +10,7 @@ use super::objective::PathCosts;
 use super::request::{Family, Location, PlanRequest};
 use super::sampling::setup::SamplingSetup;
 use super::validate::validate_params;
+use super::zones;
 use crate::field::FieldError;
 use crate::terrain::Terrain;
 
@@ -229,7 +230,27 @@ pub fn prepare(terrain: &Terrain, req: &PlanRequest) -> Result<Prepared, PlanErr
         }
     };
     Ok(match req.planner.algorithm.family() {
-        Family::Grid => Prepared::Grid(GridSetup::new(req, start, goal, via)),
+        Family::Grid => {
+            let overlay = zones::build(terrain, req).map_err(PlanError::Invalid)?;
+            if let Some(ov) = &overlay {
+                let names = ["start".to_string(), "goal".to_string()]
+                    .into_iter()
+                    .chain((0..via.len()).map(|i| format!("via[{i}]")));
+                let cells = [start, goal].into_iter().chain(via.iter().copied());
+                for (name, (r, c)) in names.zip(cells) {
+                    if let Some(why) = ov.describe(grid.index(r, c)) {
+                        errs.push(FieldError::new(
+                            name.clone(),
+                            format!("{name} ({r},{c}) {why}"),
+                        ));
+                    }
+                }
+                if !errs.is_empty() {
+                    return Err(PlanError::Invalid(errs));
+                }
+            }
+            Prepared::Grid(GridSetup::new(req, start, goal, via, overlay))
+        }
         Family::Sampling => Prepared::Sampling(SamplingSetup::new(req, start, goal)),
         Family::Hybrid => Prepared::Hybrid(Box::new(
             hybrid::prepare(terrain, req, start, goal).map_err(PlanError::Invalid)?,

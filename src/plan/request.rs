@@ -269,6 +269,19 @@ pub struct Constraints {
     pub max_pitch_deg: Option<f64>,
     /// `hybrid-astar`: largest roll at the rover's heading, degrees (default 25).
     pub max_roll_deg: Option<f64>,
+    /// Areas the path must not enter: GeoJSON Polygon or MultiPolygon geometries in
+    /// the terrain's frame (or lon/lat with `frame: lonlat`). A cell whose centre is
+    /// inside or on the boundary is impassable (grid planners).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[schema(value_type = Vec<Object>)]
+    pub keep_out: Vec<serde_json::Value>,
+    /// Metres a cell centre must keep from the centre of every impassable cell
+    /// (missing, too steep, keep-out), in (0, 1e6] (grid planners).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clearance_m: Option<f64>,
+    /// Frame of `keep_out`: the terrain's x/y (default) or `lonlat`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frame: Option<Frame>,
 }
 
 impl Default for Constraints {
@@ -278,8 +291,46 @@ impl Default for Constraints {
             max_step_m: None,
             max_pitch_deg: None,
             max_roll_deg: None,
+            keep_out: Vec::new(),
+            clearance_m: None,
+            frame: None,
         }
     }
+}
+
+/// Which coordinates a request's geometry is in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum Frame {
+    /// The terrain's own x/y (its CRS, or local metres).
+    Terrain,
+    /// Longitude/latitude degrees (WGS 84 on the Earth), for a terrain with a CRS.
+    Lonlat,
+}
+
+/// A penalty zone: moves into it cost `factor` times more.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Zone {
+    /// GeoJSON Polygon or MultiPolygon (frame: `cost.frame`).
+    #[schema(value_type = Object)]
+    pub geometry: serde_json::Value,
+    /// Multiplier of a move's base cost when its destination centre is inside, in
+    /// [1, 1e6]; the largest applies where zones overlap.
+    pub factor: f64,
+}
+
+/// A weighted layer: each move adds `weight * L(b) * l`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LayerWeight {
+    /// A built-in layer: `slope` (degrees), `step` (m) or `roughness` (m).
+    pub name: String,
+    /// Weight per unit of the layer per metre travelled, in [0, 1e6].
+    pub weight: f64,
+    /// Cells whose value is above this are impassable (default: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub impassable_above: Option<f64>,
 }
 
 /// Cost models of `cost-model.md`: what a search minimises.
@@ -317,6 +368,15 @@ pub struct CostSpec {
     /// `time-v1` parameters; each absent one is the preset's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time: Option<TimeSpec>,
+    /// Penalty zones (grid planners).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub zones: Vec<Zone>,
+    /// Weighted layers added to every move (grid planners).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub layers: Vec<LayerWeight>,
+    /// Frame of `zones`: the terrain's x/y (default) or `lonlat`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frame: Option<Frame>,
 }
 
 impl Default for CostSpec {
@@ -327,6 +387,9 @@ impl Default for CostSpec {
             rover: None,
             energy: None,
             time: None,
+            zones: Vec::new(),
+            layers: Vec::new(),
+            frame: None,
         }
     }
 }

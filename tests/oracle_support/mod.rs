@@ -154,12 +154,22 @@ pub fn rolling(rows: usize, cols: usize) -> BoxedStrategy<Vec<f64>> {
 pub type Move = (usize, usize, f64, f64, [f64; 3], [f64; 3]);
 
 pub fn moves(c: &Case) -> Vec<Move> {
+    moves_with(c, &[])
+}
+
+/// As [`moves`], with the cells where `closed` is true impassable too (an empty
+/// slice closes none).
+pub fn moves_with(c: &Case, closed: &[bool]) -> Vec<Move> {
     let n = c.rows * c.cols;
     let normals: Vec<Option<[f64; 3]>> =
         (0..n).map(|i| normal(c, i / c.cols, i % c.cols)).collect();
     let ok: Vec<bool> = normals
         .iter()
-        .map(|nm| nm.is_some_and(|v| v[2].acos().to_degrees() <= c.max_slope))
+        .enumerate()
+        .map(|(i, nm)| {
+            nm.is_some_and(|v| v[2].acos().to_degrees() <= c.max_slope)
+                && !closed.get(i).copied().unwrap_or(false)
+        })
         .collect();
     let idx = |r: i64, q: i64| r as usize * c.cols + q as usize;
     let mut out = Vec::new();

@@ -4,6 +4,7 @@
 use super::setup::{Connectivity, GridSetup};
 use crate::plan::cost::{CellVerdict, MOVES, cell_verdict};
 use crate::plan::error::{BlockedBy, NoPathReport};
+use crate::plan::zones;
 use crate::terrain::Terrain;
 
 /// Classifies the moves out of the reachable region that the constraints refused.
@@ -22,7 +23,9 @@ pub(super) fn explain(
     } else {
         4
     };
-    let ok = |j: usize| cell_verdict(terrain, max_slope, j) == CellVerdict::Ok;
+    let overlay = p.overlay.as_deref();
+    let open = |j: usize| overlay.is_none_or(|o| !o.is_closed(j));
+    let ok = |j: usize| cell_verdict(terrain, max_slope, j) == CellVerdict::Ok && open(j);
     let mut blocked = BlockedBy::default();
     let mut reachable = 0u64;
     let mut nearest = (f64::INFINITY, p.start);
@@ -48,6 +51,11 @@ pub(super) fn explain(
                 CellVerdict::Missing => blocked.nodata += 1,
                 CellVerdict::NoNormal => blocked.no_normal += 1,
                 CellVerdict::TooSteep { .. } => blocked.slope += 1,
+                CellVerdict::Ok if !open(j) => match overlay.map_or(0, |o| o.closed[j]) {
+                    zones::KEEP_OUT => blocked.keep_out += 1,
+                    zones::CLEARANCE => blocked.clearance += 1,
+                    _ => blocked.layer += 1,
+                },
                 CellVerdict::Ok => {
                     if m >= 4 && !(ok(r * cols + nc as usize) && ok(nr as usize * cols + c)) {
                         blocked.corner += 1;

@@ -7,6 +7,7 @@
 
 use crate::plan::cost::move_cost;
 use crate::plan::objective::{EnergyParams, TimeParams};
+use crate::plan::zones::Overlay;
 
 /// A grid objective.
 pub trait MoveCost: Copy + Send + Sync {
@@ -16,14 +17,79 @@ pub trait MoveCost: Copy + Send + Sync {
     /// [`MoveCost::bound`] is the heuristic.
     const DISTANCE_HEURISTICS: bool;
     /// Cost of a move of horizontal length `d` (`d2` its square) from `a` to `b`
-    /// (normal and height of each), as the search sees it.
-    fn cost(&self, d: f64, d2: f64, k: f64, a: ([f64; 3], f64), b: ([f64; 3], f64)) -> f64;
+    /// (normal and height of each; `j` is b's cell), as the search sees it.
+    fn cost(
+        &self,
+        d: f64,
+        d2: f64,
+        k: f64,
+        a: ([f64; 3], f64),
+        b: ([f64; 3], f64),
+        j: usize,
+    ) -> f64;
+    /// Whether the job's zones close cell `j` (never, without an overlay).
+    #[inline(always)]
+    fn closed(&self, _j: usize) -> bool {
+        false
+    }
     /// An admissible, consistent lower bound of the remaining cost from a cell of
     /// height `z` whose straight-line horizontal distance to the goal region is
     /// `dist` metres.
     fn bound(&self, dist: f64, z: f64) -> f64;
     /// The true cost of a path from height `za` to `zb` minus its search cost.
     fn offset(&self, za: f64, zb: f64) -> f64;
+}
+
+/// A model's own move cost with a zone factor applied as the spec says (to the
+/// base cost, and not to a negative one).
+pub trait Base: MoveCost {
+    fn scaled(
+        &self,
+        d: f64,
+        d2: f64,
+        k: f64,
+        a: ([f64; 3], f64),
+        b: ([f64; 3], f64),
+        f: f64,
+    ) -> f64;
+}
+
+/// A model under a job's zones and layers: closed cells, `base * f(b)` and
+/// `+ sum w_i L_i(b) l`. Factors >= 1 and layer terms >= 0 only raise costs, so the
+/// model's heuristic stays admissible and consistent.
+#[derive(Debug, Clone, Copy)]
+pub struct Overlaid<'a, O: Base> {
+    pub inner: O,
+    pub overlay: &'a Overlay,
+}
+
+impl<O: Base> MoveCost for Overlaid<'_, O> {
+    const SYMMETRIC: bool = false;
+    const DISTANCE_HEURISTICS: bool = O::DISTANCE_HEURISTICS;
+    #[inline(always)]
+    fn cost(
+        &self,
+        d: f64,
+        d2: f64,
+        k: f64,
+        a: ([f64; 3], f64),
+        b: ([f64; 3], f64),
+        j: usize,
+    ) -> f64 {
+        let dz = b.1 - a.1;
+        self.inner.scaled(d, d2, k, a, b, self.overlay.factor(j))
+            + self.overlay.extra(j) * (d2 + dz * dz).sqrt()
+    }
+    #[inline(always)]
+    fn closed(&self, j: usize) -> bool {
+        self.overlay.is_closed(j)
+    }
+    fn bound(&self, dist: f64, z: f64) -> f64 {
+        self.inner.bound(dist, z)
+    }
+    fn offset(&self, za: f64, zb: f64) -> f64 {
+        self.inner.offset(za, zb)
+    }
 }
 
 /// `reference-v1`.
@@ -34,7 +100,15 @@ impl MoveCost for Reference {
     const SYMMETRIC: bool = true;
     const DISTANCE_HEURISTICS: bool = true;
     #[inline(always)]
-    fn cost(&self, _d: f64, d2: f64, k: f64, a: ([f64; 3], f64), b: ([f64; 3], f64)) -> f64 {
+    fn cost(
+        &self,
+        _d: f64,
+        d2: f64,
+        k: f64,
+        a: ([f64; 3], f64),
+        b: ([f64; 3], f64),
+        _j: usize,
+    ) -> f64 {
         move_cost(d2, k, a, b)
     }
     fn bound(&self, dist: f64, _z: f64) -> f64 {
@@ -53,17 +127,70 @@ pub struct Energy {
     pub goal_z: Option<f64>,
 }
 
+impl Base for Reference {
+    #[inline(always)]
+    fn scaled(
+        &self,
+        _d: f64,
+        d2: f64,
+        k: f64,
+        a: ([f64; 3], f64),
+        b: ([f64; 3], f64),
+        f: f64,
+    ) -> f64 {
+        move_cost(d2, k, a, b) * f
+    }
+}
+
+impl Base for Energy {
+    #[inline(always)]
+    fn scaled(
+        &self,
+        d: f64,
+        _d2: f64,
+        _k: f64,
+        a: ([f64; 3], f64),
+        b: ([f64; 3], f64),
+        f: f64,
+    ) -> f64 {
+        let base = self.p.move_wh(d, b.1 - a.1);
+        let base = if base >= 0.0 { base * f } else { base };
+        // Never negative in exact arithmetic, but it can be 0 (a descent without
+        // regeneration), and the engine's cost words read 0 as "not reached yet":
+        // the smallest normal f64 instead, which no sum of real costs notices.
+        (base - (self.p.potential(b.1) - self.p.potential(a.1))).max(f64::MIN_POSITIVE)
+    }
+}
+
+impl Base for Time {
+    #[inline(always)]
+    fn scaled(
+        &self,
+        d: f64,
+        _d2: f64,
+        _k: f64,
+        a: ([f64; 3], f64),
+        b: ([f64; 3], f64),
+        f: f64,
+    ) -> f64 {
+        self.p.move_s(d, b.1 - a.1, self.theta_lim_deg) * f
+    }
+}
+
 impl MoveCost for Energy {
     const SYMMETRIC: bool = false;
     const DISTANCE_HEURISTICS: bool = false;
     #[inline(always)]
-    fn cost(&self, d: f64, _d2: f64, _k: f64, a: ([f64; 3], f64), b: ([f64; 3], f64)) -> f64 {
-        let reduced =
-            self.p.move_wh(d, b.1 - a.1) - (self.p.potential(b.1) - self.p.potential(a.1));
-        // Never negative in exact arithmetic, but it can be 0 (a descent without
-        // regeneration), and the engine's cost words read 0 as "not reached yet":
-        // the smallest normal f64 instead, which no sum of real costs notices.
-        reduced.max(f64::MIN_POSITIVE)
+    fn cost(
+        &self,
+        d: f64,
+        d2: f64,
+        k: f64,
+        a: ([f64; 3], f64),
+        b: ([f64; 3], f64),
+        _j: usize,
+    ) -> f64 {
+        self.scaled(d, d2, k, a, b, 1.0)
     }
     /// Without regeneration, the spec's `max(0, m g (Crr D + z_goal - z)) / (eta
     /// 3600)` (one goal cell only: with a tolerance the goal's height is not one
@@ -98,7 +225,15 @@ impl MoveCost for Time {
     const SYMMETRIC: bool = true;
     const DISTANCE_HEURISTICS: bool = false;
     #[inline(always)]
-    fn cost(&self, d: f64, _d2: f64, _k: f64, a: ([f64; 3], f64), b: ([f64; 3], f64)) -> f64 {
+    fn cost(
+        &self,
+        d: f64,
+        _d2: f64,
+        _k: f64,
+        a: ([f64; 3], f64),
+        b: ([f64; 3], f64),
+        _j: usize,
+    ) -> f64 {
         self.p.move_s(d, b.1 - a.1, self.theta_lim_deg)
     }
     /// Every move takes at least its horizontal length at top speed.

@@ -1,7 +1,7 @@
 //! One grid search (a leg): one-sided or two-sided on the engine, and what it found.
 
 use super::explain::explain;
-use super::objective::{Energy, MoveCost, Reference, Time};
+use super::objective::{Base, Energy, MoveCost, Overlaid, Reference, Time};
 use super::setup::{Connectivity, GridSetup};
 use super::space::GridSpace;
 use crate::plan::error::NoPathReport;
@@ -68,7 +68,7 @@ pub fn two_sided_wanted(asked: Option<bool>, cells: usize) -> bool {
 pub fn plan(terrain: &Terrain, p: &GridSetup, budget: &Budget) -> Result<GridPlan, GridFailure> {
     let grid = &terrain.grid;
     match p.model {
-        CostModel::ReferenceV1 => plan_with(terrain, p, budget, Reference),
+        CostModel::ReferenceV1 => zoned(terrain, p, budget, Reference),
         CostModel::EnergyV1 => {
             let goal_z =
                 (p.goal_tolerance_m == 0.0).then(|| grid.heights()[grid.index(p.goal.0, p.goal.1)]);
@@ -76,15 +76,36 @@ pub fn plan(terrain: &Terrain, p: &GridSetup, budget: &Budget) -> Result<GridPla
                 p: p.costs.params.energy,
                 goal_z,
             };
-            plan_with(terrain, p, budget, obj)
+            zoned(terrain, p, budget, obj)
         }
         CostModel::TimeV1 => {
             let obj = Time {
                 p: p.costs.params.time,
                 theta_lim_deg: p.constraints.max_slope_deg,
             };
-            plan_with(terrain, p, budget, obj)
+            zoned(terrain, p, budget, obj)
         }
+    }
+}
+
+/// The model under the job's overlay when it has one; the plain model otherwise.
+fn zoned<O: Base>(
+    terrain: &Terrain,
+    p: &GridSetup,
+    budget: &Budget,
+    obj: O,
+) -> Result<GridPlan, GridFailure> {
+    match p.overlay.as_deref() {
+        None => plan_with(terrain, p, budget, obj),
+        Some(overlay) => plan_with(
+            terrain,
+            p,
+            budget,
+            Overlaid {
+                inner: obj,
+                overlay,
+            },
+        ),
     }
 }
 
@@ -109,6 +130,7 @@ fn plan_with<O: MoveCost>(
     // Only `reference-v1`'s two-sided search is benchmarked and tested.
     let two_sided = two_sided_wanted(p.bidirectional, grid.len())
         && p.model == CostModel::ReferenceV1
+        && p.overlay.is_none()
         && consistent
         && weight == 1.0
         && p.goal_tolerance_m == 0.0

@@ -5,6 +5,7 @@ use crate::plan::objective::PathCosts;
 use crate::plan::request::{
     Algorithm, Constraints, CostModel, HeuristicKind, PlanRequest, Smoothing,
 };
+use crate::plan::zones::Overlay;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Connectivity {
@@ -47,6 +48,8 @@ pub struct GridSetup {
     pub via: Vec<(usize, usize)>,
     /// Any-angle smoothing of the result.
     pub smoothing: Smoothing,
+    /// The job's keep-outs, clearance, penalty zones and layers, when it has any.
+    pub overlay: Option<std::sync::Arc<Overlay>>,
     /// Search from both ends on two threads, where that is exact (see
     /// [`super::plan`]); `None`, the default, does where the terrain is large
     /// ([`super::two_sided_wanted`]).
@@ -61,6 +64,7 @@ impl GridSetup {
         start: (usize, usize),
         goal: (usize, usize),
         via: Vec<(usize, usize)>,
+        overlay: Option<Overlay>,
     ) -> Self {
         let p = &req.planner;
         Self {
@@ -83,6 +87,7 @@ impl GridSetup {
             via,
             smoothing: p.smoothing_or(Smoothing::None),
             bidirectional: p.bidirectional,
+            overlay: overlay.map(std::sync::Arc::new),
         }
     }
 }

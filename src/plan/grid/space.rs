@@ -273,9 +273,13 @@ impl<O: MoveCost> SearchSpace for GridSpace<'_, O> {
             for m in 0..8 {
                 nz[m] = nz_of(nx[m], ny[m]);
                 let b = ([nx[m], ny[m], nz[m]], zb[m]);
-                step[m] = self.obj.cost(self.d[m], self.d2[m], self.k, a, b);
+                step[m] = self
+                    .obj
+                    .cost(self.d[m], self.d2[m], self.k, a, b, next[m] as usize);
             }
-            let pass = u32::from(search::mask8(|m| self.passes(nz[m])));
+            let pass = u32::from(search::mask8(|m| {
+                self.passes(nz[m]) && !self.obj.closed(next[m] as usize)
+            }));
             let low = u32::from(search::mask8(|m| (zb[m] - a.1).abs() <= self.max_step));
             // No corner cutting: a diagonal needs both its orthogonal cells passable.
             let b = |k: u32| (pass >> k) & 1;
@@ -298,7 +302,8 @@ impl<O: MoveCost> SearchSpace for GridSpace<'_, O> {
                 && nc >= 0
                 && (nr as usize) < self.rows
                 && (nc as usize) < self.cols
-                && self.passable(nr as usize * self.cols + nc as usize);
+                && self.passable(nr as usize * self.cols + nc as usize)
+                && !self.obj.closed(nr as usize * self.cols + nc as usize);
         }
         for m in 0..self.nmoves {
             if !pass[m] || (m >= 4 && !(pass[CORNERS[m].0] && pass[CORNERS[m].1])) {
@@ -309,7 +314,7 @@ impl<O: MoveCost> SearchSpace for GridSpace<'_, O> {
             if (b.1 - a.1).abs() <= self.max_step {
                 v.offer(
                     j as u32,
-                    self.obj.cost(self.d[m], self.d2[m], self.k, a, b),
+                    self.obj.cost(self.d[m], self.d2[m], self.k, a, b, j),
                     (),
                 );
             }

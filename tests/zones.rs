@@ -1,0 +1,283 @@
+//! Keep-out polygons, clearance, penalty zones and weighted layers (`cost-model.md`,
+//! "Extensions") against an independent solver written here: its own
+//! point-in-polygon (even-odd crossings, boundary included), brute-force clearance
+//! and Bellman-Ford over the spec's moves.
+
+mod oracle_support;
+
+use oracle_support::*;
+use proptest::prelude::*;
+use rover_planner::plan::objective::CostParameters;
+use rover_planner::plan::{
+    self, Algorithm, Budget, Constraints, CostModel, CostSpec, LayerWeight, Location, PlanError,
+    PlanRequest, PlannerSpec, Zone,
+};
+use rover_planner::terrain::{Grid, Terrain};
+use serde_json::json;
+
+const ORIGIN: [f64; 2] = [1.0, 2.0];
+
+/// A star-shaped (hence simple) polygon: vertices at sorted angles around a centre.
+fn star() -> impl Strategy<Value = Vec<[f64; 2]>> {
+    (
+        (0.0f64..1.0, 0.0f64..1.0),
+        prop::collection::vec((0.0f64..1.0, 0.3f64..1.0), 3..8),
+        0.5f64..6.0,
+    )
+        .prop_map(|((u, v), mut spokes, radius)| {
+            spokes.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let centre = [u, v];
+            let mut ring: Vec<[f64; 2]> = spokes
+                .iter()
+                .enumerate()
+                .map(|(i, &(jitter, r))| {
+                    let a = std::f64::consts::TAU * (i as f64 + 0.8 * jitter) / spokes.len() as f64;
+                    [
+                        centre[0] + radius * r * a.cos(),
+                        centre[1] + radius * r * a.sin(),
+                    ]
+                })
+                .collect();
+            ring.push(ring[0]);
+            ring
+        })
+}
+
+/// The ring scaled from unit coordinates onto the case's extent.
+fn placed(ring: &[[f64; 2]], c: &Case) -> Vec<[f64; 2]> {
+    let (w, h) = (c.s * c.cols as f64, c.s * c.rows as f64);
+    ring.iter()
+        .map(|p| {
+            [
+                ORIGIN[0] + p[0] * w + (p[0] - 0.5) * 0.0,
+                ORIGIN[1] + p[1] * h,
+            ]
+        })
+        .map(|p| [p[0], p[1]])
+        .collect()
+}
+
+/// Even-odd crossing test, with a centre on an edge counted inside.
+fn inside(ring: &[[f64; 2]], p: [f64; 2]) -> bool {
+    let mut odd = false;
+    for e in ring.windows(2) {
+        let (a, b) = (e[0], e[1]);
+        let cross = (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
+        let within = p[0] >= a[0].min(b[0])
+            && p[0] <= a[0].max(b[0])
+            && p[1] >= a[1].min(b[1])
+            && p[1] <= a[1].max(b[1]);
+        if cross == 0.0 && within {
+            return true;
+        }
+        if (a[1] > p[1]) != (b[1] > p[1]) {
+            let x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
+            if p[0] < x {
+                odd = !odd;
+            }
+        }
+    }
+    odd
+}
+
+fn geometry(ring: &[[f64; 2]]) -> serde_json::Value {
+    json!({"type": "Polygon", "coordinates": [ring]})
+}
+
+#[derive(Debug, Clone)]
+struct Extras {
+    keep_out: Option<Vec<[f64; 2]>>,
+    zone: Option<(Vec<[f64; 2]>, f64)>,
+    clearance: Option<f64>,
+    slope_weight: Option<f64>,
+}
+
+fn extras() -> impl Strategy<Value = Extras> {
+    (
+        prop::option::of(star()),
+        prop::option::of((star(), 1.0f64..5.0)),
+        prop::option::of(0.2f64..3.0),
+        prop::option::of(0.0f64..0.2),
+    )
+        .prop_map(|(keep_out, zone, clearance, slope_weight)| Extras {
+            keep_out,
+            zone,
+            clearance,
+            slope_weight,
+        })
+}
+
+/// The oracle's cost (or None), under `base` (a model's move cost from d, dz).
+fn oracle(c: &Case, x: &Extras, base: &dyn Fn(f64, f64, [f64; 3], [f64; 3]) -> f64) -> Option<f64> {
+    let n = c.rows * c.cols;
+    let centre = |i: usize| {
+        [
+            ORIGIN[0] + (i % c.cols) as f64 * c.s,
+            ORIGIN[1] + (i / c.cols) as f64 * c.s,
+        ]
+    };
+    let slope = |i: usize| normal(c, i / c.cols, i % c.cols).map(|n| n[2].acos().to_degrees());
+    let mut closed: Vec<bool> = (0..n)
+        .map(|i| {
+            x.keep_out
+                .as_ref()
+                .is_some_and(|r| inside(&placed(r, c), centre(i)))
+        })
+        .collect();
+    if let Some(cl) = x.clearance {
+        let blocked: Vec<bool> = (0..n)
+            .map(|i| closed[i] || slope(i).is_none_or(|s| s > c.max_slope))
+            .collect();
+        let near: Vec<bool> = (0..n)
+            .map(|i| {
+                !blocked[i]
+                    && (0..n).filter(|&j| blocked[j]).any(|j| {
+                        let (a, b) = (centre(i), centre(j));
+                        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt() < cl
+                    })
+            })
+            .collect();
+        for i in 0..n {
+            closed[i] |= near[i];
+        }
+    }
+    let start = c.start.0 * c.cols + c.start.1;
+    let goal = c.goal.0 * c.cols + c.goal.1;
+    let ok = |i: usize| !closed[i] && slope(i).is_some_and(|s| s <= c.max_slope);
+    if !ok(start) || !ok(goal) {
+        return None;
+    }
+    let edges: Vec<(usize, usize, f64)> = moves_with(c, &closed)
+        .into_iter()
+        .map(|(u, v, d, dz, na, nb)| {
+            let mut w = base(d, dz, na, nb);
+            if let Some((ring, f)) = &x.zone
+                && inside(&placed(ring, c), centre(v))
+                && w >= 0.0
+            {
+                w *= f;
+            }
+            if let Some(sw) = x.slope_weight {
+                w += sw * slope(v).unwrap() * (d * d + dz * dz).sqrt();
+            }
+            (u, v, w)
+        })
+        .collect();
+    let mut dist = vec![f64::INFINITY; n];
+    dist[start] = 0.0;
+    for _ in 0..n {
+        let mut changed = false;
+        for &(u, v, w) in &edges {
+            if dist[u] + w < dist[v] {
+                dist[v] = dist[u] + w;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    dist[goal].is_finite().then_some(dist[goal])
+}
+
+fn library(
+    c: &Case,
+    x: &Extras,
+    algorithm: Algorithm,
+    model: CostModel,
+    params: &CostParameters,
+) -> Result<f64, bool> {
+    let grid = Grid::new(c.rows, c.cols, c.s, ORIGIN, c.z.clone()).unwrap();
+    let t = Terrain::new(grid);
+    let req = PlanRequest {
+        start: Some(Location::cell(c.start.0 as i64, c.start.1 as i64)),
+        goal: Some(Location::cell(c.goal.0 as i64, c.goal.1 as i64)),
+        planner: PlannerSpec {
+            algorithm,
+            connectivity: c.conn,
+            ..PlannerSpec::default()
+        },
+        constraints: Constraints {
+            max_slope_deg: c.max_slope,
+            max_step_m: c.max_step,
+            keep_out: x.keep_out.iter().map(|r| geometry(&placed(r, c))).collect(),
+            clearance_m: x.clearance,
+            ..Constraints::default()
+        },
+        cost: CostSpec {
+            model,
+            normal_weight: c.k,
+            zones: x
+                .zone
+                .iter()
+                .map(|(r, f)| Zone {
+                    geometry: geometry(&placed(r, c)),
+                    factor: *f,
+                })
+                .collect(),
+            layers: x
+                .slope_weight
+                .iter()
+                .map(|&w| LayerWeight {
+                    name: "slope".into(),
+                    weight: w,
+                    impassable_above: None,
+                })
+                .collect(),
+            ..CostSpec::default()
+        },
+        waypoints: 30,
+        cost_parameters: params.clone(),
+        ..PlanRequest::default()
+    };
+    let prepared = match plan::prepare(&t, &req) {
+        Ok(p) => p,
+        Err(PlanError::Invalid(_)) => return Err(false),
+        Err(e) => panic!("unexpected {e:?}"),
+    };
+    match plan::solve(&t, &prepared, 30, &Budget::default()) {
+        Ok(o) => Ok(o.path.cost),
+        Err(PlanError::NoPath { .. }) => Err(true),
+        Err(e) => panic!("unexpected {e:?}"),
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    #[test]
+    fn zones_clearance_and_layers_match_the_oracle(
+        c in prop_oneof![case_in(2..10), rolling_case_in(3..14)],
+        x in extras(),
+        energy in any::<bool>(),
+        rho in 0.0f64..1.0,
+    ) {
+        let mut params = CostParameters::default();
+        params.energy.regen_efficiency = rho;
+        let e = params.energy;
+        let k = c.k;
+        let (model, want) = if energy {
+            let base = move |d: f64, dz: f64, _: [f64; 3], _: [f64; 3]| {
+                let w = e.mass_kg * e.gravity_m_s2 * (e.rolling_resistance * d + dz);
+                (if w >= 0.0 { w / e.drive_efficiency } else { e.regen_efficiency * w }) / 3600.0
+            };
+            (CostModel::EnergyV1, oracle(&c, &x, &base))
+        } else {
+            let base = move |d: f64, dz: f64, a: [f64; 3], b: [f64; 3]| {
+                let dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+                (d * d + dz * dz).sqrt() * (1.0 + k * (1.0 - dot))
+            };
+            (CostModel::ReferenceV1, oracle(&c, &x, &base))
+        };
+        for algorithm in [Algorithm::Astar, Algorithm::Dijkstra] {
+            match (want, library(&c, &x, algorithm, model, &params)) {
+                (Some(w), Ok(got)) => prop_assert!(
+                    (got - w).abs() <= 1e-9 * w.abs().max(1e-9),
+                    "{algorithm:?} {model:?}: {got} vs oracle {w}"
+                ),
+                (None, Err(_)) => {}
+                (w, g) => prop_assert!(false, "{algorithm:?} {model:?}: oracle {w:?}, library {g:?}"),
+            }
+        }
+    }
+}
