@@ -26,6 +26,42 @@ fn inside(p: &Value, cx: f64, cy: f64, h: f64) -> bool {
     (x - cx).abs() <= h && (y - cy).abs() <= h
 }
 
+/// The arc length at which a polyline first enters the square (Liang-Barsky
+/// clipping per segment, from the test's own geometry).
+fn entry_arc_length(pts: &[Value], cx: f64, cy: f64, h: f64) -> f64 {
+    let xy = |p: &Value| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap());
+    let mut s = 0.0;
+    for w in pts.windows(2) {
+        let ((x0, y0), (x1, y1)) = (xy(&w[0]), xy(&w[1]));
+        let (dx, dy) = (x1 - x0, y1 - y0);
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        let mut ok = true;
+        for (p, q) in [
+            (-dx, x0 - (cx - h)),
+            (dx, cx + h - x0),
+            (-dy, y0 - (cy - h)),
+            (dy, cy + h - y0),
+        ] {
+            if p == 0.0 {
+                ok &= q >= 0.0;
+            } else {
+                let r = q / p;
+                if p < 0.0 {
+                    t0 = t0.max(r)
+                } else {
+                    t1 = t1.min(r)
+                }
+            }
+        }
+        let len = (dx * dx + dy * dy).sqrt();
+        if ok && t0 <= t1 {
+            return s + t0 * len;
+        }
+        s += len;
+    }
+    panic!("the path never enters the square");
+}
+
 #[tokio::test]
 async fn a_keep_out_across_the_thesis_path_moves_it_on_stored_and_inline_terrains() {
     let app = spawn_app().await;
@@ -65,6 +101,38 @@ async fn a_keep_out_across_the_thesis_path_moves_it_on_stored_and_inline_terrain
         costs.push(path["cost"].as_f64().unwrap());
     }
     assert_eq!(costs[0], costs[1], "stored and inline terrains plan alike");
+    // Yesterday's path against today's keep-out: one violation, where it enters.
+    let check = |path: &Vec<Value>| {
+        json!({"terrain": {"id": id}, "path": path.iter().map(|p| json!([p[0], p[1]])).collect::<Vec<_>>(),
+               "constraints": fenced.clone()})
+    };
+    let res = app.post_json("/v1/validate", &check(&pts)).await;
+    assert_eq!(res.status().as_u16(), 200);
+    let report: Value = res.json().await.unwrap();
+    assert_eq!(report["valid"], false, "{report}");
+    let v: Vec<&Value> = report["violations"].as_array().unwrap().iter().collect();
+    assert_eq!(v.len(), 1, "{report}");
+    assert_eq!(v[0]["code"], "keep-out");
+    let entry = entry_arc_length(&pts, cx, cy, h);
+    let s_m = v[0]["s_m"].as_f64().unwrap();
+    // Sampled every quarter cell (0.125 m on the thesis terrain).
+    assert!(
+        s_m >= entry - 1e-9 && s_m - entry <= 0.125 + 1e-9,
+        "reported {s_m} m, enters at {entry} m"
+    );
+    eprintln!(
+        "keep-out entered at {entry:.4} m along the old path; /v1/validate reports {s_m:.4} m"
+    );
+    // The path planned around it passes every check.
+    let (_, v) = plan(&app, job(json!({"id": id}), fenced.clone())).await;
+    let around = v["result"]["path"]["points"].as_array().unwrap().clone();
+    let report: Value = app
+        .post_json("/v1/validate", &check(&around))
+        .await
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(report["valid"], true, "{report}");
     assert!(costs[0] > free["result"]["path"]["cost"].as_f64().unwrap());
     // A penalty zone on the same square: the path leaves it or pays for it.
     let zoned = json!({"max_slope_deg": 30});
@@ -114,6 +182,43 @@ async fn bad_geometry_walls_clearance_and_other_planners_are_explained() {
     let (status, p) = plan(&app, base(json!({"keep_out": [hole], "clearance_m": 1.5}))).await;
     assert_eq!(status, 422, "{p}");
     assert_eq!(p["errors"][0]["field"], "start", "{p}");
+    // Path checks refuse what they cannot place.
+    for (body, field) in [
+        (
+            json!({"terrain": {"generator": "plane"}, "path": [[1.0, 1.0]]}),
+            "path",
+        ),
+        (
+            json!({"terrain": {"generator": "plane"}, "path": [{"lon": 1.0, "lat": 2.0}, [3.0, 3.0]]}),
+            "path[0]",
+        ),
+        (
+            json!({"terrain": {"generator": "plane"}, "path": [[1.0, 1.0], "x"]}),
+            "path[1]",
+        ),
+    ] {
+        let res = app.post_json("/v1/validate", &body).await;
+        assert_eq!(res.status().as_u16(), 422);
+        let p: Value = res.json().await.unwrap();
+        assert!(
+            p["errors"][0]["field"].as_str().unwrap().starts_with(field),
+            "{p}"
+        );
+    }
+    // Off the terrain, and over a step.
+    let body = json!({"terrain": {"generator": "plane", "rows": 40, "cols": 40},
+                      "path": [[10.0, 10.0], [70.0, 10.0]]});
+    let report: Value = app
+        .post_json("/v1/validate", &body)
+        .await
+        .json()
+        .await
+        .unwrap();
+    let off = &report["violations"][0];
+    assert_eq!(off["code"], "off-terrain", "{report}");
+    // The grid's last centre is at 50 m; the nearest cell changes half a cell beyond.
+    let s_off = off["s_m"].as_f64().unwrap();
+    assert!((40.0..41.0).contains(&s_off), "{report}");
     // Planners that do not apply zones say so.
     let mut j = base(json!({"keep_out": [square(5.0, 5.0, 1.0)]}));
     j["planner"] = json!({"algorithm": "rrt-star", "seed": 1});

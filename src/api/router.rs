@@ -2,7 +2,7 @@
 
 use super::auth::authenticate;
 use super::error::ApiError;
-use super::routes::{health, jobs, metrics, results, simulate, terrains};
+use super::routes::{health, jobs, metrics, results, simulate, terrains, validate};
 use super::state::AppState;
 use crate::jobs::Problem;
 use axum::Router;
@@ -69,6 +69,7 @@ fn v1_router() -> OpenApiRouter<AppState> {
         .routes(routes!(terrains::get_terrain, terrains::delete_terrain))
         .routes(routes!(terrains::get_layer))
         .routes(routes!(simulate::simulate_path))
+        .routes(routes!(validate::validate_path))
         .routes(routes!(results::job_result))
         .routes(routes!(results::render_terrain))
         .routes(routes!(results::render_world_file))

@@ -13,6 +13,7 @@ pub mod simulate;
 pub mod store;
 pub mod terrain_owners;
 pub mod terrains;
+pub mod validate;
 
 pub use job::{JobResult, JobStatus, JobView};
 pub use owner::ANONYMOUS;

@@ -7,6 +7,7 @@
 //! share the terrain's cost and validity ([`cost`]) and build their result the same
 //! way ([`output`]). Failures are [`error::PlanError`].
 
+pub mod check;
 pub mod cost;
 pub mod error;
 pub mod grid;

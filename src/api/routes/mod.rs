@@ -6,6 +6,7 @@ pub mod metrics;
 pub mod results;
 pub mod simulate;
 pub mod terrains;
+pub mod validate;
 
 use crate::api::error::{ApiError, ApiResult};
 use crate::jobs::Problem;

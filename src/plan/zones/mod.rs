@@ -69,15 +69,29 @@ pub fn wanted(req: &PlanRequest) -> bool {
 /// The built-in layers a job may weight.
 pub const BUILT_IN_LAYERS: [&str; 3] = ["slope", "step", "roughness"];
 
-/// Builds the overlay of a request on a terrain, or `None` when it uses nothing.
-pub fn build(terrain: &Terrain, req: &PlanRequest) -> Result<Option<Overlay>, Vec<FieldError>> {
-    if !wanted(req) {
-        return Ok(None);
+/// The request's keep-out polygons in the terrain's frame (checked).
+pub fn keep_out_polygons(
+    terrain: &Terrain,
+    req: &PlanRequest,
+) -> Result<Vec<Polygon>, Vec<FieldError>> {
+    let mut errs = Vec::new();
+    let (keep_out, _) = shapes(terrain, req, &mut errs);
+    if errs.is_empty() {
+        Ok(keep_out.into_iter().flatten().collect())
+    } else {
+        Err(errs)
     }
+}
+
+/// The keep-out and zone polygons of a request, per geometry, in the terrain frame.
+#[allow(clippy::type_complexity)]
+fn shapes(
+    terrain: &Terrain,
+    req: &PlanRequest,
+    errs: &mut Vec<FieldError>,
+) -> (Vec<Vec<Polygon>>, Vec<Vec<Polygon>>) {
     let grid = &terrain.grid;
     let (rows, cols, s, origin) = (grid.rows(), grid.cols(), grid.cell_size(), grid.origin());
-    let n = grid.len();
-    let mut errs = Vec::new();
     // Far off: more than 100 times the terrain's extent (and 10 km) from its
     // centre, which catches geometry in the wrong frame (UTM metres on a local
     // grid, lon/lat without `frame`) and leaves room for zones drawn generously.
@@ -138,16 +152,30 @@ pub fn build(terrain: &Terrain, req: &PlanRequest) -> Result<Option<Overlay>, Ve
         "constraints.keep_out",
         &mut req.constraints.keep_out.iter(),
         req.constraints.frame,
-        &mut errs,
+        errs,
         &mut budget,
     );
     let zones = shapes(
         "cost.zones",
         &mut req.cost.zones.iter().map(|z| &z.geometry),
         req.cost.frame,
-        &mut errs,
+        errs,
         &mut budget,
     );
+    (keep_out, zones)
+}
+
+/// Builds the overlay of a request on a terrain, or `None` when it uses nothing.
+pub fn build(terrain: &Terrain, req: &PlanRequest) -> Result<Option<Overlay>, Vec<FieldError>> {
+    if !wanted(req) {
+        return Ok(None);
+    }
+    let grid = &terrain.grid;
+    let (rows, cols, s, origin) = (grid.rows(), grid.cols(), grid.cell_size(), grid.origin());
+    let n = grid.len();
+    let mut errs = Vec::new();
+    let (keep_out, zones) = shapes(terrain, req, &mut errs);
+
     for (i, z) in req.cost.zones.iter().enumerate() {
         if !(z.factor.is_finite() && (1.0..=1e6).contains(&z.factor)) {
             errs.push(FieldError::new(

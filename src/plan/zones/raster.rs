@@ -69,6 +69,31 @@ pub fn fill(
     }
 }
 
+/// Whether a point is inside a polygon (even-odd over its rings) or on its boundary.
+pub fn contains(poly: &Polygon, p: [f64; 2]) -> bool {
+    let mut odd = false;
+    for ring in poly {
+        for e in ring.windows(2) {
+            let (a, b) = (e[0], e[1]);
+            let cross = (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
+            let within = p[0] >= a[0].min(b[0])
+                && p[0] <= a[0].max(b[0])
+                && p[1] >= a[1].min(b[1])
+                && p[1] <= a[1].max(b[1]);
+            if cross == 0.0 && within {
+                return true;
+            }
+            if (a[1] <= p[1]) != (b[1] <= p[1]) {
+                let x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
+                if p[0] < x {
+                    odd = !odd;
+                }
+            }
+        }
+    }
+    odd
+}
+
 /// Exact squared Euclidean distance transform (Felzenszwalb and Huttenlocher 2012),
 /// in cells^2: for every cell, the squared distance to the nearest `source` cell
 /// (`f64::INFINITY` when there is none). Separable: columns, then rows, each a lower

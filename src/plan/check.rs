@@ -1,0 +1,253 @@
+//! Checking a path someone already has against a terrain, the job's limits and
+//! today's zones and layers (`POST /v1/validate`): every stretch that breaks a rule,
+//! with its arc length, position, worst value and the limit.
+//!
+//! The polyline is sampled every quarter cell. At each sample the cell whose centre
+//! is nearest gives height, slope and the overlay's verdicts (clearance, layers); a
+//! keep-out is tested on the sample point itself, so its arc length is exact to the
+//! sampling step. Consecutive samples breaking the same rule are one violation,
+//! reported where the stretch starts, with the worst value along it.
+
+use super::cost::{CellVerdict, cell_verdict};
+use super::request::PlanRequest;
+use super::trajectory::tilt_at;
+use super::zones::{self, CLEARANCE, LAYER, geometry::Polygon, raster};
+use crate::field::FieldError;
+use crate::terrain::Terrain;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+/// One broken rule along the path.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Violation {
+    /// `slope`, `step`, `pitch`, `roll`, `keep-out`, `clearance`, `layer`,
+    /// `off-terrain` or `no-data`.
+    pub code: String,
+    /// Arc length (horizontal) along the path where the stretch starts, m.
+    pub s_m: f64,
+    /// Where it starts: terrain x, m.
+    pub x: f64,
+    /// Where it starts: terrain y, m.
+    pub y: f64,
+    /// The worst value along the stretch: degrees for slope, pitch and roll,
+    /// metres for step; 0 for keep-out, layer, off-terrain and no-data; for
+    /// clearance, the clearance the stretch lacks (`constraints.clearance_m`).
+    pub value: f64,
+    /// The limit it broke.
+    pub limit: f64,
+    /// Horizontal length of the stretch, m.
+    pub length_m: f64,
+}
+
+/// What `POST /v1/validate` answers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct CheckReport {
+    /// True when no rule is broken anywhere along the path.
+    pub valid: bool,
+    /// Every stretch that breaks a rule, in order along the path.
+    pub violations: Vec<Violation>,
+    /// Horizontal length of the path, m.
+    pub length_m: f64,
+    /// Points sampled along it.
+    pub samples: usize,
+}
+
+/// Most samples a check takes (a path of 4 million quarter cells).
+pub const MAX_SAMPLES: usize = 1 << 22;
+
+/// Checks `points` (terrain x/y) against the request's limits, zones and layers.
+pub fn check(
+    terrain: &Terrain,
+    req: &PlanRequest,
+    points: &[[f64; 2]],
+) -> Result<CheckReport, Vec<FieldError>> {
+    let grid = &terrain.grid;
+    let s = grid.cell_size();
+    let c = &req.constraints;
+    let overlay = zones::build(terrain, req)?;
+    let keep_out: Vec<Polygon> = zones::keep_out_polygons(terrain, req)?;
+    let step = s / 4.0;
+    let total: f64 = points
+        .windows(2)
+        .map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt())
+        .sum();
+    if total / step > MAX_SAMPLES as f64 {
+        return Err(vec![FieldError::new(
+            "path",
+            format!("the path is {total:.0} m long: more than {MAX_SAMPLES} quarter-cell samples"),
+        )]);
+    }
+    let mut out: Vec<Violation> = Vec::new();
+    // The open stretch of each code: index into `out`.
+    let mut open: Vec<(&'static str, usize)> = Vec::new();
+    let mut seen_now: Vec<&'static str> = Vec::new();
+    let mut prev_cell: Option<usize> = None;
+    let mut s_m = 0.0;
+    let mut samples = 0usize;
+    let report = |code: &'static str,
+                  s_m: f64,
+                  p: [f64; 2],
+                  value: f64,
+                  limit: f64,
+                  out: &mut Vec<Violation>,
+                  open: &mut Vec<(&'static str, usize)>,
+                  seen: &mut Vec<&'static str>| {
+        seen.push(code);
+        if let Some(&(_, k)) = open.iter().find(|o| o.0 == code) {
+            let v = &mut out[k];
+            v.value = v.value.max(value);
+            v.length_m = s_m - v.s_m;
+        } else {
+            open.push((code, out.len()));
+            out.push(Violation {
+                code: code.to_string(),
+                s_m,
+                x: p[0],
+                y: p[1],
+                value,
+                limit,
+                length_m: 0.0,
+            });
+        }
+    };
+    for (k, w) in points.windows(2).enumerate() {
+        let (a, b) = (w[0], w[1]);
+        let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+        let heading = (b[1] - a[1]).atan2(b[0] - a[0]);
+        let n = ((len / step).ceil() as usize).max(1);
+        // The first segment includes its start; the others start after it.
+        let first = usize::from(k > 0);
+        for i in first..=n {
+            let t = i as f64 / n as f64;
+            let p = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+            let here = s_m + t * len;
+            samples += 1;
+            seen_now.clear();
+            match grid.nearest_cell(p[0], p[1]) {
+                None => report(
+                    "off-terrain",
+                    here,
+                    p,
+                    0.0,
+                    0.0,
+                    &mut out,
+                    &mut open,
+                    &mut seen_now,
+                ),
+                Some((r, col)) => {
+                    let j = grid.index(r, col);
+                    match cell_verdict(terrain, c.max_slope_deg, j) {
+                        CellVerdict::Missing | CellVerdict::NoNormal => report(
+                            "no-data",
+                            here,
+                            p,
+                            0.0,
+                            0.0,
+                            &mut out,
+                            &mut open,
+                            &mut seen_now,
+                        ),
+                        CellVerdict::TooSteep { slope_deg } => report(
+                            "slope",
+                            here,
+                            p,
+                            slope_deg,
+                            c.max_slope_deg,
+                            &mut out,
+                            &mut open,
+                            &mut seen_now,
+                        ),
+                        CellVerdict::Ok => {}
+                    }
+                    if let (Some(max), Some(pj)) = (c.max_step_m, prev_cell)
+                        && pj != j
+                    {
+                        let dz = (grid.heights()[j] - grid.heights()[pj]).abs();
+                        if dz > max {
+                            report("step", here, p, dz, max, &mut out, &mut open, &mut seen_now);
+                        }
+                    }
+                    prev_cell = Some(j);
+                    let (pitch, roll) = tilt_at(terrain, p[0], p[1], heading);
+                    if let Some(m) = c.max_pitch_deg
+                        && pitch.abs() > m
+                    {
+                        report(
+                            "pitch",
+                            here,
+                            p,
+                            pitch.abs(),
+                            m,
+                            &mut out,
+                            &mut open,
+                            &mut seen_now,
+                        );
+                    }
+                    if let Some(m) = c.max_roll_deg
+                        && roll.abs() > m
+                    {
+                        report(
+                            "roll",
+                            here,
+                            p,
+                            roll.abs(),
+                            m,
+                            &mut out,
+                            &mut open,
+                            &mut seen_now,
+                        );
+                    }
+                    if keep_out.iter().any(|poly| raster::contains(poly, p)) {
+                        report(
+                            "keep-out",
+                            here,
+                            p,
+                            0.0,
+                            0.0,
+                            &mut out,
+                            &mut open,
+                            &mut seen_now,
+                        );
+                    }
+                    if let Some(ov) = &overlay {
+                        match ov.closed[j] {
+                            CLEARANCE => {
+                                let limit = c.clearance_m.unwrap_or(0.0);
+                                report(
+                                    "clearance",
+                                    here,
+                                    p,
+                                    limit,
+                                    limit,
+                                    &mut out,
+                                    &mut open,
+                                    &mut seen_now,
+                                )
+                            }
+                            LAYER => report(
+                                "layer",
+                                here,
+                                p,
+                                0.0,
+                                0.0,
+                                &mut out,
+                                &mut open,
+                                &mut seen_now,
+                            ),
+                            _ => {}
+                        }
+                    }
+                }
+            }
+            // A code not seen at this sample ends its stretch.
+            open.retain(|o| seen_now.contains(&o.0));
+        }
+        s_m += len;
+    }
+    Ok(CheckReport {
+        valid: out.is_empty(),
+        violations: out,
+        length_m: total,
+        samples,
+    })
+}
