@@ -4,8 +4,9 @@
 //!
 //! The polyline is sampled every quarter cell. At each sample the cell whose centre
 //! is nearest gives height, slope and the overlay's verdicts (clearance, layers); a
-//! keep-out is tested on the sample point itself, so its arc length is exact to the
-//! sampling step. Consecutive samples breaking the same rule are one violation,
+//! keep-out is tested on the sample point itself where its cells are near, so its
+//! arc length is exact to the sampling step (a sliver thinner than a cell that
+//! holds no cell centre is invisible here, as it is to the planner). Consecutive samples breaking the same rule are one violation,
 //! reported where the stretch starts, with the worst value along it.
 
 use super::cost::{CellVerdict, cell_verdict};
@@ -52,8 +53,8 @@ pub struct CheckReport {
     pub samples: usize,
 }
 
-/// Most samples a check takes (a path of 4 million quarter cells).
-pub const MAX_SAMPLES: usize = 1 << 22;
+/// Most samples a check takes (a path of a million quarter cells).
+pub const MAX_SAMPLES: usize = 1 << 20;
 
 /// Checks `points` (terrain x/y) against the request's limits, zones and layers.
 pub fn check(
@@ -197,7 +198,16 @@ pub fn check(
                             &mut seen_now,
                         );
                     }
-                    if keep_out.iter().any(|poly| raster::contains(poly, p)) {
+                    // The exact polygon test only where the cells say a keep-out is
+                    // near (the sample's cell or a neighbour is in one), so a long
+                    // path over a large zone costs O(samples), not O(samples x vertices).
+                    let near_keep_out = overlay.as_ref().is_some_and(|ov| {
+                        (r.saturating_sub(1)..=(r + 1).min(grid.rows() - 1)).any(|rr| {
+                            (col.saturating_sub(1)..=(col + 1).min(grid.cols() - 1))
+                                .any(|cc| ov.closed[grid.index(rr, cc)] == zones::KEEP_OUT)
+                        })
+                    });
+                    if near_keep_out && keep_out.iter().any(|poly| raster::contains(poly, p)) {
                         report(
                             "keep-out",
                             here,
