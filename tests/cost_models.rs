@@ -35,7 +35,7 @@ fn time_s(p: &TimeParams, lim: f64, d: f64, dz: f64) -> f64 {
 }
 
 /// The cheapest start-to-goal cost, or `None` (unreachable, or an endpoint blocked).
-fn bellman_ford(c: &Case, cost: impl Fn(f64, f64) -> f64) -> Option<f64> {
+fn cheapest(c: &Case, cost: impl Fn(f64, f64) -> f64) -> Option<f64> {
     let ok = |(r, q): (usize, usize)| {
         normal(c, r, q).is_some_and(|n| n[2].acos().to_degrees() <= c.max_slope)
     };
@@ -46,21 +46,7 @@ fn bellman_ford(c: &Case, cost: impl Fn(f64, f64) -> f64) -> Option<f64> {
         .into_iter()
         .map(|(u, v, d, dz, _, _)| (u, v, cost(d, dz)))
         .collect();
-    let n = c.rows * c.cols;
-    let mut dist = vec![f64::INFINITY; n];
-    dist[c.start.0 * c.cols + c.start.1] = 0.0;
-    for _ in 0..n {
-        let mut changed = false;
-        for &(u, v, w) in &edges {
-            if dist[u] + w < dist[v] {
-                dist[v] = dist[u] + w;
-                changed = true;
-            }
-        }
-        if !changed {
-            break;
-        }
-    }
+    let dist = bellman_ford(c.rows * c.cols, &edges, c.start.0 * c.cols + c.start.1);
     let d = dist[c.goal.0 * c.cols + c.goal.1];
     d.is_finite().then_some(d)
 }
@@ -152,8 +138,8 @@ proptest! {
         let t = params.time;
         let lim = c.max_slope;
         let want = match model {
-            CostModel::EnergyV1 => bellman_ford(&c, |d, dz| energy_wh(&e, d, dz)),
-            _ => bellman_ford(&c, |d, dz| time_s(&t, lim, d, dz)),
+            CostModel::EnergyV1 => cheapest(&c, |d, dz| energy_wh(&e, d, dz)),
+            _ => cheapest(&c, |d, dz| time_s(&t, lim, d, dz)),
         };
         for algorithm in [Algorithm::Astar, Algorithm::Dijkstra] {
             let got = library(&c, &request(&c, algorithm, model, &params));

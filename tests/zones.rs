@@ -163,20 +163,7 @@ fn oracle(c: &Case, x: &Extras, base: &dyn Fn(f64, f64, [f64; 3], [f64; 3]) -> f
             (u, v, w)
         })
         .collect();
-    let mut dist = vec![f64::INFINITY; n];
-    dist[start] = 0.0;
-    for _ in 0..n {
-        let mut changed = false;
-        for &(u, v, w) in &edges {
-            if dist[u] + w < dist[v] {
-                dist[v] = dist[u] + w;
-                changed = true;
-            }
-        }
-        if !changed {
-            break;
-        }
-    }
+    let dist = bellman_ford(n, &edges, start);
     dist[goal].is_finite().then_some(dist[goal])
 }
 

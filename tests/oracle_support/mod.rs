@@ -206,3 +206,23 @@ pub fn moves_with(c: &Case, closed: &[bool]) -> Vec<Move> {
     }
     out
 }
+
+/// Cheapest costs from `start` over directed `edges` (negative weights allowed, no
+/// negative cycles): Bellman-Ford, which needs no potential for regeneration.
+pub fn bellman_ford(n: usize, edges: &[(usize, usize, f64)], start: usize) -> Vec<f64> {
+    let mut dist = vec![f64::INFINITY; n];
+    dist[start] = 0.0;
+    for _ in 0..n {
+        let mut changed = false;
+        for &(u, v, w) in edges {
+            if dist[u] + w < dist[v] {
+                dist[v] = dist[u] + w;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    dist
+}

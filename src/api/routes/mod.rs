@@ -36,6 +36,24 @@ pub fn require_json(headers: &HeaderMap) -> ApiResult<()> {
     }
 }
 
+/// A JSON request body decoded by `decode`: read under the body limit, required
+/// to be JSON, every decode error a problem naming its field (400 syntax, 422 values).
+pub async fn json_body<T>(
+    state: &crate::api::state::AppState,
+    headers: &HeaderMap,
+    body: axum::body::Body,
+    decode: impl FnOnce(&[u8]) -> Result<T, crate::jobs::DecodeError>,
+) -> ApiResult<T> {
+    let body = read_body(state, body).await?;
+    require_json(headers)?;
+    decode(&body).map_err(|e| {
+        ApiError(match e {
+            crate::jobs::DecodeError::Syntax(f) => Problem::malformed(f),
+            crate::jobs::DecodeError::Invalid(errs) => Problem::invalid(errs),
+        })
+    })
+}
+
 /// Runs blocking work (terrain generation, layers) off the async runtime.
 pub async fn blocking<T: Send + 'static>(
     f: impl FnOnce() -> Result<T, Problem> + Send + 'static,

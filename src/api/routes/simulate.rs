@@ -1,11 +1,11 @@
 //! `/v1/simulate`: drive a client-supplied path with the rover model.
 
-use super::{blocking, read_body, require_json};
+use super::{blocking, json_body};
 use crate::api::auth::Owner;
-use crate::api::error::{ApiError, ApiResult};
+use crate::api::error::ApiResult;
 use crate::api::state::AppState;
+use crate::jobs::Problem;
 use crate::jobs::simulate::SimulateRequest;
-use crate::jobs::{DecodeError, Problem};
 use crate::rover::SimulationResult;
 use axum::Json;
 use axum::body::Body;
@@ -32,14 +32,7 @@ pub async fn simulate_path(
     headers: HeaderMap,
     body: Body,
 ) -> ApiResult<Json<SimulationResult>> {
-    let body = read_body(&state, body).await?;
-    require_json(&headers)?;
-    let req = SimulateRequest::from_json(&body).map_err(|e| {
-        ApiError(match e {
-            DecodeError::Syntax(f) => Problem::malformed(f),
-            DecodeError::Invalid(errs) => Problem::invalid(errs),
-        })
-    })?;
+    let req = json_body(&state, &headers, body, SimulateRequest::from_json).await?;
     let svc = state.service.clone();
     blocking(move || svc.simulate_path(&owner.0, &req))
         .await

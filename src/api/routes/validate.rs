@@ -1,11 +1,11 @@
 //! `/v1/validate`: check a client's path against a terrain, limits, zones and layers.
 
-use super::{blocking, read_body, require_json};
+use super::{blocking, json_body};
 use crate::api::auth::Owner;
-use crate::api::error::{ApiError, ApiResult};
+use crate::api::error::ApiResult;
 use crate::api::state::AppState;
+use crate::jobs::Problem;
 use crate::jobs::validate::ValidateRequest;
-use crate::jobs::{DecodeError, Problem};
 use crate::plan::check::CheckReport;
 use axum::Json;
 use axum::body::Body;
@@ -33,14 +33,7 @@ pub async fn validate_path(
     headers: HeaderMap,
     body: Body,
 ) -> ApiResult<Json<CheckReport>> {
-    let body = read_body(&state, body).await?;
-    require_json(&headers)?;
-    let req = ValidateRequest::from_json(&body).map_err(|e| {
-        ApiError(match e {
-            DecodeError::Syntax(f) => Problem::malformed(f),
-            DecodeError::Invalid(errs) => Problem::invalid(errs),
-        })
-    })?;
+    let req = json_body(&state, &headers, body, ValidateRequest::from_json).await?;
     let svc = state.service.clone();
     blocking(move || svc.validate_path(&owner.0, &req))
         .await
