@@ -80,8 +80,8 @@ fn request(
     }
 }
 
-/// A found path: cost, cells, energy_wh, time_s.
-type Found = (f64, Vec<[usize; 2]>, f64, f64);
+/// A found path: cost, cells, energy_wh, time_s, and whether it claims optimality.
+type Found = (f64, Vec<[usize; 2]>, f64, f64, bool);
 
 /// Ok(the path) or Err(true) = no path, Err(false) = an endpoint refused.
 fn library(c: &Case, req: &PlanRequest) -> Result<Found, bool> {
@@ -93,7 +93,13 @@ fn library(c: &Case, req: &PlanRequest) -> Result<Found, bool> {
         Err(e) => panic!("unexpected {e:?}"),
     };
     match plan::solve(&t, &prepared, 30, &Budget::default()) {
-        Ok(o) => Ok((o.path.cost, o.path.cells, o.path.energy_wh, o.path.time_s)),
+        Ok(o) => Ok((
+            o.path.cost,
+            o.path.cells,
+            o.path.energy_wh,
+            o.path.time_s,
+            o.path.optimal,
+        )),
         Err(PlanError::NoPath { .. }) => Err(true),
         Err(e) => panic!("unexpected {e:?}"),
     }
@@ -142,9 +148,14 @@ proptest! {
             _ => cheapest(&c, |d, dz| time_s(&t, lim, d, dz)),
         };
         for algorithm in [Algorithm::Astar, Algorithm::Dijkstra] {
-            let got = library(&c, &request(&c, algorithm, model, &params));
+            let mut req = request(&c, algorithm, model, &params);
+            // The request's distance heuristic does not apply to these models, and
+            // must not make an exact answer claim less.
+            req.planner.heuristic = rover_planner::plan::HeuristicKind::Manhattan;
+            let got = library(&c, &req);
             match (want, got) {
-                (Some(w), Ok((cost, cells, wh, s))) => {
+                (Some(w), Ok((cost, cells, wh, s, optimal))) => {
+                    prop_assert!(optimal, "an exact search says optimal");
                     prop_assert!(close(cost, w), "{algorithm:?} {model:?}: {cost} vs oracle {w}");
                     let e_along = along(&c, &cells, |d, dz| energy_wh(&e, d, dz));
                     let t_along = along(&c, &cells, |d, dz| time_s(&t, lim, d, dz));

@@ -31,6 +31,11 @@ pub enum GridFailure {
 
 /// Whether the heuristic is admissible and consistent for this setup.
 fn consistent(p: &GridSetup) -> bool {
+    // `energy-v1` and `time-v1` use their own bounds (`objective.rs`), whatever
+    // `planner.heuristic` says; validation admits only astar and dijkstra for them.
+    if p.model != CostModel::ReferenceV1 {
+        return true;
+    }
     match p.algorithm {
         Algorithm::Dijkstra => true,
         Algorithm::Astar => match p.heuristic {
