@@ -7,6 +7,7 @@ use rover_planner::plan::{
     PlanRequest, PlannerSpec,
 };
 use rover_planner::terrain::{Grid, Terrain};
+
 mod oracle_support;
 
 use oracle_support::*;
@@ -21,17 +22,22 @@ fn oracle(c: &Case) -> Option<f64> {
 /// As [`oracle`], ending at any cell whose centre is within `tol` metres of the goal.
 fn oracle_tol(c: &Case, tol: f64) -> Option<f64> {
     let n = c.rows * c.cols;
-    let normals: Vec<Option<[f64; 3]>> =
-        (0..n).map(|i| normal(c, i / c.cols, i % c.cols)).collect();
-    let ok: Vec<bool> = normals
-        .iter()
-        .map(|nm| nm.is_some_and(|v| v[2].acos().to_degrees() <= c.max_slope))
-        .collect();
-    let idx = |r: usize, q: usize| r * c.cols + q;
-    let (s, g) = (idx(c.start.0, c.start.1), idx(c.goal.0, c.goal.1));
-    if !ok[s] || !ok[g] {
+    let ok = |r: usize, q: usize| {
+        normal(c, r, q).is_some_and(|v| v[2].acos().to_degrees() <= c.max_slope)
+    };
+    if !ok(c.start.0, c.start.1) || !ok(c.goal.0, c.goal.1) {
         return None;
     }
+    // The spec's moves with their `reference-v1` costs, by origin cell.
+    let mut out: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
+    for (u, v, horiz, dz, a, b) in moves(c) {
+        let dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        out[u].push((
+            v,
+            (horiz * horiz + dz * dz).sqrt() * (1.0 + c.k * (1.0 - dot)),
+        ));
+    }
+    let (s, g) = (c.start.0 * c.cols + c.start.1, c.goal.0 * c.cols + c.goal.1);
     let mut dist = vec![f64::INFINITY; n];
     let mut heap = BinaryHeap::new();
     dist[s] = 0.0;
@@ -47,42 +53,10 @@ fn oracle_tol(c: &Case, tol: f64) -> Option<f64> {
         if u == g || dist_goal <= tol {
             return Some(d);
         }
-        let (r, q) = ((u / c.cols) as i64, (u % c.cols) as i64);
-        for dr in -1i64..=1 {
-            for dq in -1i64..=1 {
-                if (dr == 0 && dq == 0) || (c.conn == 4 && dr != 0 && dq != 0) {
-                    continue;
-                }
-                let (nr, nq) = (r + dr, q + dq);
-                if nr < 0 || nq < 0 || nr >= c.rows as i64 || nq >= c.cols as i64 {
-                    continue;
-                }
-                let v = idx(nr as usize, nq as usize);
-                if !ok[v] {
-                    continue;
-                }
-                if dr != 0
-                    && dq != 0
-                    && !(ok[idx(r as usize, nq as usize)] && ok[idx(nr as usize, q as usize)])
-                {
-                    continue;
-                }
-                let dz = c.z[v] - c.z[u];
-                if c.max_step.is_some_and(|m| dz.abs() > m) {
-                    continue;
-                }
-                let horiz = if dr != 0 && dq != 0 {
-                    c.s * 2f64.sqrt()
-                } else {
-                    c.s
-                };
-                let (a, b) = (normals[u].unwrap(), normals[v].unwrap());
-                let dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-                let cost = (horiz * horiz + dz * dz).sqrt() * (1.0 + c.k * (1.0 - dot));
-                if d + cost < dist[v] {
-                    dist[v] = d + cost;
-                    heap.push(Reverse((ordered(d + cost), v)));
-                }
+        for &(v, cost) in &out[u] {
+            if d + cost < dist[v] {
+                dist[v] = d + cost;
+                heap.push(Reverse((ordered(d + cost), v)));
             }
         }
     }

@@ -7,8 +7,9 @@ use super::service::Service;
 use super::simulate::MAX_PATH_POINTS;
 use crate::field::{self, FieldError};
 use crate::plan::check::{self, CheckReport};
+use crate::plan::prepare::location_point;
 use crate::plan::{Constraints, CostSpec, Location, PlanRequest};
-use crate::terrain::{Terrain, TerrainSpec};
+use crate::terrain::TerrainSpec;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -82,40 +83,6 @@ impl ValidateRequest {
     }
 }
 
-/// A location as terrain x/y, or why it has none.
-fn point(terrain: &Terrain, l: &Location, at: &str) -> Result<[f64; 2], FieldError> {
-    let g = &terrain.grid;
-    match (l.row, l.col, l.x, l.y, l.lon, l.lat) {
-        (Some(r), Some(c), None, None, None, None) => {
-            if r < 0 || c < 0 || r as usize >= g.rows() || c as usize >= g.cols() {
-                return Err(FieldError::new(
-                    at,
-                    format!("cell ({r},{c}) is outside the grid"),
-                ));
-            }
-            let (x, y) = g.xy(r as usize, c as usize);
-            Ok([x, y])
-        }
-        (None, None, Some(x), Some(y), None, None) if x.is_finite() && y.is_finite() => Ok([x, y]),
-        (None, None, None, None, Some(lon), Some(lat)) => {
-            let crs = g.crs().ok_or_else(|| {
-                FieldError::new(
-                    at,
-                    "the terrain has no CRS, so lon/lat cannot be placed on it",
-                )
-            })?;
-            crs.lonlat()
-                .and_then(|t| t.from_lonlat(lon, lat))
-                .map(|(x, y)| [x, y])
-                .map_err(|e| FieldError::new(at, e.0))
-        }
-        _ => Err(FieldError::new(
-            at,
-            "give one of: [x, y]; {\"x\", \"y\"}; {\"lon\", \"lat\"}; {\"row\", \"col\"}",
-        )),
-    }
-}
-
 impl Service {
     /// Resolves the terrain and checks the path (blocking; bounded by
     /// [`check::MAX_SAMPLES`]).
@@ -129,7 +96,7 @@ impl Service {
             .path
             .iter()
             .enumerate()
-            .map(|(i, l)| point(&terrain, l, &format!("path[{i}]")))
+            .map(|(i, l)| location_point(&terrain, l, &format!("path[{i}]")))
             .collect::<Result<Vec<_>, _>>()
             .map_err(|e| Problem::invalid(vec![e]))?;
         let plan_req = PlanRequest {

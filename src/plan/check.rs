@@ -12,7 +12,7 @@
 use super::cost::{CellVerdict, cell_verdict};
 use super::request::PlanRequest;
 use super::trajectory::tilt_at;
-use super::zones::{self, CLEARANCE, LAYER, geometry::Polygon, raster};
+use super::zones::{self, CLEARANCE, LAYER, raster};
 use crate::field::FieldError;
 use crate::terrain::Terrain;
 use serde::{Deserialize, Serialize};
@@ -56,6 +56,47 @@ pub struct CheckReport {
 /// Most samples a check takes (a path of a million quarter cells).
 pub const MAX_SAMPLES: usize = 1 << 20;
 
+/// The violations found so far, and the stretches still open at the last sample.
+#[derive(Default)]
+struct Stretches {
+    out: Vec<Violation>,
+    /// Codes broken at the previous sample, with their violation's index.
+    open: Vec<(&'static str, usize)>,
+    /// Codes broken at the current sample.
+    now: Vec<&'static str>,
+}
+
+impl Stretches {
+    /// The sample at arc length `s_m`, point `p`, breaks `code`: extends its open
+    /// stretch (keeping the worst value) or starts one.
+    fn hit(&mut self, code: &'static str, s_m: f64, p: [f64; 2], value: f64, limit: f64) {
+        self.now.push(code);
+        if let Some(&(_, k)) = self.open.iter().find(|o| o.0 == code) {
+            let v = &mut self.out[k];
+            v.value = v.value.max(value);
+            v.length_m = s_m - v.s_m;
+        } else {
+            self.open.push((code, self.out.len()));
+            self.out.push(Violation {
+                code: code.to_string(),
+                s_m,
+                x: p[0],
+                y: p[1],
+                value,
+                limit,
+                length_m: 0.0,
+            });
+        }
+    }
+
+    /// The sample is done: a code it did not break ends its stretch.
+    fn next_sample(&mut self) {
+        let Self { open, now, .. } = self;
+        open.retain(|o| now.contains(&o.0));
+        now.clear();
+    }
+}
+
 /// Checks `points` (terrain x/y) against the request's limits, zones and layers.
 pub fn check(
     terrain: &Terrain,
@@ -65,8 +106,7 @@ pub fn check(
     let grid = &terrain.grid;
     let s = grid.cell_size();
     let c = &req.constraints;
-    let overlay = zones::build(terrain, req)?;
-    let keep_out: Vec<Polygon> = zones::keep_out_polygons(terrain, req)?;
+    let (overlay, keep_out) = zones::build_with_keep_out(terrain, req)?;
     let step = s / 4.0;
     let total: f64 = points
         .windows(2)
@@ -78,39 +118,11 @@ pub fn check(
             format!("the path is {total:.0} m long: more than {MAX_SAMPLES} quarter-cell samples"),
         )]);
     }
-    let mut out: Vec<Violation> = Vec::new();
-    // The open stretch of each code: index into `out`.
-    let mut open: Vec<(&'static str, usize)> = Vec::new();
-    let mut seen_now: Vec<&'static str> = Vec::new();
+    let tilt_limited = c.max_pitch_deg.is_some() || c.max_roll_deg.is_some();
+    let mut st = Stretches::default();
     let mut prev_cell: Option<usize> = None;
     let mut s_m = 0.0;
     let mut samples = 0usize;
-    let report = |code: &'static str,
-                  s_m: f64,
-                  p: [f64; 2],
-                  value: f64,
-                  limit: f64,
-                  out: &mut Vec<Violation>,
-                  open: &mut Vec<(&'static str, usize)>,
-                  seen: &mut Vec<&'static str>| {
-        seen.push(code);
-        if let Some(&(_, k)) = open.iter().find(|o| o.0 == code) {
-            let v = &mut out[k];
-            v.value = v.value.max(value);
-            v.length_m = s_m - v.s_m;
-        } else {
-            open.push((code, out.len()));
-            out.push(Violation {
-                code: code.to_string(),
-                s_m,
-                x: p[0],
-                y: p[1],
-                value,
-                limit,
-                length_m: 0.0,
-            });
-        }
-    };
     for (k, w) in points.windows(2).enumerate() {
         let (a, b) = (w[0], w[1]);
         let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
@@ -123,140 +135,71 @@ pub fn check(
             let p = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
             let here = s_m + t * len;
             samples += 1;
-            seen_now.clear();
-            match grid.nearest_cell(p[0], p[1]) {
-                None => report(
-                    "off-terrain",
-                    here,
-                    p,
-                    0.0,
-                    0.0,
-                    &mut out,
-                    &mut open,
-                    &mut seen_now,
-                ),
-                Some((r, col)) => {
-                    let j = grid.index(r, col);
-                    match cell_verdict(terrain, c.max_slope_deg, j) {
-                        CellVerdict::Missing | CellVerdict::NoNormal => report(
-                            "no-data",
-                            here,
-                            p,
-                            0.0,
-                            0.0,
-                            &mut out,
-                            &mut open,
-                            &mut seen_now,
-                        ),
-                        CellVerdict::TooSteep { slope_deg } => report(
-                            "slope",
-                            here,
-                            p,
-                            slope_deg,
-                            c.max_slope_deg,
-                            &mut out,
-                            &mut open,
-                            &mut seen_now,
-                        ),
-                        CellVerdict::Ok => {}
-                    }
-                    if let (Some(max), Some(pj)) = (c.max_step_m, prev_cell)
-                        && pj != j
-                    {
-                        let dz = (grid.heights()[j] - grid.heights()[pj]).abs();
-                        if dz > max {
-                            report("step", here, p, dz, max, &mut out, &mut open, &mut seen_now);
-                        }
-                    }
-                    prev_cell = Some(j);
-                    let (pitch, roll) = tilt_at(terrain, p[0], p[1], heading);
-                    if let Some(m) = c.max_pitch_deg
-                        && pitch.abs() > m
-                    {
-                        report(
-                            "pitch",
-                            here,
-                            p,
-                            pitch.abs(),
-                            m,
-                            &mut out,
-                            &mut open,
-                            &mut seen_now,
-                        );
-                    }
-                    if let Some(m) = c.max_roll_deg
-                        && roll.abs() > m
-                    {
-                        report(
-                            "roll",
-                            here,
-                            p,
-                            roll.abs(),
-                            m,
-                            &mut out,
-                            &mut open,
-                            &mut seen_now,
-                        );
-                    }
-                    // The exact polygon test only where the cells say a keep-out is
-                    // near (the sample's cell or a neighbour is in one), so a long
-                    // path over a large zone costs O(samples), not O(samples x vertices).
-                    let near_keep_out = overlay.as_ref().is_some_and(|ov| {
-                        (r.saturating_sub(1)..=(r + 1).min(grid.rows() - 1)).any(|rr| {
-                            (col.saturating_sub(1)..=(col + 1).min(grid.cols() - 1))
-                                .any(|cc| ov.closed[grid.index(rr, cc)] == zones::KEEP_OUT)
-                        })
-                    });
-                    if near_keep_out && keep_out.iter().any(|poly| raster::contains(poly, p)) {
-                        report(
-                            "keep-out",
-                            here,
-                            p,
-                            0.0,
-                            0.0,
-                            &mut out,
-                            &mut open,
-                            &mut seen_now,
-                        );
-                    }
-                    if let Some(ov) = &overlay {
-                        match ov.closed[j] {
-                            CLEARANCE => {
-                                let limit = c.clearance_m.unwrap_or(0.0);
-                                report(
-                                    "clearance",
-                                    here,
-                                    p,
-                                    limit,
-                                    limit,
-                                    &mut out,
-                                    &mut open,
-                                    &mut seen_now,
-                                )
-                            }
-                            LAYER => report(
-                                "layer",
-                                here,
-                                p,
-                                0.0,
-                                0.0,
-                                &mut out,
-                                &mut open,
-                                &mut seen_now,
-                            ),
-                            _ => {}
-                        }
-                    }
+            let Some((r, col)) = grid.nearest_cell(p[0], p[1]) else {
+                st.hit("off-terrain", here, p, 0.0, 0.0);
+                st.next_sample();
+                continue;
+            };
+            let j = grid.index(r, col);
+            match cell_verdict(terrain, c.max_slope_deg, j) {
+                CellVerdict::Missing | CellVerdict::NoNormal => {
+                    st.hit("no-data", here, p, 0.0, 0.0)
+                }
+                CellVerdict::TooSteep { slope_deg } => {
+                    st.hit("slope", here, p, slope_deg, c.max_slope_deg)
+                }
+                CellVerdict::Ok => {}
+            }
+            if let (Some(max), Some(pj)) = (c.max_step_m, prev_cell)
+                && pj != j
+            {
+                let dz = (grid.heights()[j] - grid.heights()[pj]).abs();
+                if dz > max {
+                    st.hit("step", here, p, dz, max);
                 }
             }
-            // A code not seen at this sample ends its stretch.
-            open.retain(|o| seen_now.contains(&o.0));
+            prev_cell = Some(j);
+            if tilt_limited {
+                let (pitch, roll) = tilt_at(terrain, p[0], p[1], heading);
+                if let Some(m) = c.max_pitch_deg
+                    && pitch.abs() > m
+                {
+                    st.hit("pitch", here, p, pitch.abs(), m);
+                }
+                if let Some(m) = c.max_roll_deg
+                    && roll.abs() > m
+                {
+                    st.hit("roll", here, p, roll.abs(), m);
+                }
+            }
+            if let Some(ov) = &overlay {
+                // The exact polygon test only where the cells say a keep-out is
+                // near (the sample's cell or a neighbour is in one), so a long
+                // path over a large zone costs O(samples), not O(samples x vertices).
+                let near_keep_out =
+                    (r.saturating_sub(1)..=(r + 1).min(grid.rows() - 1)).any(|rr| {
+                        (col.saturating_sub(1)..=(col + 1).min(grid.cols() - 1))
+                            .any(|cc| ov.closed[grid.index(rr, cc)] == zones::KEEP_OUT)
+                    });
+                if near_keep_out && keep_out.iter().any(|poly| raster::contains(poly, p)) {
+                    st.hit("keep-out", here, p, 0.0, 0.0);
+                }
+                match ov.closed[j] {
+                    CLEARANCE => {
+                        let limit = c.clearance_m.unwrap_or(0.0);
+                        st.hit("clearance", here, p, limit, limit)
+                    }
+                    LAYER => st.hit("layer", here, p, 0.0, 0.0),
+                    _ => {}
+                }
+            }
+            st.next_sample();
         }
         s_m += len;
     }
     Ok(CheckReport {
-        valid: out.is_empty(),
-        violations: out,
+        valid: st.out.is_empty(),
+        violations: st.out,
         length_m: total,
         samples,
     })

@@ -147,21 +147,50 @@ fn from_lonlat(terrain: &Terrain, loc: &Location, name: &str) -> Result<Location
             ));
         }
     };
+    let [x, y] = lonlat_point(terrain, lon, lat, name)?;
+    Ok(Location {
+        x: Some(x),
+        y: Some(y),
+        ..Location::default()
+    })
+}
+
+/// A longitude and latitude as the terrain's x/y, or why it has none.
+fn lonlat_point(terrain: &Terrain, lon: f64, lat: f64, name: &str) -> Result<[f64; 2], FieldError> {
     let Some(crs) = terrain.grid.crs() else {
         return Err(FieldError::new(
             name,
             "the terrain has no CRS, so lon/lat cannot be placed on it: give row/col or x/y, or upload it with crs=...",
         ));
     };
-    let (x, y) = crs
-        .lonlat()
+    crs.lonlat()
         .and_then(|t| t.from_lonlat(lon, lat))
-        .map_err(|e| FieldError::new(name, format!("{name} ({lon}, {lat}): {}", e.0)))?;
-    Ok(Location {
-        x: Some(x),
-        y: Some(y),
-        ..Location::default()
-    })
+        .map(|(x, y)| [x, y])
+        .map_err(|e| FieldError::new(name, format!("{name} ({lon}, {lat}): {}", e.0)))
+}
+
+/// Any form of location as the terrain's x/y, unsnapped: a cell's centre, the
+/// point itself, or lon/lat through the CRS (for checking paths a client has).
+pub fn location_point(terrain: &Terrain, l: &Location, name: &str) -> Result<[f64; 2], FieldError> {
+    let g = &terrain.grid;
+    match (l.row, l.col, l.x, l.y, l.lon, l.lat) {
+        (Some(r), Some(c), None, None, None, None) => {
+            if r < 0 || c < 0 || r as usize >= g.rows() || c as usize >= g.cols() {
+                return Err(FieldError::new(
+                    name,
+                    format!("cell ({r},{c}) is outside the grid"),
+                ));
+            }
+            let (x, y) = g.xy(r as usize, c as usize);
+            Ok([x, y])
+        }
+        (None, None, Some(x), Some(y), None, None) if x.is_finite() && y.is_finite() => Ok([x, y]),
+        (None, None, None, None, Some(lon), Some(lat)) => lonlat_point(terrain, lon, lat, name),
+        _ => Err(FieldError::new(
+            name,
+            "give one of: [x, y]; {\"x\", \"y\"}; {\"lon\", \"lat\"}; {\"row\", \"col\"}",
+        )),
+    }
 }
 
 /// The request with every lon/lat location turned into terrain x/y, or the

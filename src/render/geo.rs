@@ -50,15 +50,15 @@ type Wgs84Path = (Vec<[f64; 3]>, [[f64; 3]; 2]);
 
 /// The path and endpoints in WGS 84, or why a GPS format cannot hold them.
 fn wgs84(plan: &PlanOutput, crs: Option<&Crs>) -> Result<Wgs84Path, String> {
-    let t = match crs {
-        Some(c) if c.is_earth() => c.lonlat().map_err(|e| e.0)?,
-        Some(c) => {
+    let t = match (frame(crs, false)?, crs) {
+        (Frame::Wgs84(t), _) => t,
+        (_, Some(c)) => {
             return Err(format!(
                 "GPX and KML are WGS 84 formats; this terrain is on {} ({}): use format=geojson",
                 c.body, c.name
             ));
         }
-        None => {
+        (_, None) => {
             return Err(
                 "the terrain has no CRS, so the path has no longitude/latitude: upload it with crs=..., or use format=geojson"
                     .into(),
@@ -85,30 +85,23 @@ fn wgs84(plan: &PlanOutput, crs: Option<&Crs>) -> Result<Wgs84Path, String> {
 /// The path as a GPX 1.1 track, with start and goal as waypoints.
 pub fn gpx(plan: &PlanOutput, crs: Option<&Crs>) -> Result<Vec<u8>, String> {
     let (path, ends) = wgs84(plan, crs)?;
-    let wpt = |[lon, lat, z]: [f64; 3], name: &str| {
+    let wpt = |[lon, lat, z]: [f64; 3], name: Option<&str>| {
         let mut w = gpx::Waypoint::new(geo_types::Point::new(lon, lat));
         w.elevation = Some(z);
-        w.name = Some(name.to_string());
+        w.name = name.map(str::to_string);
         w
     };
     let track = gpx::Track {
         name: Some("rover-planner path".into()),
         segments: vec![gpx::TrackSegment {
-            points: path
-                .iter()
-                .map(|p| wpt(*p, ""))
-                .map(|mut w| {
-                    w.name = None;
-                    w
-                })
-                .collect(),
+            points: path.iter().map(|p| wpt(*p, None)).collect(),
         }],
         ..gpx::Track::default()
     };
     let doc = gpx::Gpx {
         version: gpx::GpxVersion::Gpx11,
         creator: Some("rover-planner".into()),
-        waypoints: vec![wpt(ends[0], "start"), wpt(ends[1], "goal")],
+        waypoints: vec![wpt(ends[0], Some("start")), wpt(ends[1], Some("goal"))],
         tracks: vec![track],
         ..gpx::Gpx::default()
     };

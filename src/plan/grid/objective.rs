@@ -228,13 +228,14 @@ impl MoveCost for Time {
     fn cost(
         &self,
         d: f64,
-        _d2: f64,
-        _k: f64,
+        d2: f64,
+        k: f64,
         a: ([f64; 3], f64),
         b: ([f64; 3], f64),
         _j: usize,
     ) -> f64 {
-        self.p.move_s(d, b.1 - a.1, self.theta_lim_deg)
+        // A factor of 1 is exact: the same bits as the unscaled time.
+        self.scaled(d, d2, k, a, b, 1.0)
     }
     /// Every move takes at least its horizontal length at top speed.
     fn bound(&self, dist: f64, _z: f64) -> f64 {

@@ -69,20 +69,6 @@ pub fn wanted(req: &PlanRequest) -> bool {
 /// The built-in layers a job may weight.
 pub const BUILT_IN_LAYERS: [&str; 3] = ["slope", "step", "roughness"];
 
-/// The request's keep-out polygons in the terrain's frame (checked).
-pub fn keep_out_polygons(
-    terrain: &Terrain,
-    req: &PlanRequest,
-) -> Result<Vec<Polygon>, Vec<FieldError>> {
-    let mut errs = Vec::new();
-    let (keep_out, _) = shapes(terrain, req, &mut errs);
-    if errs.is_empty() {
-        Ok(keep_out.into_iter().flatten().collect())
-    } else {
-        Err(errs)
-    }
-}
-
 /// The keep-out and zone polygons of a request, per geometry, in the terrain frame.
 #[allow(clippy::type_complexity)]
 fn shapes(
@@ -167,8 +153,17 @@ fn shapes(
 
 /// Builds the overlay of a request on a terrain, or `None` when it uses nothing.
 pub fn build(terrain: &Terrain, req: &PlanRequest) -> Result<Option<Overlay>, Vec<FieldError>> {
+    Ok(build_with_keep_out(terrain, req)?.0)
+}
+
+/// As [`build`], also handing back the keep-out polygons in the terrain's frame
+/// (a path check tests points against them exactly), parsed once for both.
+pub fn build_with_keep_out(
+    terrain: &Terrain,
+    req: &PlanRequest,
+) -> Result<(Option<Overlay>, Vec<Polygon>), Vec<FieldError>> {
     if !wanted(req) {
-        return Ok(None);
+        return Ok((None, Vec::new()));
     }
     let grid = &terrain.grid;
     let (rows, cols, s, origin) = (grid.rows(), grid.cols(), grid.cell_size(), grid.origin());
@@ -266,9 +261,10 @@ pub fn build(terrain: &Terrain, req: &PlanRequest) -> Result<Option<Overlay>, Ve
         }
         f
     });
-    Ok(Some(Overlay {
+    let overlay = Overlay {
         closed,
         factor,
         extra,
-    }))
+    };
+    Ok((Some(overlay), keep_out.into_iter().flatten().collect()))
 }
