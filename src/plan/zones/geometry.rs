@@ -5,8 +5,8 @@ use crate::field::FieldError;
 use serde_json::Value;
 
 /// Most vertices of all the zones of one request: the self-intersection check is
-/// quadratic per ring, so this bounds its time (one ring of 5,000: 1.25e7 edge
-/// pairs, tens of milliseconds).
+/// quadratic per ring, so this bounds its work (one ring of 5,000 vertices: 1.25e7
+/// edge pairs).
 pub const MAX_VERTICES: usize = 5_000;
 
 /// One polygon: its rings (outer first, then holes), each closed (first = last).
