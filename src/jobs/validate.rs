@@ -104,6 +104,12 @@ impl Service {
             cost: req.cost.clone(),
             ..PlanRequest::default()
         };
-        check::check(&terrain, &plan_req, &points).map_err(Problem::invalid)
+        check::check(
+            &terrain,
+            &plan_req,
+            crate::plan::zones::UserLayers::none(),
+            &points,
+        )
+        .map_err(Problem::invalid)
     }
 }

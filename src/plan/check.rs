@@ -97,16 +97,18 @@ impl Stretches {
     }
 }
 
-/// Checks `points` (terrain x/y) against the request's limits, zones and layers.
+/// Checks `points` (terrain x/y) against the request's limits, zones and layers
+/// (the built-in ones and `layers`, the terrain's uploaded ones).
 pub fn check(
     terrain: &Terrain,
     req: &PlanRequest,
+    layers: &zones::UserLayers,
     points: &[[f64; 2]],
 ) -> Result<CheckReport, Vec<FieldError>> {
     let grid = &terrain.grid;
     let s = grid.cell_size();
     let c = &req.constraints;
-    let (overlay, keep_out) = zones::build_with_keep_out(terrain, req)?;
+    let (overlay, keep_out) = zones::build_with_keep_out(terrain, req, layers)?;
     let step = s / 4.0;
     let total: f64 = points
         .windows(2)

@@ -233,6 +233,15 @@ fn resolve_lonlat<'a>(
 
 /// Validates a request against a terrain, producing the setup to solve.
 pub fn prepare(terrain: &Terrain, req: &PlanRequest) -> Result<Prepared, PlanError> {
+    prepare_with(terrain, req, zones::UserLayers::none())
+}
+
+/// [`prepare`] with the terrain's uploaded layers, which `cost.layers` may name.
+pub fn prepare_with(
+    terrain: &Terrain,
+    req: &PlanRequest,
+    layers: &zones::UserLayers,
+) -> Result<Prepared, PlanError> {
     let mut errs = validate_params(req);
     if !errs.is_empty() {
         return Err(PlanError::Invalid(errs));
@@ -258,28 +267,27 @@ pub fn prepare(terrain: &Terrain, req: &PlanRequest) -> Result<Prepared, PlanErr
             return Err(PlanError::Invalid(errs));
         }
     };
-    Ok(match req.planner.algorithm.family() {
-        Family::Grid => {
-            let overlay = zones::build(terrain, req).map_err(PlanError::Invalid)?;
-            if let Some(ov) = &overlay {
-                let names = ["start".to_string(), "goal".to_string()]
-                    .into_iter()
-                    .chain((0..via.len()).map(|i| format!("via[{i}]")));
-                let cells = [start, goal].into_iter().chain(via.iter().copied());
-                for (name, (r, c)) in names.zip(cells) {
-                    if let Some(why) = ov.describe(grid.index(r, c)) {
-                        errs.push(FieldError::new(
-                            name.clone(),
-                            format!("{name} ({r},{c}) {why}"),
-                        ));
-                    }
-                }
-                if !errs.is_empty() {
-                    return Err(PlanError::Invalid(errs));
-                }
+    // Zones apply to every family: the endpoints must be open under them too.
+    let overlay = zones::build(terrain, req, layers).map_err(PlanError::Invalid)?;
+    if let Some(ov) = &overlay {
+        let names = ["start".to_string(), "goal".to_string()]
+            .into_iter()
+            .chain((0..via.len()).map(|i| format!("via[{i}]")));
+        let cells = [start, goal].into_iter().chain(via.iter().copied());
+        for (name, (r, c)) in names.zip(cells) {
+            if let Some(why) = ov.describe(grid.index(r, c)) {
+                errs.push(FieldError::new(
+                    name.clone(),
+                    format!("{name} ({r},{c}) {why}"),
+                ));
             }
-            Prepared::Grid(GridSetup::new(req, start, goal, via, overlay))
         }
+        if !errs.is_empty() {
+            return Err(PlanError::Invalid(errs));
+        }
+    }
+    Ok(match req.planner.algorithm.family() {
+        Family::Grid => Prepared::Grid(GridSetup::new(req, start, goal, via, overlay)),
         Family::Sampling => Prepared::Sampling(SamplingSetup::new(req, start, goal)),
         Family::Hybrid => Prepared::Hybrid(Box::new(
             hybrid::prepare(terrain, req, start, goal).map_err(PlanError::Invalid)?,

@@ -12,6 +12,8 @@ use crate::plan::cost::{CellVerdict, cell_verdict};
 use crate::plan::request::{Frame, PlanRequest};
 use crate::terrain::Terrain;
 use geometry::{MAX_VERTICES, Polygon};
+use std::collections::BTreeMap;
+use std::sync::Arc;
 
 /// Why the overlay closes a cell (`Overlay::closed`).
 pub const OPEN: u8 = 0;
@@ -68,6 +70,33 @@ pub fn wanted(req: &PlanRequest) -> bool {
 
 /// The built-in layers a job may weight.
 pub const BUILT_IN_LAYERS: [&str; 3] = ["slope", "step", "roughness"];
+
+/// Layers an operator uploaded for a terrain (`PUT /v1/terrains/{id}/layers/{name}`),
+/// by name, one value per cell (row 0 = south, NaN = blocked), resolved by the
+/// caller: the core never looks them up itself.
+#[derive(Debug, Clone, Default)]
+pub struct UserLayers(pub BTreeMap<String, Arc<[f32]>>);
+
+impl UserLayers {
+    /// No uploaded layers: only the built-in ones can be named.
+    pub fn none() -> &'static UserLayers {
+        static NONE: UserLayers = UserLayers(BTreeMap::new());
+        &NONE
+    }
+
+    pub fn get(&self, name: &str) -> Option<&Arc<[f32]>> {
+        self.0.get(name)
+    }
+}
+
+/// The layer names a request uses that are not built in (the caller resolves them).
+pub fn user_layer_names(req: &PlanRequest) -> impl Iterator<Item = &str> {
+    req.cost
+        .layers
+        .iter()
+        .map(|l| l.name.as_str())
+        .filter(|n| !BUILT_IN_LAYERS.contains(n))
+}
 
 /// The keep-out and zone polygons of a request, per geometry, in the terrain frame.
 #[allow(clippy::type_complexity)]
@@ -152,8 +181,12 @@ fn shapes(
 }
 
 /// Builds the overlay of a request on a terrain, or `None` when it uses nothing.
-pub fn build(terrain: &Terrain, req: &PlanRequest) -> Result<Option<Overlay>, Vec<FieldError>> {
-    Ok(build_with_keep_out(terrain, req)?.0)
+pub fn build(
+    terrain: &Terrain,
+    req: &PlanRequest,
+    layers: &UserLayers,
+) -> Result<Option<Overlay>, Vec<FieldError>> {
+    Ok(build_with_keep_out(terrain, req, layers)?.0)
 }
 
 /// As [`build`], also handing back the keep-out polygons in the terrain's frame
@@ -161,6 +194,7 @@ pub fn build(terrain: &Terrain, req: &PlanRequest) -> Result<Option<Overlay>, Ve
 pub fn build_with_keep_out(
     terrain: &Terrain,
     req: &PlanRequest,
+    layers: &UserLayers,
 ) -> Result<(Option<Overlay>, Vec<Polygon>), Vec<FieldError>> {
     if !wanted(req) {
         return Ok((None, Vec::new()));
@@ -180,11 +214,26 @@ pub fn build_with_keep_out(
         }
     }
     for (i, l) in req.cost.layers.iter().enumerate() {
-        if !BUILT_IN_LAYERS.contains(&l.name.as_str()) {
-            errs.push(FieldError::new(
-                format!("cost.layers[{i}].name"),
-                format!("no layer {:?}; the layers are {BUILT_IN_LAYERS:?}", l.name),
-            ));
+        let name = l.name.as_str();
+        if !BUILT_IN_LAYERS.contains(&name) {
+            match layers.get(name) {
+                None => errs.push(FieldError::new(
+                    format!("cost.layers[{i}].name"),
+                    format!(
+                        "no layer {name:?} on this terrain; the built-in layers are {BUILT_IN_LAYERS:?}{}",
+                        if layers.0.is_empty() {
+                            ", and none has been uploaded".to_string()
+                        } else {
+                            format!(", the uploaded ones {:?}", layers.0.keys().collect::<Vec<_>>())
+                        }
+                    ),
+                )),
+                Some(v) if v.len() != n => errs.push(FieldError::new(
+                    format!("cost.layers[{i}].name"),
+                    format!("layer {name:?} has {} values for {n} cells", v.len()),
+                )),
+                Some(_) => {}
+            }
         }
         if !(l.weight.is_finite() && (0.0..=1e6).contains(&l.weight)) {
             errs.push(FieldError::new(
@@ -217,10 +266,12 @@ pub fn build_with_keep_out(
     let extra = (!req.cost.layers.is_empty()).then(|| {
         let mut extra = vec![0.0; n];
         for l in &req.cost.layers {
+            let user = layers.get(&l.name);
             let value = |i: usize| -> f64 {
-                match l.name.as_str() {
-                    "slope" => terrain.layers.slope_deg(i),
-                    "step" => f64::from(terrain.layers.step_m(grid)[i]),
+                match (l.name.as_str(), user) {
+                    (_, Some(v)) => f64::from(v[i]),
+                    ("slope", _) => terrain.layers.slope_deg(i),
+                    ("step", _) => f64::from(terrain.layers.step_m(grid)[i]),
                     _ => f64::from(terrain.layers.roughness_m(grid)[i]),
                 }
             };
