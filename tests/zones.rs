@@ -8,6 +8,7 @@ mod oracle_support;
 use oracle_support::*;
 use proptest::prelude::*;
 use rover_planner::plan::objective::CostParameters;
+use rover_planner::plan::zones::UserLayers;
 use rover_planner::plan::{
     self, Algorithm, Budget, Constraints, CostModel, CostSpec, LayerWeight, Location, PlanError,
     PlanRequest, PlannerSpec, Zone,
@@ -90,6 +91,20 @@ struct Extras {
     zone: Option<(Vec<[f64; 2]>, f64)>,
     clearance: Option<f64>,
     slope_weight: Option<f64>,
+    /// An uploaded layer: (seed of its values, weight, impassable_above).
+    uploaded: Option<(u64, f64, Option<f64>)>,
+}
+
+/// The uploaded layer's value at cell `i`: in [0, 5), NaN at about one cell in 13.
+fn uploaded_value(seed: u64, i: usize) -> f32 {
+    let h =
+        (seed ^ (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    let h = h ^ (h >> 31);
+    if h.is_multiple_of(13) {
+        f32::NAN
+    } else {
+        (h % 1000) as f32 / 200.0
+    }
 }
 
 fn extras() -> impl Strategy<Value = Extras> {
@@ -98,13 +113,17 @@ fn extras() -> impl Strategy<Value = Extras> {
         prop::option::of((star(), 1.0f64..5.0)),
         prop::option::of(0.2f64..3.0),
         prop::option::of(0.0f64..0.2),
+        prop::option::of((any::<u64>(), 0.0f64..0.5, prop::option::of(2.0f64..6.0))),
     )
-        .prop_map(|(keep_out, zone, clearance, slope_weight)| Extras {
-            keep_out,
-            zone,
-            clearance,
-            slope_weight,
-        })
+        .prop_map(
+            |(keep_out, zone, clearance, slope_weight, uploaded)| Extras {
+                keep_out,
+                zone,
+                clearance,
+                slope_weight,
+                uploaded,
+            },
+        )
 }
 
 /// The oracle's cost (or None), under `base` (a model's move cost from d, dz).
@@ -117,11 +136,18 @@ fn oracle(c: &Case, x: &Extras, base: &dyn Fn(f64, f64, [f64; 3], [f64; 3]) -> f
         ]
     };
     let slope = |i: usize| normal(c, i / c.cols, i % c.cols).map(|n| n[2].acos().to_degrees());
+    let layer_blocks = |i: usize| {
+        x.uploaded.is_some_and(|(seed, _, above)| {
+            let v = uploaded_value(seed, i);
+            v.is_nan() || above.is_some_and(|a| f64::from(v) > a)
+        })
+    };
     let mut closed: Vec<bool> = (0..n)
         .map(|i| {
-            x.keep_out
-                .as_ref()
-                .is_some_and(|r| inside(&placed(r, c), centre(i)))
+            layer_blocks(i)
+                || x.keep_out
+                    .as_ref()
+                    .is_some_and(|r| inside(&placed(r, c), centre(i)))
         })
         .collect();
     if let Some(cl) = x.clearance {
@@ -159,6 +185,9 @@ fn oracle(c: &Case, x: &Extras, base: &dyn Fn(f64, f64, [f64; 3], [f64; 3]) -> f
             }
             if let Some(sw) = x.slope_weight {
                 w += sw * slope(v).unwrap() * (d * d + dz * dz).sqrt();
+            }
+            if let Some((seed, lw, _)) = x.uploaded {
+                w += lw * f64::from(uploaded_value(seed, v)) * (d * d + dz * dz).sqrt();
             }
             (u, v, w)
         })
@@ -210,6 +239,11 @@ fn library(
                     weight: w,
                     impassable_above: None,
                 })
+                .chain(x.uploaded.iter().map(|&(_, w, above)| LayerWeight {
+                    name: "hazard".into(),
+                    weight: w,
+                    impassable_above: above,
+                }))
                 .collect(),
             ..CostSpec::default()
         },
@@ -217,7 +251,14 @@ fn library(
         cost_parameters: params.clone(),
         ..PlanRequest::default()
     };
-    let prepared = match plan::prepare(&t, &req) {
+    let mut layers = UserLayers::default();
+    if let Some((seed, _, _)) = x.uploaded {
+        let values: Vec<f32> = (0..c.rows * c.cols)
+            .map(|i| uploaded_value(seed, i))
+            .collect();
+        layers.0.insert("hazard".into(), values.into());
+    }
+    let prepared = match plan::prepare::prepare_with(&t, &req, &layers) {
         Ok(p) => p,
         Err(PlanError::Invalid(_)) => return Err(false),
         Err(e) => panic!("unexpected {e:?}"),

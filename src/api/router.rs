@@ -2,7 +2,7 @@
 
 use super::auth::authenticate;
 use super::error::ApiError;
-use super::routes::{health, jobs, metrics, results, simulate, terrains, validate};
+use super::routes::{health, jobs, layers, metrics, results, simulate, terrains, validate};
 use super::state::AppState;
 use crate::jobs::Problem;
 use axum::Router;
@@ -67,7 +67,11 @@ fn v1_router() -> OpenApiRouter<AppState> {
         .routes(routes!(jobs::plan_sync))
         .routes(routes!(terrains::create_terrain))
         .routes(routes!(terrains::get_terrain, terrains::delete_terrain))
-        .routes(routes!(terrains::get_layer))
+        .routes(routes!(
+            layers::get_layer,
+            layers::put_layer,
+            layers::delete_layer
+        ))
         .routes(routes!(simulate::simulate_path))
         .routes(routes!(validate::validate_path))
         .routes(routes!(results::job_result))

@@ -3,6 +3,7 @@
 
 pub mod cost;
 pub mod job;
+pub mod layer_store;
 pub mod metrics;
 pub mod owner;
 pub mod problem;

@@ -54,6 +54,10 @@ pub struct TerrainInfo {
     /// Everything else known about the terrain: extent, mean height, slope
     /// histogram, step and roughness summaries, traversability by reason.
     pub stats: TerrainStats,
+    /// The layers `cost.layers` may weight on it: the built-in ones, then those the
+    /// caller uploaded (`PUT /v1/terrains/{id}/layers/{name}`).
+    #[serde(default)]
+    pub layers: Vec<crate::jobs::layer_store::LayerInfo>,
 }
 
 impl TerrainInfo {
@@ -75,6 +79,7 @@ impl TerrainInfo {
             nodata_count: stats.nodata_count,
             traversable_share: stats.traversability.share,
             stats,
+            layers: Vec::new(),
         }
     }
 }

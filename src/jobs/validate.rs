@@ -104,12 +104,7 @@ impl Service {
             cost: req.cost.clone(),
             ..PlanRequest::default()
         };
-        check::check(
-            &terrain,
-            &plan_req,
-            crate::plan::zones::UserLayers::none(),
-            &points,
-        )
-        .map_err(Problem::invalid)
+        let layers = self.user_layers(owner, &terrain, &req.cost)?;
+        check::check(&terrain, &plan_req, &layers, &points).map_err(Problem::invalid)
     }
 }

@@ -2,6 +2,7 @@
 
 pub mod health;
 pub mod jobs;
+pub mod layers;
 pub mod metrics;
 pub mod results;
 pub mod simulate;

@@ -1,5 +1,5 @@
 //! `/v1/terrains`: store a terrain once (from any file a ground station holds, or a
-//! generator), describe it, download its layers, delete it.
+//! generator), describe it, delete it (its layers are in `layers.rs`).
 
 use super::{blocking, read_body_limited};
 use crate::api::auth::Owner;
@@ -9,14 +9,13 @@ use crate::field::FieldError;
 use crate::jobs::Problem;
 use crate::jobs::terrains::TerrainInfo;
 use crate::terrain::io::{self, Format, ImportOptions};
-use crate::terrain::layers::{check_window, roughness};
 use axum::Json;
 use axum::body::Body;
 use axum::extract::{Extension, Path, Query, State};
-use axum::http::{HeaderMap, HeaderName, HeaderValue, StatusCode, Uri, header};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, Uri, header};
 use axum::response::{IntoResponse, Response};
 
-fn unsupported_type(ct: &str) -> ApiError {
+pub(super) fn unsupported_type(ct: &str) -> ApiError {
     ApiError(Problem::new(
         "unsupported-media-type",
         "Unsupported media type",
@@ -28,7 +27,7 @@ fn unsupported_type(ct: &str) -> ApiError {
     ))
 }
 
-fn query_pairs(uri: &Uri) -> ApiResult<Vec<(String, String)>> {
+pub(super) fn query_pairs(uri: &Uri) -> ApiResult<Vec<(String, String)>> {
     Query::<Vec<(String, String)>>::try_from_uri(uri)
         .map(|q| q.0)
         .map_err(|e| {
@@ -181,171 +180,4 @@ pub async fn delete_terrain(
     let svc = state.service.clone();
     blocking(move || svc.delete_terrain(&owner.0, &id)).await?;
     Ok(StatusCode::NO_CONTENT)
-}
-
-/// The layers a terrain has, by URL name.
-const LAYERS: [&str; 5] = ["height", "slope", "step", "roughness", "normals"];
-
-/// Download one layer of a stored terrain.
-///
-/// The forms a layer is downloaded in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum LayerFormat {
-    F32,
-    Asc,
-    GeoTiff,
-}
-
-/// `format=f32` (default): little-endian f32, row 0 = south first, NaN where
-/// undefined, three values (nx, ny, nz) per cell for `normals`; the shape is in the
-/// `X-Terrain-*` headers, and the file reads back with `POST /v1/terrains` as
-/// `application/octet-stream`. `format=geotiff`: a float32 GeoTIFF with the
-/// terrain's transform and CRS, which GIS tools lay over the source DEM (not for
-/// normals). `format=asc`: an ESRI ASCII grid (not for normals),
-/// undefined cells as NODATA_VALUE -9999. `slope` is in degrees, `height`, `step`
-/// and `roughness` in metres; `window` recomputes roughness over another odd window.
-#[utoipa::path(get, path = "/v1/terrains/{id}/layers/{layer}", tag = "terrains",
-    params(
-        ("id" = String, Path, description = "Terrain id"),
-        ("layer" = String, Path, description = "height | slope | step | roughness | normals"),
-        ("format" = Option<String>, Query, description = "f32 (default), asc, or geotiff (float32, DEFLATE, with the terrain's georeference and CRS as GeoKeys; not for normals)"),
-        ("window" = Option<usize>, Query, description = "Roughness window in cells: odd, 3..=31 (default 3)")),
-    responses(
-        (status = 200, description = "The layer", content(("application/octet-stream"), ("application/x-esri-ascii-grid"), ("image/tiff")),
-            headers(
-                ("X-Terrain-Rows" = usize), ("X-Terrain-Cols" = usize), ("X-Terrain-Cell-Size" = f64),
-                ("X-Terrain-X0" = f64), ("X-Terrain-Y0" = f64),
-                ("X-Terrain-Bands" = usize, description = "Values per cell: 3 for normals, else 1"))),
-        (status = 404, description = "Unknown terrain or layer", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Bad format or window", body = Problem, content_type = "application/problem+json")))]
-pub async fn get_layer(
-    State(state): State<AppState>,
-    Extension(owner): Extension<Owner>,
-    Path((id, layer)): Path<(String, String)>,
-    uri: Uri,
-) -> ApiResult<Response> {
-    if !LAYERS.contains(&layer.as_str()) {
-        return Err(ApiError(Problem::new(
-            "not-found",
-            "Not found",
-            404,
-            format!("no layer {layer:?}; layers are {LAYERS:?}"),
-        )));
-    }
-    let mut kind = LayerFormat::F32;
-    let mut window = None;
-    for (k, v) in query_pairs(&uri)? {
-        match k.as_str() {
-            "format" => match v.as_str() {
-                "f32" => kind = LayerFormat::F32,
-                "asc" => kind = LayerFormat::Asc,
-                "geotiff" | "tif" | "tiff" => kind = LayerFormat::GeoTiff,
-                _ => {
-                    return Err(ApiError(Problem::invalid(vec![FieldError::new(
-                        "format",
-                        format!("`{v}` is not a layer format; use f32, asc or geotiff"),
-                    )])));
-                }
-            },
-            "window" if layer == "roughness" => {
-                let w = v
-                    .parse::<usize>()
-                    .map_err(|_| format!("`{v}` is not a whole number"))
-                    .and_then(check_window)
-                    .map_err(|m| ApiError(Problem::invalid(vec![FieldError::new("window", m)])))?;
-                window = Some(w);
-            }
-            _ => {
-                return Err(ApiError(Problem::invalid(vec![FieldError::new(
-                    k.as_str(),
-                    "unknown query parameter, expected format (and window for roughness)",
-                )])));
-            }
-        }
-    }
-    if kind != LayerFormat::F32 && layer == "normals" {
-        return Err(ApiError(Problem::invalid(vec![FieldError::new(
-            "format",
-            "normals have three components per cell, which an ASCII grid or a one-band GeoTIFF cannot hold; use format=f32",
-        )])));
-    }
-    let svc = state.service.clone();
-    let layer_name = layer.clone();
-    let (bytes, t) = blocking(move || {
-        let t = svc.stored_terrain(&owner.0, &id)?;
-        let g = &t.grid;
-        let l = &t.layers;
-        let recomputed;
-        let values: Box<dyn Iterator<Item = f64> + '_> = match layer_name.as_str() {
-            "height" => Box::new(g.heights().iter().copied()),
-            "slope" => Box::new((0..g.len()).map(|i| l.slope_deg(i))),
-            "step" => Box::new(l.step_m(g).iter().map(|&v| f64::from(v))),
-            "roughness" => match window {
-                Some(w) if w != l.roughness_window => {
-                    recomputed = roughness(g, w);
-                    Box::new(recomputed.iter().map(|&v| f64::from(v)))
-                }
-                _ => Box::new(l.roughness_m(g).iter().map(|&v| f64::from(v))),
-            },
-            _ => Box::new(l.normals().flatten()),
-        };
-        let bytes = match kind {
-            LayerFormat::Asc => {
-                let values: Vec<f64> = values.collect();
-                io::asc::write(
-                    g.rows(),
-                    g.cols(),
-                    g.cell_size(),
-                    g.origin(),
-                    &values,
-                    -9999.0,
-                )
-                .into_bytes()
-            }
-            LayerFormat::GeoTiff => {
-                let values: Vec<f64> = values.collect();
-                io::geotiff_write::write(
-                    g.rows(),
-                    g.cols(),
-                    g.cell_size(),
-                    g.origin(),
-                    &values,
-                    g.crs(),
-                )
-                .map_err(|m| Problem::invalid(vec![FieldError::new("format", m)]))?
-            }
-            LayerFormat::F32 => io::f32::write(values),
-        };
-        Ok((bytes, t))
-    })
-    .await?;
-    let g = &t.grid;
-    let mut res = Response::new(Body::from(bytes));
-    let h = res.headers_mut();
-    let (content_type, ext) = match kind {
-        LayerFormat::Asc => ("application/x-esri-ascii-grid", "asc"),
-        LayerFormat::GeoTiff => ("image/tiff; application=geotiff", "tif"),
-        LayerFormat::F32 => ("application/octet-stream", "f32"),
-    };
-    h.insert(header::CONTENT_TYPE, HeaderValue::from_static(content_type));
-    let file = format!("attachment; filename=\"{}-{layer}.{ext}\"", t.id);
-    let meta = [
-        ("x-terrain-rows", g.rows().to_string()),
-        ("x-terrain-cols", g.cols().to_string()),
-        ("x-terrain-cell-size", format!("{:?}", g.cell_size())),
-        ("x-terrain-x0", format!("{:?}", g.origin()[0])),
-        ("x-terrain-y0", format!("{:?}", g.origin()[1])),
-        (
-            "x-terrain-bands",
-            if layer == "normals" { "3" } else { "1" }.to_string(),
-        ),
-        ("content-disposition", file),
-    ];
-    for (k, v) in meta {
-        h.insert(
-            HeaderName::from_static(k),
-            HeaderValue::from_str(&v).expect("numbers and hex ids are valid headers"),
-        );
-    }
-    Ok(res)
 }

@@ -31,6 +31,8 @@ pub struct ServiceConfig {
     pub data_dir: Option<PathBuf>,
     /// Bound on the job store's write-ahead log, bytes (see `store::WalKeeper`).
     pub max_wal_bytes: u64,
+    /// Uploaded layers one owner may keep on one terrain.
+    pub max_layers_per_terrain: usize,
 }
 
 impl Default for ServiceConfig {
@@ -46,6 +48,7 @@ impl Default for ServiceConfig {
             max_job_memory: DEFAULT_MAX_JOB_MEMORY,
             data_dir: None,
             max_wal_bytes: DEFAULT_MAX_WAL_BYTES,
+            max_layers_per_terrain: 16,
         }
     }
 }

@@ -7,6 +7,7 @@
 //! (terrain access), `run` (a job's run step), `workers` (the threads).
 
 mod config;
+mod layers;
 mod run;
 mod state;
 mod submit;
@@ -16,6 +17,7 @@ mod views;
 mod workers;
 
 pub use config::{DEFAULT_MAX_JOB_MEMORY, ServiceConfig};
+pub use layers::{LayerOptions, RESERVED_LAYER_NAMES, check_layer_name};
 pub use run::{run_once, run_once_with};
 pub use state::Service;
 pub use submit::Submitted;

@@ -9,6 +9,7 @@ use crate::jobs::job::JobResult;
 use crate::jobs::problem::Problem;
 use crate::jobs::request::JobRequest;
 use crate::plan::prepare::Prepared;
+use crate::plan::zones::UserLayers;
 use crate::plan::{self, Budget};
 use crate::rover::{self, SimulationSettings};
 use crate::terrain::{Terrain, TerrainError};
@@ -30,12 +31,13 @@ impl ReadyJob {
     /// limit, and the time limit under the server's cap.
     pub(super) fn new(
         terrain: Arc<Terrain>,
+        layers: &UserLayers,
         req: &JobRequest,
         config: &ServiceConfig,
     ) -> Result<Self, Problem> {
         let max_plan_time = config.max_plan_time;
         let plan_req = req.plan_request();
-        let setup = plan::prepare(&terrain, &plan_req)?;
+        let setup = plan::prepare::prepare_with(&terrain, &plan_req, layers)?;
         let need = plan::memory::estimate(terrain.grid.len(), &plan_req);
         if need.bytes > config.max_job_memory {
             return Err(memory_problem(&need, config.max_job_memory));
@@ -130,5 +132,11 @@ pub fn run_once_with(
         )]),
         e => e.into(),
     })?;
-    ReadyJob::new(Arc::new(Terrain::new(grid)), req, config)?.run(budget, None)
+    ReadyJob::new(
+        Arc::new(Terrain::new(grid)),
+        UserLayers::none(),
+        req,
+        config,
+    )?
+    .run(budget, None)
 }

@@ -46,6 +46,8 @@ pub(super) struct Inner {
     pub(super) terrains: TerrainRegistry,
     /// Which keys may use which stored terrains.
     pub(super) owners: TerrainOwners,
+    /// Layers owners uploaded for their terrains.
+    pub(super) layers: crate::jobs::layer_store::LayerStore,
     /// Recently used inline terrains, by the SHA-256 of their description, so a
     /// stream of jobs on the same generator shares one grid and one set of layers.
     pub(super) inline: Mutex<lru::LruCache<[u8; 32], Arc<Terrain>>>,

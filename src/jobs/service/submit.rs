@@ -123,8 +123,10 @@ impl Service {
                 .resolve(owner, &req.terrain)
                 .inspect_err(|_| m.reject("invalid"))?,
         };
+        let layers = self.user_layers(owner, &terrain, &req.cost)?;
         let job = Arc::new(
-            ReadyJob::new(terrain, req, &self.inner.config).inspect_err(|_| m.reject("invalid"))?,
+            ReadyJob::new(terrain, &layers, req, &self.inner.config)
+                .inspect_err(|_| m.reject("invalid"))?,
         );
         if self.inner.queue.lock().is_full() {
             m.reject("queue_full");

@@ -54,7 +54,9 @@ impl Service {
             .owners
             .grant(&info.id, owner, created)
             .map_err(owners_problem)?;
-        Ok(((*info).clone(), granted))
+        let mut info = (*info).clone();
+        info.layers = self.layer_list(owner, &info.id);
+        Ok((info, granted))
     }
 
     /// A stored terrain's description (blocking: it may be loaded from disk); 404
@@ -64,7 +66,11 @@ impl Service {
             return Err(Problem::not_found("terrain", id));
         }
         match self.inner.terrains.info(id)? {
-            Some(info) => Ok((*info).clone()),
+            Some(info) => {
+                let mut info = (*info).clone();
+                info.layers = self.layer_list(owner, id);
+                Ok(info)
+            }
             None => Err(Problem::not_found("terrain", id)),
         }
     }
@@ -89,6 +95,12 @@ impl Service {
             .owners
             .revoke(id, owner)
             .map_err(owners_problem)?;
+        if revoked != Revoked::NotOwner {
+            // The caller's layers go with their access, whoever else holds the heights.
+            self.inner.layers.delete_all(id, owner).map_err(|e| {
+                Problem::internal(format!("cannot delete the terrain's layers: {e}"))
+            })?;
+        }
         match revoked {
             Revoked::NotOwner => Err(Problem::not_found("terrain", id)),
             Revoked::Shared => Ok(()),

@@ -7,6 +7,7 @@ use super::run::ReadyJob;
 use super::state::{Inner, Service, now_ms};
 use super::tickets::Tickets;
 use crate::jobs::job::{JobStatus, Priority};
+use crate::jobs::layer_store::LayerStore;
 use crate::jobs::metrics::{AlgorithmLabel, Metrics};
 use crate::jobs::problem::Problem;
 use crate::jobs::queue::FairQueue;
@@ -61,6 +62,7 @@ impl Service {
             dir: config.data_dir.as_ref().map(|d| d.join("terrains")),
         });
         let owners = TerrainOwners::new(config.data_dir.as_ref().map(|d| d.join("terrains")));
+        let layers = LayerStore::new(config.data_dir.as_ref().map(|d| d.join("layers")));
         let (finals, to_commit) = mpsc::channel();
         let tickets = Arc::new(Tickets::default());
         let svc = Self {
@@ -73,6 +75,7 @@ impl Service {
                 tickets: tickets.clone(),
                 terrains,
                 owners,
+                layers,
                 inline: Mutex::new(lru::LruCache::new(NonZeroUsize::new(16).expect("16 > 0"))),
                 idempotency_in_flight: Mutex::new(HashSet::new()),
                 draining: AtomicBool::new(false),
@@ -109,7 +112,8 @@ impl Service {
                 .map_err(|_| Problem::internal("the stored request no longer decodes"))
                 .and_then(|req| {
                     let terrain = self.resolve(&row.owner, &req.terrain)?;
-                    ReadyJob::new(terrain, &req, &self.inner.config)
+                    let layers = self.user_layers(&row.owner, &terrain, &req.cost)?;
+                    ReadyJob::new(terrain, &layers, &req, &self.inner.config)
                 });
             match job {
                 Ok(job) => {

@@ -9,7 +9,7 @@ pub mod raster;
 
 use crate::field::FieldError;
 use crate::plan::cost::{CellVerdict, cell_verdict};
-use crate::plan::request::{Frame, PlanRequest};
+use crate::plan::request::{CostSpec, Frame, PlanRequest};
 use crate::terrain::Terrain;
 use geometry::{MAX_VERTICES, Polygon};
 use std::collections::BTreeMap;
@@ -90,9 +90,8 @@ impl UserLayers {
 }
 
 /// The layer names a request uses that are not built in (the caller resolves them).
-pub fn user_layer_names(req: &PlanRequest) -> impl Iterator<Item = &str> {
-    req.cost
-        .layers
+pub fn user_layer_names(cost: &CostSpec) -> impl Iterator<Item = &str> {
+    cost.layers
         .iter()
         .map(|l| l.name.as_str())
         .filter(|n| !BUILT_IN_LAYERS.contains(n))

@@ -12,182 +12,21 @@
 //! What cannot be a square-celled terrain is refused with a message that says why:
 //! several bands (415), rotated or sheared transforms and non-square pixels (422).
 
-use super::error::{ImportError, ImportErrorKind, grid, positive_cell_size, shape};
+use super::error::{ImportError, grid, positive_cell_size, shape};
 use super::geographic::{DegreeRaster, to_metric};
+use super::geotiff_tags::{Affine, affine, geokeys, nodata, tiff_error};
 use super::options::ImportOptions;
+use super::raster::Raster;
 use super::resample::{Resample, resample_square};
-use crate::terrain::crs::geokeys::GeoKeys;
 use crate::terrain::grid::Grid;
 use rayon::prelude::*;
 use std::io::Cursor;
 use tiff::decoder::{Decoder, DecodingResult, Limits};
 use tiff::tags::Tag;
-use tiff::{TiffError, TiffFormatError};
-
-/// GDAL's private tag holding the nodata value as ASCII text.
-const GDAL_NODATA: u16 = 42113;
 
 /// Relative tolerance for "square" pixels: GDAL writes scales that went through
 /// decimal text, so exact equality would refuse ordinary files.
 const SQUARE_TOLERANCE: f64 = 1e-6;
-
-fn tiff_error(e: TiffError) -> ImportError {
-    match e {
-        TiffError::UnsupportedError(u) => ImportError::unsupported(
-            "body",
-            format!("the TIFF uses what this reader does not support: {u}"),
-        ),
-        TiffError::LimitsExceeded => ImportError::new(
-            ImportErrorKind::TooLarge,
-            "body",
-            "decoding the TIFF needs more memory than the cell limit allows",
-        ),
-        TiffError::IoError(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
-            ImportError::malformed("body", "the TIFF ends early (truncated file)")
-        }
-        TiffError::FormatError(TiffFormatError::TiffSignatureNotFound)
-        | TiffError::FormatError(TiffFormatError::TiffSignatureInvalid) => {
-            ImportError::malformed("body", "not a TIFF file (no II*/MM* signature)")
-        }
-        e => ImportError::malformed("body", format!("damaged TIFF: {e}")),
-    }
-}
-
-/// The affine geometry of a file, reduced to what a terrain can use.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Affine {
-    /// x of pixel corner (0, 0) and metres per column.
-    x_corner: f64,
-    dx: f64,
-    /// y of pixel corner (0, 0) and signed metres per file row (negative: north-up).
-    y_corner: f64,
-    dy: f64,
-}
-
-fn tag_f64s(dec: &mut Decoder<Cursor<&[u8]>>, tag: Tag) -> Result<Option<Vec<f64>>, ImportError> {
-    match dec.find_tag(tag).map_err(tiff_error)? {
-        None => Ok(None),
-        Some(v) => v
-            .into_f64_vec()
-            .map(Some)
-            .map_err(|_| ImportError::malformed(format!("{tag:?}"), "expected a list of doubles")),
-    }
-}
-
-fn finite(field: &str, values: &[f64]) -> Result<(), ImportError> {
-    if values.iter().all(|v| v.is_finite()) {
-        Ok(())
-    } else {
-        Err(ImportError::invalid(
-            field,
-            format!("has non-finite values {values:?}"),
-        ))
-    }
-}
-
-/// Reads the georeferencing tags, if any.
-fn affine(dec: &mut Decoder<Cursor<&[u8]>>) -> Result<Option<Affine>, ImportError> {
-    if let Some(m) = tag_f64s(dec, Tag::ModelTransformationTag)? {
-        let f = "ModelTransformationTag";
-        if m.len() != 16 {
-            return Err(ImportError::malformed(
-                f,
-                format!("has {} values, expected 16", m.len()),
-            ));
-        }
-        finite(f, &m)?;
-        // Row-major 4 x 4: x = m0 i + m1 j + m3, y = m4 i + m5 j + m7.
-        if m[1] != 0.0 || m[4] != 0.0 {
-            return Err(ImportError::invalid(
-                f,
-                format!(
-                    "the raster is rotated or sheared (x += {} per row, y += {} per column); only north-up or south-up grids can be read",
-                    m[1], m[4]
-                ),
-            ));
-        }
-        return Ok(Some(Affine {
-            x_corner: m[3],
-            dx: m[0],
-            y_corner: m[7],
-            dy: m[5],
-        }));
-    }
-    let scale = tag_f64s(dec, Tag::ModelPixelScaleTag)?;
-    let tie = tag_f64s(dec, Tag::ModelTiepointTag)?;
-    match (scale, tie) {
-        (None, None) => Ok(None),
-        (Some(_), None) => Err(ImportError::malformed(
-            "ModelTiepointTag",
-            "ModelPixelScaleTag is given without a tie point, so the grid has no position",
-        )),
-        (None, Some(_)) => Err(ImportError::unsupported(
-            "ModelTiepointTag",
-            "tie points without ModelPixelScaleTag (control-point georeferencing) are not supported",
-        )),
-        (Some(s), Some(t)) => {
-            if s.len() < 2 {
-                return Err(ImportError::malformed(
-                    "ModelPixelScaleTag",
-                    format!("has {} values, expected 3", s.len()),
-                ));
-            }
-            if t.len() < 6 {
-                return Err(ImportError::malformed(
-                    "ModelTiepointTag",
-                    format!("has {} values, expected 6 per tie point", t.len()),
-                ));
-            }
-            finite("ModelPixelScaleTag", &s)?;
-            finite("ModelTiepointTag", &t)?;
-            // Tie point (I, J, K) -> (X, Y, Z); scale (Sx, Sy) with y falling as
-            // the row grows when Sy > 0 (the usual north-up case).
-            let (i, j, x, y) = (t[0], t[1], t[3], t[4]);
-            let (sx, sy) = (s[0], s[1]);
-            Ok(Some(Affine {
-                x_corner: x - i * sx,
-                dx: sx,
-                y_corner: y + j * sy,
-                dy: -sy,
-            }))
-        }
-    }
-}
-
-/// The GeoKeys, if the file has any (directory, double and ASCII parameters).
-fn geokeys(dec: &mut Decoder<Cursor<&[u8]>>) -> Result<GeoKeys, ImportError> {
-    let Some(v) = dec.find_tag(Tag::GeoKeyDirectoryTag).map_err(tiff_error)? else {
-        return Ok(GeoKeys::default());
-    };
-    let dir = v
-        .into_u16_vec()
-        .map_err(|_| ImportError::malformed("GeoKeyDirectoryTag", "expected a list of shorts"))?;
-    let doubles = tag_f64s(dec, Tag::GeoDoubleParamsTag)?.unwrap_or_default();
-    let ascii = match dec.find_tag(Tag::GeoAsciiParamsTag).map_err(tiff_error)? {
-        Some(v) => v
-            .into_string()
-            .map_err(|_| ImportError::malformed("GeoAsciiParamsTag", "expected ASCII text"))?,
-        None => String::new(),
-    };
-    GeoKeys::parse(&dir, &doubles, &ascii)
-        .map_err(|m| ImportError::malformed("GeoKeyDirectoryTag", m))
-}
-
-fn nodata(dec: &mut Decoder<Cursor<&[u8]>>) -> Result<Option<f64>, ImportError> {
-    let Some(v) = dec
-        .find_tag(Tag::Unknown(GDAL_NODATA))
-        .map_err(tiff_error)?
-    else {
-        return Ok(None);
-    };
-    let text = v
-        .into_string()
-        .map_err(|_| ImportError::malformed("GDAL_NODATA", "expected ASCII text"))?;
-    let t = text.trim_matches(|c: char| c == '\0' || c.is_whitespace());
-    t.parse::<f64>()
-        .map(Some)
-        .map_err(|_| ImportError::invalid("GDAL_NODATA", format!("`{t}` is not a number")))
-}
 
 /// Converts decoded samples to heights, flipping rows when the file is north-up;
 /// row-parallel, since at 4096 x 4096 this pass costs as much as the decode.
@@ -198,7 +37,10 @@ fn heights<T: Copy + Sync>(
     flip: bool,
     to_f64: impl Fn(T) -> f64 + Sync,
     is_nodata: impl Fn(T) -> bool + Sync,
+    allow_nan: bool,
 ) -> Result<Vec<f64>, ImportError> {
+    // A layer may hold NaN for "blocked"; a terrain's missing cells are GDAL_NODATA.
+    let is_nodata = |s: T| is_nodata(s) || (allow_nan && to_f64(s).is_nan());
     let file_row = |r: usize| if flip { height - 1 - r } else { r };
     let mut out = vec![0.0; width * height];
     let all_finite = out
@@ -240,8 +82,25 @@ fn heights<T: Copy + Sync>(
     Ok(out)
 }
 
-/// Decodes a single-band GeoTIFF.
-pub fn read(bytes: &[u8], o: &ImportOptions, max_cells: usize) -> Result<Grid, ImportError> {
+/// What the tags say, before any sample is decoded.
+struct Header {
+    width: usize,
+    height: usize,
+    nodata: Option<f64>,
+    geo: Option<Affine>,
+    point: bool,
+    crs: Option<crate::terrain::crs::Crs>,
+}
+
+type Dec<'a> = Decoder<Cursor<&'a [u8]>>;
+
+/// Opens a TIFF and reads its single-band geometry, refusing anything over
+/// `max_cells` from the header alone.
+fn open<'a>(
+    bytes: &'a [u8],
+    o: &ImportOptions,
+    max_cells: usize,
+) -> Result<(Dec<'a>, Header), ImportError> {
     let limits = {
         let mut l = Limits::default();
         // The whole image is decoded at once; f64 samples are the widest we take.
@@ -266,6 +125,20 @@ pub fn read(bytes: &[u8], o: &ImportOptions, max_cells: usize) -> Result<Grid, I
     }
     let nodata = nodata(&mut dec)?;
     let geo = affine(&mut dec)?;
+    if let Some(a) = geo {
+        if a.dx.is_nan() || a.dx <= 0.0 {
+            return Err(ImportError::invalid(
+                "ModelPixelScaleTag",
+                format!("the pixel width is {}: columns must run west to east", a.dx),
+            ));
+        }
+        if a.dy == 0.0 {
+            return Err(ImportError::invalid(
+                "ModelPixelScaleTag",
+                "the pixel height is 0",
+            ));
+        }
+    }
     let keys = geokeys(&mut dec)?;
     let point = keys.pixel_is_point();
     // An explicit crs wins over the file's keys (which then need not be readable).
@@ -278,87 +151,43 @@ pub fn read(bytes: &[u8], o: &ImportOptions, max_cells: usize) -> Result<Grid, I
             )
         })?,
     };
-    let geographic = crs.as_ref().is_some_and(|c| c.is_geographic());
-    // (lon, lat of the south-west centre, degrees per column and row) of a degree grid.
-    let mut degrees = None;
-    // (method, pixel width, pixel height, target cell) when resampling on request.
-    let mut resampling = None;
-    let (cell, flip, origin) = match geo {
-        Some(a) => {
-            if a.dx.is_nan() || a.dx <= 0.0 {
-                return Err(ImportError::invalid(
-                    "ModelPixelScaleTag",
-                    format!("the pixel width is {}: columns must run west to east", a.dx),
-                ));
-            }
-            if a.dy == 0.0 {
-                return Err(ImportError::invalid(
-                    "ModelPixelScaleTag",
-                    "the pixel height is 0",
-                ));
-            }
-            let square = (a.dx - a.dy.abs()).abs() <= SQUARE_TOLERANCE * a.dx;
-            if !square && o.resample.is_none() && !geographic {
-                return Err(ImportError::invalid(
-                    "ModelPixelScaleTag",
-                    format!(
-                        "pixels are {} x {} (non-square); terrain cells must be square: pass resample=bilinear (or nearest), with cell_size if the smaller side is not wanted",
-                        a.dx,
-                        a.dy.abs()
-                    ),
-                ));
-            }
-            let s = a.dx;
-            if o.resample.is_none()
-                && !geographic
-                && let Some(q) = o.cell_size
-                && (q - s).abs() > SQUARE_TOLERANCE * s
-            {
-                return Err(ImportError::invalid(
-                    "cell_size",
-                    format!("the file's georeferencing says {s}, the request {q}"),
-                ));
-            }
-            if o.x0.is_some() || o.y0.is_some() {
-                return Err(ImportError::invalid(
-                    if o.x0.is_some() { "x0" } else { "y0" },
-                    "the file is georeferenced; its own origin is used",
-                ));
-            }
-            // Centre of pixel (col 0, file row j): PixelIsArea transforms locate
-            // corners, so the centre is half a pixel in.
-            let half = if point { 0.0 } else { 0.5 };
-            let north_up = a.dy < 0.0;
-            let south_row = if north_up { height as f64 - 1.0 } else { 0.0 };
-            let origin = [
-                a.x_corner + a.dx * half,
-                a.y_corner + a.dy * (south_row + half),
-            ];
-            if geographic {
-                degrees = Some((origin, a.dx, a.dy.abs()));
-            } else if let Some(method) = o.resample {
-                let target = match o.cell_size {
-                    Some(q) => positive_cell_size("cell_size", q)?,
-                    None => a.dx.min(a.dy.abs()),
-                };
-                resampling = Some((method, a.dx, a.dy.abs(), target));
-            }
-            (s, north_up, origin)
-        }
-        None if o.resample.is_some() => {
-            return Err(ImportError::invalid(
-                "resample",
-                "the TIFF has no georeferencing, so its pixels are square by definition",
-            ));
-        }
-        None => {
-            let s = o.required_cell_size(
-                "the TIFF has no ModelPixelScale/ModelTiepoint or ModelTransformation tags",
-            )?;
-            (s, true, o.origin())
-        }
+    let header = Header {
+        width,
+        height,
+        nodata,
+        geo,
+        point,
+        crs,
     };
-    let cell = positive_cell_size("cell_size", cell)?;
+    Ok((dec, header))
+}
+
+impl Header {
+    /// Centre of the south-west pixel: PixelIsArea transforms locate corners, so
+    /// the centre is half a pixel in.
+    fn south_west_centre(&self, a: &Affine) -> [f64; 2] {
+        let half = if self.point { 0.0 } else { 0.5 };
+        let south_row = if a.dy < 0.0 {
+            self.height as f64 - 1.0
+        } else {
+            0.0
+        };
+        [
+            a.x_corner + a.dx * half,
+            a.y_corner + a.dy * (south_row + half),
+        ]
+    }
+}
+
+/// Decodes the samples, row 0 = south (`flip` for a north-up file); missing where
+/// GDAL_NODATA says, and also where a sample is NaN when `allow_nan`.
+fn samples(
+    dec: &mut Dec<'_>,
+    head: &Header,
+    flip: bool,
+    allow_nan: bool,
+) -> Result<Vec<f64>, ImportError> {
+    let (width, height, nodata) = (head.width, head.height, head.nodata);
     let image = dec.read_image().map_err(tiff_error)?;
     let n = width * height;
     let short = |len: usize| {
@@ -373,12 +202,12 @@ pub fn read(bytes: &[u8], o: &ImportOptions, max_cells: usize) -> Result<Grid, I
             if v.len() < n {
                 return Err(short(v.len()));
             }
-            heights(&v[..n], width, height, flip, $to, $nd)?
+            heights(&v[..n], width, height, flip, $to, $nd, allow_nan)?
         }};
     }
     // An integer sample is missing when it equals a nodata value it can hold.
     let int_nd = |x: f64| nodata.is_some_and(|nd| nd == x);
-    let z = match image {
+    Ok(match image {
         DecodingResult::F32(v) => {
             let nd = nodata.map(|x| x as f32);
             convert!(v, f64::from, |s: f32| match nd {
@@ -411,7 +240,107 @@ pub fn read(bytes: &[u8], o: &ImportOptions, max_cells: usize) -> Result<Grid, I
                 ),
             ));
         }
+    })
+}
+
+/// Decodes a single-band GeoTIFF as it is, pixels square or not, in degrees or
+/// metres: what a layer is resampled from. NaN samples are missing; a file without
+/// georeferencing takes `cell_size`, `x0` and `y0` (its pixels then being square).
+pub fn read_raster(
+    bytes: &[u8],
+    o: &ImportOptions,
+    max_cells: usize,
+) -> Result<Raster, ImportError> {
+    let (mut dec, head) = open(bytes, o, max_cells)?;
+    let (origin, dx, dy, flip) = match head.geo {
+        Some(a) => (head.south_west_centre(&a), a.dx, a.dy.abs(), a.dy < 0.0),
+        None => {
+            let s = o.required_cell_size(
+                "the TIFF has no ModelPixelScale/ModelTiepoint or ModelTransformation tags",
+            )?;
+            (o.origin(), s, s, true)
+        }
     };
+    let values = samples(&mut dec, &head, flip, true)?;
+    Ok(Raster {
+        rows: head.height,
+        cols: head.width,
+        origin,
+        dx,
+        dy,
+        values,
+        crs: head.crs,
+        georeferenced: head.geo.is_some(),
+    })
+}
+
+/// Decodes a single-band GeoTIFF into a terrain grid.
+pub fn read(bytes: &[u8], o: &ImportOptions, max_cells: usize) -> Result<Grid, ImportError> {
+    let (mut dec, head) = open(bytes, o, max_cells)?;
+    let crs = head.crs.clone();
+    let geographic = crs.as_ref().is_some_and(|c| c.is_geographic());
+    // (lon, lat of the south-west centre, degrees per column and row) of a degree grid.
+    let mut degrees = None;
+    // (method, pixel width, pixel height, target cell) when resampling on request.
+    let mut resampling = None;
+    let (cell, flip, origin) = match head.geo {
+        Some(a) => {
+            let square = (a.dx - a.dy.abs()).abs() <= SQUARE_TOLERANCE * a.dx;
+            if !square && o.resample.is_none() && !geographic {
+                return Err(ImportError::invalid(
+                    "ModelPixelScaleTag",
+                    format!(
+                        "pixels are {} x {} (non-square); terrain cells must be square: pass resample=bilinear (or nearest), with cell_size if the smaller side is not wanted",
+                        a.dx,
+                        a.dy.abs()
+                    ),
+                ));
+            }
+            let s = a.dx;
+            if o.resample.is_none()
+                && !geographic
+                && let Some(q) = o.cell_size
+                && (q - s).abs() > SQUARE_TOLERANCE * s
+            {
+                return Err(ImportError::invalid(
+                    "cell_size",
+                    format!("the file's georeferencing says {s}, the request {q}"),
+                ));
+            }
+            if o.x0.is_some() || o.y0.is_some() {
+                return Err(ImportError::invalid(
+                    if o.x0.is_some() { "x0" } else { "y0" },
+                    "the file is georeferenced; its own origin is used",
+                ));
+            }
+            let origin = head.south_west_centre(&a);
+            if geographic {
+                degrees = Some((origin, a.dx, a.dy.abs()));
+            } else if let Some(method) = o.resample {
+                let target = match o.cell_size {
+                    Some(q) => positive_cell_size("cell_size", q)?,
+                    None => a.dx.min(a.dy.abs()),
+                };
+                resampling = Some((method, a.dx, a.dy.abs(), target));
+            }
+            (s, a.dy < 0.0, origin)
+        }
+        None if o.resample.is_some() => {
+            return Err(ImportError::invalid(
+                "resample",
+                "the TIFF has no georeferencing, so its pixels are square by definition",
+            ));
+        }
+        None => {
+            let s = o.required_cell_size(
+                "the TIFF has no ModelPixelScale/ModelTiepoint or ModelTransformation tags",
+            )?;
+            (s, true, o.origin())
+        }
+    };
+    let cell = positive_cell_size("cell_size", cell)?;
+    let z = samples(&mut dec, &head, flip, false)?;
+    let (height, width) = (head.height, head.width);
     if let (Some((o0, dlon, dlat)), Some(c)) = (degrees, crs.as_ref()) {
         let raster = DegreeRaster {
             rows: height,
@@ -436,6 +365,8 @@ pub fn read(bytes: &[u8], o: &ImportOptions, max_cells: usize) -> Result<Grid, I
 
 #[cfg(test)]
 mod tests {
+    use super::super::error::ImportErrorKind;
+    use super::super::geotiff_tags::GDAL_NODATA;
     use super::*;
     use tiff::encoder::{TiffEncoder, colortype};
 

@@ -24,9 +24,11 @@ pub mod f32;
 mod format;
 mod geographic;
 pub mod geotiff;
+mod geotiff_tags;
 pub mod geotiff_write;
 mod options;
 pub mod png16;
+pub mod raster;
 mod resample;
 
 pub use error::{ImportError, ImportErrorKind};
