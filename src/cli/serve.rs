@@ -66,6 +66,13 @@ pub struct ServeArgs {
     /// writes pause, and at this size at the latest (holding writes for a few ms).
     #[arg(long, env = "ROVER_PLANNER_MAX_WAL_BYTES", default_value_t = crate::jobs::store::DEFAULT_MAX_WAL_BYTES)]
     max_wal_bytes: u64,
+    /// Uploaded layers one API key may keep on one terrain (then 422).
+    #[arg(
+        long,
+        env = "ROVER_PLANNER_MAX_LAYERS_PER_TERRAIN",
+        default_value_t = 16
+    )]
+    max_layers_per_terrain: usize,
     #[command(flatten)]
     limits: Limits,
 }
@@ -103,6 +110,7 @@ pub fn serve(args: ServeArgs) -> ExitCode {
     service.max_deadline = Duration::from_millis(args.max_deadline_ms);
     service.terrain_cache_bytes = args.max_terrain_cache_bytes;
     service.max_wal_bytes = args.max_wal_bytes;
+    service.max_layers_per_terrain = args.max_layers_per_terrain;
     service.data_dir = Some(args.data_dir.clone());
     let settings = Settings {
         addr: args.addr.clone(),

@@ -4,6 +4,7 @@
 //! reads ([`Overlay`]). A job that uses none of them gets no overlay and runs the
 //! plain search.
 
+pub mod clearance;
 pub mod geometry;
 pub mod raster;
 
@@ -292,10 +293,9 @@ pub fn build_with_keep_out(
         let source: Vec<bool> = (0..n)
             .map(|i| closed[i] != OPEN || cell_verdict(terrain, max_slope, i) != CellVerdict::Ok)
             .collect();
-        let d2 = raster::squared_distance(&source, rows, cols);
-        let c_cells2 = (c / s) * (c / s);
-        for i in 0..n {
-            if !source[i] && d2[i] < c_cells2 {
+        let near = clearance::near(&terrain.id, source, rows, cols, c / s);
+        for (i, &near) in near.iter().enumerate() {
+            if near {
                 closed[i] = CLEARANCE;
             }
         }
