@@ -68,12 +68,18 @@ pub fn two_sided_wanted(asked: Option<bool>, cells: usize) -> bool {
     asked.unwrap_or(cells >= TWO_SIDED_AUTO_CELLS)
 }
 
-/// Plans on the grid under the setup's cost model. Endpoints must already be
-/// validated as passable.
-pub fn plan(terrain: &Terrain, p: &GridSetup, budget: &Budget) -> Result<GridPlan, GridFailure> {
+/// Something to run under a setup's objective, whichever model and overlay it is
+/// (a generic closure, which Rust closures cannot be).
+pub(super) trait WithObjective {
+    type Out;
+    fn run<O: MoveCost>(self, obj: O) -> Self::Out;
+}
+
+/// Runs `v` under the setup's cost model, wrapped in its overlay when it has one.
+pub(super) fn with_objective<V: WithObjective>(terrain: &Terrain, p: &GridSetup, v: V) -> V::Out {
     let grid = &terrain.grid;
     match p.model {
-        CostModel::ReferenceV1 => zoned(terrain, p, budget, Reference),
+        CostModel::ReferenceV1 => zoned(p, v, Reference),
         CostModel::EnergyV1 => {
             let goal_z =
                 (p.goal_tolerance_m == 0.0).then(|| grid.heights()[grid.index(p.goal.0, p.goal.1)]);
@@ -81,37 +87,44 @@ pub fn plan(terrain: &Terrain, p: &GridSetup, budget: &Budget) -> Result<GridPla
                 p: p.costs.params.energy,
                 goal_z,
             };
-            zoned(terrain, p, budget, obj)
+            zoned(p, v, obj)
         }
         CostModel::TimeV1 => {
             let obj = Time {
                 p: p.costs.params.time,
                 theta_lim_deg: p.constraints.max_slope_deg,
             };
-            zoned(terrain, p, budget, obj)
+            zoned(p, v, obj)
         }
     }
 }
 
 /// The model under the job's overlay when it has one; the plain model otherwise.
-fn zoned<O: Base>(
-    terrain: &Terrain,
-    p: &GridSetup,
-    budget: &Budget,
-    obj: O,
-) -> Result<GridPlan, GridFailure> {
+fn zoned<V: WithObjective, O: Base>(p: &GridSetup, v: V, obj: O) -> V::Out {
     match p.overlay.as_deref() {
-        None => plan_with(terrain, p, budget, obj),
-        Some(overlay) => plan_with(
-            terrain,
-            p,
-            budget,
-            Overlaid {
-                inner: obj,
-                overlay,
-            },
-        ),
+        None => v.run(obj),
+        Some(overlay) => v.run(Overlaid {
+            inner: obj,
+            overlay,
+        }),
     }
+}
+
+/// Plans on the grid under the setup's cost model. Endpoints must already be
+/// validated as passable.
+pub fn plan(terrain: &Terrain, p: &GridSetup, budget: &Budget) -> Result<GridPlan, GridFailure> {
+    struct Plan<'a> {
+        terrain: &'a Terrain,
+        p: &'a GridSetup,
+        budget: &'a Budget,
+    }
+    impl WithObjective for Plan<'_> {
+        type Out = Result<GridPlan, GridFailure>;
+        fn run<O: MoveCost>(self, obj: O) -> Self::Out {
+            plan_with(self.terrain, self.p, self.budget, obj)
+        }
+    }
+    with_objective(terrain, p, Plan { terrain, p, budget })
 }
 
 fn plan_with<O: MoveCost>(

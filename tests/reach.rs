@@ -1,0 +1,104 @@
+//! Cost-distance (`plan::grid::reach`) against the tests' own Bellman-Ford over the
+//! spec's moves, at every cell: one source or several, `reference-v1`, `time-v1`
+//! and `energy-v1` with and without regeneration (whose negative moves need no
+//! potential in Bellman-Ford), random grids with holes and limits, and a cost bound.
+
+mod oracle_support;
+
+use oracle_support::*;
+use proptest::prelude::*;
+use rover_planner::plan::grid::reach::cost_to_come;
+use rover_planner::plan::objective::CostParameters;
+use rover_planner::plan::prepare::Prepared;
+use rover_planner::plan::{
+    self, Budget, Constraints, CostModel, CostSpec, Location, PlanRequest, PlannerSpec,
+};
+use rover_planner::terrain::{Grid, Terrain};
+
+/// The spec's move cost of each model, from the oracle's moves.
+fn base(model: CostModel, c: &Case, p: &CostParameters) -> impl Fn(&Move) -> f64 + use<> {
+    let (e, t, k, lim) = (p.energy, p.time, c.k, c.max_slope);
+    move |&(_, _, d, dz, a, b): &Move| match model {
+        CostModel::ReferenceV1 => {
+            let dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+            (d * d + dz * dz).sqrt() * (1.0 + k * (1.0 - dot))
+        }
+        CostModel::EnergyV1 => {
+            let w = e.mass_kg * e.gravity_m_s2 * (e.rolling_resistance * d + dz);
+            (if w >= 0.0 {
+                w / e.drive_efficiency
+            } else {
+                e.regen_efficiency * w
+            }) / 3600.0
+        }
+        CostModel::TimeV1 => {
+            let theta = (dz.abs() / d).atan().to_degrees();
+            let v = t.max_speed_m_s * (1.0 - theta / lim).max(t.min_speed_fraction);
+            (d * d + dz * dz).sqrt() / v
+        }
+    }
+}
+
+fn passable(c: &Case, (r, q): (usize, usize)) -> bool {
+    normal(c, r, q).is_some_and(|n| n[2].acos().to_degrees() <= c.max_slope)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+    #[test]
+    fn cost_to_come_matches_bellman_ford_at_every_cell(
+        c in prop_oneof![case_in(2..10), rolling_case_in(3..12)],
+        model in prop_oneof![
+            Just(CostModel::ReferenceV1), Just(CostModel::EnergyV1), Just(CostModel::TimeV1)
+        ],
+        rho in prop_oneof![Just(0.0), 0.0f64..1.0],
+        extra in prop::collection::vec((0usize..100, 0usize..100), 0..3),
+        bound in prop::option::of(0.5f64..20.0),
+    ) {
+        let mut params = CostParameters::default();
+        params.energy.regen_efficiency = rho;
+        let mut sources = vec![c.start];
+        sources.extend(extra.iter().map(|&(r, q)| (r % c.rows, q % c.cols)));
+        prop_assume!(sources.iter().all(|&s| passable(&c, s)));
+        let n = c.rows * c.cols;
+        let cost = base(model, &c, &params);
+        let edges: Vec<(usize, usize, f64)> =
+            moves(&c).iter().map(|m| (m.0, m.1, cost(m))).collect();
+        let mut want = vec![f64::INFINITY; n];
+        for &(r, q) in &sources {
+            for (w, d) in want.iter_mut().zip(bellman_ford(n, &edges, r * c.cols + q)) {
+                *w = w.min(d);
+            }
+        }
+        let grid = Grid::new(c.rows, c.cols, c.s, [1.0, 2.0], c.z.clone()).unwrap();
+        let t = Terrain::new(grid);
+        let req = PlanRequest {
+            start: Some(Location::cell(c.start.0 as i64, c.start.1 as i64)),
+            goal: Some(Location::cell(c.start.0 as i64, c.start.1 as i64)),
+            planner: PlannerSpec { connectivity: c.conn, ..PlannerSpec::default() },
+            constraints: Constraints {
+                max_slope_deg: c.max_slope,
+                max_step_m: c.max_step,
+                ..Constraints::default()
+            },
+            cost: CostSpec { model, normal_weight: c.k, ..CostSpec::default() },
+            cost_parameters: params.clone(),
+            waypoints: 30,
+            ..PlanRequest::default()
+        };
+        let Prepared::Grid(setup) = plan::prepare(&t, &req).unwrap() else {
+            panic!("a grid setup")
+        };
+        let got = cost_to_come(&t, &setup, &sources, bound, &Budget::default()).unwrap();
+        for v in 0..n {
+            let w = if bound.is_some_and(|b| want[v] > b) { f64::INFINITY } else { want[v] };
+            let g = got.cost[v];
+            prop_assert!(
+                (w.is_infinite() && g.is_infinite())
+                    || (g - w).abs() <= 1e-9 * w.abs().max(1.0),
+                "{model:?} cell {v}: {g} vs oracle {w} (sources {sources:?})"
+            );
+        }
+    }
+}
