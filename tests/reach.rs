@@ -91,9 +91,8 @@ proptest! {
             panic!("a grid setup")
         };
         let got = cost_to_come(&t, &setup, &sources, bound, &Budget::default()).unwrap();
-        for v in 0..n {
-            let w = if bound.is_some_and(|b| want[v] > b) { f64::INFINITY } else { want[v] };
-            let g = got.cost[v];
+        for (v, (&w, &g)) in want.iter().zip(&got.cost).enumerate() {
+            let w = if bound.is_some_and(|b| w > b) { f64::INFINITY } else { w };
             prop_assert!(
                 (w.is_infinite() && g.is_infinite())
                     || (g - w).abs() <= 1e-9 * w.abs().max(1.0),
