@@ -7,7 +7,7 @@ mod oracle_support;
 
 use oracle_support::*;
 use proptest::prelude::*;
-use rover_planner::plan::grid::reach::cost_to_come;
+use rover_planner::plan::grid::reach::{cost_to_come, path_to};
 use rover_planner::plan::objective::CostParameters;
 use rover_planner::plan::prepare::Prepared;
 use rover_planner::plan::{
@@ -58,10 +58,15 @@ proptest! {
     ) {
         let mut params = CostParameters::default();
         params.energy.regen_efficiency = rho;
-        let mut sources = vec![c.start];
-        sources.extend(extra.iter().map(|&(r, q)| (r % c.rows, q % c.cols)));
-        prop_assume!(sources.iter().all(|&s| passable(&c, s)));
         let n = c.rows * c.cols;
+        // The start, or the first passable cell, and the passable extra sources.
+        let cell = |i: usize| (i / c.cols, i % c.cols);
+        let first = std::iter::once(c.start).chain((0..n).map(cell)).find(|&s| passable(&c, s));
+        let Some(first) = first else { return Ok(()) };
+        let mut sources = vec![first];
+        sources.extend(
+            extra.iter().map(|&(r, q)| (r % c.rows, q % c.cols)).filter(|&s| passable(&c, s)),
+        );
         let cost = base(model, &c, &params);
         let edges: Vec<(usize, usize, f64)> =
             moves(&c).iter().map(|m| (m.0, m.1, cost(m))).collect();
@@ -74,8 +79,8 @@ proptest! {
         let grid = Grid::new(c.rows, c.cols, c.s, [1.0, 2.0], c.z.clone()).unwrap();
         let t = Terrain::new(grid);
         let req = PlanRequest {
-            start: Some(Location::cell(c.start.0 as i64, c.start.1 as i64)),
-            goal: Some(Location::cell(c.start.0 as i64, c.start.1 as i64)),
+            start: Some(Location::cell(first.0 as i64, first.1 as i64)),
+            goal: Some(Location::cell(first.0 as i64, first.1 as i64)),
             planner: PlannerSpec { connectivity: c.conn, ..PlannerSpec::default() },
             constraints: Constraints {
                 max_slope_deg: c.max_slope,
@@ -91,6 +96,28 @@ proptest! {
             panic!("a grid setup")
         };
         let got = cost_to_come(&t, &setup, &sources, bound, &Budget::default()).unwrap();
+        // The path to the farthest reached cell, walked back with no new search:
+        // legal moves only (the oracle's list), from a source, summing to its cost.
+        let far = (0..n).filter(|&v| got.cost[v].is_finite()).max_by(|&a, &b| {
+            got.cost[a].total_cmp(&got.cost[b])
+        });
+        if let Some(v) = far {
+            let cells = path_to(&t, &setup, &got, (v / c.cols, v % c.cols)).expect("a path");
+            prop_assert!(sources.contains(&cells[0]), "starts at {:?}", cells[0]);
+            prop_assert_eq!(*cells.last().unwrap(), (v / c.cols, v % c.cols));
+            let all = moves(&c);
+            let mut sum = 0.0;
+            for w in cells.windows(2) {
+                let (a, b) = (w[0].0 * c.cols + w[0].1, w[1].0 * c.cols + w[1].1);
+                let m = all.iter().find(|m| m.0 == a && m.1 == b);
+                prop_assert!(m.is_some(), "illegal move {:?} -> {:?}", w[0], w[1]);
+                sum += cost(m.unwrap());
+            }
+            let first = cells[0].0 * c.cols + cells[0].1;
+            let want_v = got.cost[v] - got.cost[first];
+            prop_assert!((sum - want_v).abs() <= 1e-9 * want_v.abs().max(1.0),
+                "path sums to {sum}, raster says {want_v}");
+        }
         for (v, (&w, &g)) in want.iter().zip(&got.cost).enumerate() {
             let w = if bound.is_some_and(|b| w > b) { f64::INFINITY } else { w };
             prop_assert!(

@@ -21,7 +21,8 @@ use crate::plan::search::{self, Budget, Outcome, SearchSpace, Settings, StopReas
 use crate::terrain::Terrain;
 
 /// The cost-to-come of every cell (row 0 = south), `INFINITY` where no source
-/// reaches it (or beyond `max_cost`).
+/// reaches it (or beyond `max_cost`), and what finds the path to any cell without
+/// a new search ([`path_to`]).
 #[derive(Debug, Clone)]
 pub struct CostRaster {
     pub rows: usize,
@@ -29,6 +30,11 @@ pub struct CostRaster {
     pub cost: Vec<f64>,
     /// Cells expanded by the search.
     pub expanded: u64,
+    /// The search's own (reduced) cost per cell, `INFINITY` where not settled: a
+    /// cell's predecessor is a neighbour whose cost plus the move's is exactly it.
+    reduced: Vec<f64>,
+    /// Per source cell, the cost of its edge from the virtual state.
+    sources: Vec<(usize, f64)>,
 }
 
 /// The grid joined to a virtual state (index `cells`) with an edge to each source.
@@ -151,7 +157,7 @@ fn reach_with<O: MoveCost>(
     let m = rel.iter().copied().fold(0.0, f64::max);
     // The engine reads a cost of 0 as "not reached": the smallest positive edge
     // stands in for 0, and is taken back below.
-    let edges = ids
+    let edges: Vec<(u32, f64)> = ids
         .iter()
         .zip(&rel)
         .map(|(&i, &r)| (i as u32, (m - r).max(f64::MIN_POSITIVE)))
@@ -159,7 +165,7 @@ fn reach_with<O: MoveCost>(
     let space = Sources {
         grid: GridSpace::with(terrain, p, obj),
         cells: n as u32,
-        edges,
+        edges: edges.clone(),
     };
     let settings = Settings {
         weight: 1.0,
@@ -184,10 +190,120 @@ fn reach_with<O: MoveCost>(
             }
         })
         .collect();
+    let reduced = (0..n as u32)
+        .map(|v| {
+            if report.closed(v) {
+                report.g(v)
+            } else {
+                f64::INFINITY
+            }
+        })
+        .collect();
     Ok(CostRaster {
         rows: grid.rows(),
         cols: grid.cols(),
         cost,
         expanded: report.expanded,
+        reduced,
+        sources: edges.iter().map(|&(s, c)| (s as usize, c)).collect(),
     })
+}
+
+/// The cells of a cheapest path from a source to `target` (source first), or
+/// `None` where the raster has no cost: walked back through the settled costs,
+/// each step to a neighbour whose cost plus the move's equals the current cost
+/// exactly, as the search computed it (a cost of 0 being the smallest positive
+/// step, such neighbours may cost the same). `p` must be the setup the raster came from.
+pub fn path_to(
+    terrain: &Terrain,
+    p: &GridSetup,
+    raster: &CostRaster,
+    target: (usize, usize),
+) -> Option<Vec<(usize, usize)>> {
+    struct Walk<'a> {
+        terrain: &'a Terrain,
+        p: &'a GridSetup,
+        raster: &'a CostRaster,
+        target: (usize, usize),
+    }
+    impl WithObjective for Walk<'_> {
+        type Out = Option<Vec<(usize, usize)>>;
+        fn run<O: MoveCost>(self, obj: O) -> Self::Out {
+            walk(self.terrain, self.p, self.raster, self.target, obj)
+        }
+    }
+    let dijkstra = GridSetup {
+        algorithm: Algorithm::Dijkstra,
+        ..p.clone()
+    };
+    let p = &dijkstra;
+    with_objective(
+        terrain,
+        p,
+        Walk {
+            terrain,
+            p,
+            raster,
+            target,
+        },
+    )
+}
+
+fn walk<O: MoveCost>(
+    terrain: &Terrain,
+    p: &GridSetup,
+    raster: &CostRaster,
+    target: (usize, usize),
+    obj: O,
+) -> Option<Vec<(usize, usize)>> {
+    let grid = &terrain.grid;
+    let v = grid.index(target.0, target.1);
+    if !raster.cost.get(v)?.is_finite() {
+        return None;
+    }
+    let space = GridSpace::with(terrain, p, obj);
+    let g = &raster.reduced;
+    let (rows, cols) = (grid.rows() as isize, grid.cols() as isize);
+    let mut path = vec![v];
+    let mut cur = v;
+    loop {
+        if raster.sources.iter().any(|&(s, c)| s == cur && c == g[cur]) {
+            break;
+        }
+        let (r, c) = grid.cell_of(cur);
+        let mut prev = None;
+        'scan: for dr in -1isize..=1 {
+            for dc in -1isize..=1 {
+                let (nr, nc) = (r as isize + dr, c as isize + dc);
+                if (dr, dc) == (0, 0) || nr < 0 || nc < 0 || nr >= rows || nc >= cols {
+                    continue;
+                }
+                let u = grid.index(nr as usize, nc as usize);
+                // Equal costs too: a move of no energy (a descent steep enough
+                // to roll down) costs the smallest positive step, lost in the sum.
+                if g[u].is_nan() || g[u] > g[cur] {
+                    continue;
+                }
+                space.expand(u as u32, &(), &mut |j, step, ()| {
+                    if prev.is_none() && j as usize == cur && g[u] + step == g[cur] {
+                        prev = Some(u);
+                    }
+                });
+                if prev.is_some() {
+                    break 'scan;
+                }
+            }
+        }
+        // Every settled cell but a source has such a neighbour: its cost was set
+        // as one's cost plus a move. Costs never rise along the walk, and a level
+        // stretch is a strict descent in height (a move of no energy), so the walk
+        // cannot cycle; the length cap only guards against a broken invariant.
+        cur = prev?;
+        path.push(cur);
+        if path.len() > g.len() {
+            return None;
+        }
+    }
+    path.reverse();
+    Some(path.into_iter().map(|i| grid.cell_of(i)).collect())
 }
