@@ -128,3 +128,65 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 120, ..ProptestConfig::default() })]
+
+    /// Each matrix entry is what a single `astar` job between the pair finds.
+    #[test]
+    fn matrix_entries_equal_single_astar_jobs(
+        c in prop_oneof![case_in(3..9), rolling_case_in(3..10)],
+        model in prop_oneof![
+            Just(CostModel::ReferenceV1), Just(CostModel::EnergyV1), Just(CostModel::TimeV1)
+        ],
+        rho in 0.0f64..1.0,
+        picks in prop::collection::vec((0usize..100, 0usize..100), 2..5),
+    ) {
+        let mut params = CostParameters::default();
+        params.energy.regen_efficiency = rho;
+        let cells: Vec<(usize, usize)> = picks
+            .iter()
+            .map(|&(r, q)| (r % c.rows, q % c.cols))
+            .filter(|&s| passable(&c, s))
+            .collect();
+        if cells.len() < 2 {
+            return Ok(());
+        }
+        let (sources, targets) = (&cells[..1], &cells[1..]);
+        let t = Terrain::new(Grid::new(c.rows, c.cols, c.s, [1.0, 2.0], c.z.clone()).unwrap());
+        let req = |a: (usize, usize), b: (usize, usize)| PlanRequest {
+            start: Some(Location::cell(a.0 as i64, a.1 as i64)),
+            goal: Some(Location::cell(b.0 as i64, b.1 as i64)),
+            planner: PlannerSpec { connectivity: c.conn, ..PlannerSpec::default() },
+            constraints: Constraints {
+                max_slope_deg: c.max_slope,
+                max_step_m: c.max_step,
+                ..Constraints::default()
+            },
+            cost: CostSpec { model, normal_weight: c.k, ..CostSpec::default() },
+            cost_parameters: params.clone(),
+            waypoints: 30,
+            ..PlanRequest::default()
+        };
+        let Prepared::Grid(setup) = plan::prepare(&t, &req(sources[0], sources[0])).unwrap() else {
+            panic!("a grid setup")
+        };
+        let m = rover_planner::plan::grid::matrix::matrix(&t, &setup, sources, targets, &Budget::default())
+            .unwrap();
+        for (j, &goal) in targets.iter().enumerate() {
+            let single = plan::prepare(&t, &req(sources[0], goal))
+                .ok()
+                .and_then(|p| plan::solve(&t, &p, 30, &Budget::default()).ok());
+            match (&m.entries[0][j], single) {
+                (Some(e), Some(out)) => {
+                    prop_assert!((e.cost - out.path.cost).abs() <= 1e-9 * out.path.cost.abs().max(1.0),
+                        "{model:?} to {goal:?}: matrix {} vs astar {}", e.cost, out.path.cost);
+                    prop_assert_eq!(e.cells.first(), Some(&sources[0]));
+                    prop_assert_eq!(e.cells.last(), Some(&goal));
+                }
+                (None, None) => {}
+                (e, s) => prop_assert!(false, "matrix {e:?} vs astar {:?}", s.map(|o| o.path.cost)),
+            }
+        }
+    }
+}

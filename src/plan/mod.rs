@@ -21,6 +21,7 @@ pub mod sampling;
 pub mod search;
 pub mod smooth;
 pub mod solve;
+pub mod tour;
 pub mod trajectory;
 pub mod validate;
 pub mod zones;
