@@ -7,7 +7,7 @@ mod oracle_support;
 
 use oracle_support::*;
 use proptest::prelude::*;
-use rover_planner::plan::grid::reach::{cost_to_come, path_to};
+use rover_planner::plan::grid::reach::{Until, cost_to_come, path_to};
 use rover_planner::plan::objective::CostParameters;
 use rover_planner::plan::prepare::Prepared;
 use rover_planner::plan::{
@@ -95,7 +95,8 @@ proptest! {
         let Prepared::Grid(setup) = plan::prepare(&t, &req).unwrap() else {
             panic!("a grid setup")
         };
-        let got = cost_to_come(&t, &setup, &sources, bound, &Budget::default()).unwrap();
+        let until = Until { max_cost: bound, settled: Vec::new() };
+        let got = cost_to_come(&t, &setup, &sources, &until, &Budget::default()).unwrap();
         // The path to the farthest reached cell, walked back with no new search:
         // legal moves only (the oracle's list), from a source, summing to its cost.
         let far = (0..n).filter(|&v| got.cost[v].is_finite()).max_by(|&a, &b| {

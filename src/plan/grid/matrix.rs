@@ -1,9 +1,9 @@
 //! Cost matrices: the optimal path between every source and every target, with
 //! its cost under the job's model and the `energy_wh`, `time_s` and length every
-//! path result reports. One cost-distance search per source ([`super::reach`]);
-//! each target's path is then walked back through that search's costs.
+//! path result reports. One cost-distance search per source ([`super::reach`]),
+//! stopped once its targets are settled; each target's path is then walked back through that search's costs.
 
-use super::reach::{cost_to_come, path_to};
+use super::reach::{Until, cost_to_come, path_to};
 use super::setup::GridSetup;
 use crate::plan::search::{Budget, StopReason};
 use crate::terrain::Terrain;
@@ -40,8 +40,13 @@ pub fn matrix(
     let grid = &terrain.grid;
     let mut expanded = 0;
     let mut entries = Vec::with_capacity(sources.len());
+    // Each search stops once its targets are settled.
+    let until = Until {
+        max_cost: None,
+        settled: targets.to_vec(),
+    };
     for &s in sources {
-        let raster = cost_to_come(terrain, p, &[s], None, budget)?;
+        let raster = cost_to_come(terrain, p, &[s], &until, budget)?;
         expanded += raster.expanded;
         let row = targets
             .iter()

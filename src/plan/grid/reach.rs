@@ -37,12 +37,26 @@ pub struct CostRaster {
     sources: Vec<(usize, f64)>,
 }
 
+/// When a cost-distance search may stop before it has settled every cell.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Until {
+    /// Cells costing more are left unreached (the search itself does not stop
+    /// early for it yet).
+    pub max_cost: Option<f64>,
+    /// Stop once all of these are settled (a matrix's targets); empty: never.
+    pub settled: Vec<(usize, usize)>,
+}
+
 /// The grid joined to a virtual state (index `cells`) with an edge to each source.
 struct Sources<'a, O: MoveCost> {
     grid: GridSpace<'a, O>,
     cells: u32,
     /// (source state, edge cost).
     edges: Vec<(u32, f64)>,
+    /// Per cell, whether it is a target still to settle (empty without targets).
+    targets: Vec<bool>,
+    /// Targets not yet settled: the search is over at 0.
+    left: std::cell::Cell<usize>,
 }
 
 impl<O: MoveCost> SearchSpace for Sources<'_, O> {
@@ -56,7 +70,12 @@ impl<O: MoveCost> SearchSpace for Sources<'_, O> {
         0.0
     }
 
-    fn is_goal(&self, _: u32) -> bool {
+    /// Called once per settled state: counts the targets down.
+    fn is_goal(&self, state: u32) -> bool {
+        if self.targets.get(state as usize) == Some(&true) {
+            self.left.set(self.left.get() - 1);
+            return self.left.get() == 0;
+        }
         false
     }
 
@@ -90,20 +109,20 @@ impl<O: MoveCost> SearchSpace for Sources<'_, O> {
 }
 
 /// The cost-to-come from `sources` (cells that must be passable) of every cell the
-/// setup's model, limits and overlay let the rover reach; cells whose cost exceeds
-/// `max_cost` are left unreached.
+/// setup's model, limits and overlay let the rover reach, as far as `until` says
+/// (cells not settled are left unreached).
 pub fn cost_to_come(
     terrain: &Terrain,
     p: &GridSetup,
     sources: &[(usize, usize)],
-    max_cost: Option<f64>,
+    until: &Until,
     budget: &Budget,
 ) -> Result<CostRaster, StopReason> {
     struct Reach<'a> {
         terrain: &'a Terrain,
         p: &'a GridSetup,
         sources: &'a [(usize, usize)],
-        max_cost: Option<f64>,
+        until: &'a Until,
         budget: &'a Budget,
     }
     impl WithObjective for Reach<'_> {
@@ -113,7 +132,7 @@ pub fn cost_to_come(
                 self.terrain,
                 self.p,
                 self.sources,
-                self.max_cost,
+                self.until,
                 self.budget,
                 obj,
             )
@@ -133,7 +152,7 @@ pub fn cost_to_come(
             terrain,
             p,
             sources,
-            max_cost,
+            until,
             budget,
         },
     )
@@ -143,7 +162,7 @@ fn reach_with<O: MoveCost>(
     terrain: &Terrain,
     p: &GridSetup,
     sources: &[(usize, usize)],
-    max_cost: Option<f64>,
+    until: &Until,
     budget: &Budget,
     obj: O,
 ) -> Result<CostRaster, StopReason> {
@@ -162,28 +181,42 @@ fn reach_with<O: MoveCost>(
         .zip(&rel)
         .map(|(&i, &r)| (i as u32, (m - r).max(f64::MIN_POSITIVE)))
         .collect();
+    let mut targets = Vec::new();
+    if !until.settled.is_empty() {
+        targets = vec![false; n];
+        for &(r, c) in &until.settled {
+            targets[grid.index(r, c)] = true;
+        }
+    }
+    let left = targets.iter().filter(|&&t| t).count();
     let space = Sources {
         grid: GridSpace::with(terrain, p, obj),
         cells: n as u32,
         edges: edges.clone(),
+        targets,
+        left: std::cell::Cell::new(left),
     };
     let settings = Settings {
         weight: 1.0,
         consistent: true,
     };
     let report = search::best_first(&space, n as u32, (), settings, budget);
-    if let Outcome::Stopped(reason) = report.outcome {
-        return Err(reason);
-    }
+    // The last target to settle ends the search before it is marked closed.
+    let last = match &report.outcome {
+        Outcome::Stopped(reason) => return Err(*reason),
+        Outcome::Found { path, .. } => path.last().copied(),
+        Outcome::Exhausted => None,
+    };
+    let settled = |v: u32| report.closed(v) || Some(v) == last;
     // A source's own cost comes out as 0 up to rounding (it may be below 0 where
     // regeneration brings the rover down to it from another source more cheaply).
     let cost: Vec<f64> = (0..n)
         .map(|v| {
-            if !report.closed(v as u32) {
+            if !settled(v as u32) {
                 return f64::INFINITY;
             }
             let g = report.g(v as u32) - m + obj.offset(z0, z[v]);
-            if max_cost.is_some_and(|b| g > b) {
+            if until.max_cost.is_some_and(|b| g > b) {
                 f64::INFINITY
             } else {
                 g
@@ -192,7 +225,7 @@ fn reach_with<O: MoveCost>(
         .collect();
     let reduced = (0..n as u32)
         .map(|v| {
-            if report.closed(v) {
+            if settled(v) {
                 report.g(v)
             } else {
                 f64::INFINITY
