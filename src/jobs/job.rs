@@ -46,6 +46,25 @@ pub struct JobResult {
     /// GeoJSON, GPX and KML forms place the path even after the terrain is gone.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub crs: Option<crate::terrain::crs::Crs>,
+    /// A `tour`'s order (its path visits the goals in it; `legs` has each leg).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tour: Option<TourOut>,
+}
+
+/// The visiting order a `tour` found.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct TourOut {
+    /// Indices into the request's `goals` (from 0), in visiting order.
+    pub order: Vec<usize>,
+    /// Total cost under the job's model (the sum of the legs' exact costs).
+    pub cost: f64,
+    /// Whether the order is proven optimal (Held-Karp, up to 12 goals).
+    pub exact: bool,
+    /// A lower bound on the optimal total (`cost` itself when exact), so the gap of
+    /// a heuristic order is known.
+    pub lower_bound: f64,
+    /// `open` (at the last goal), `return` (back at start) or `fixed` (at `goal`).
+    pub end: String,
 }
 
 /// A job as `GET /v1/jobs/{id}` shows it.

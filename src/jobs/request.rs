@@ -12,6 +12,19 @@ fn default_waypoints() -> usize {
     30
 }
 
+/// What a job computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum Task {
+    /// One path from `start` through `via` to `goal` (the default).
+    #[default]
+    Path,
+    /// The cheapest order to visit `goals` from `start` (exact up to 12 goals,
+    /// 2-opt/Or-opt with a lower bound beyond), then back to `start` with
+    /// `return_to_start`, or on to `goal` when it is given; grid planners only.
+    Tour,
+}
+
 /// A planning job (`POST /v1/jobs`, `POST /v1/plan`, `rover-planner plan`).
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct JobRequest {
@@ -47,6 +60,16 @@ pub struct JobRequest {
     /// Queue priority (default `normal`).
     #[serde(default)]
     pub priority: Priority,
+    /// `path` (default) or `tour`.
+    #[serde(default, skip_serializing_if = "is_path")]
+    pub task: Task,
+    /// The stops of a `tour`, in any order (1 to 64).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub goals: Vec<Location>,
+    /// A `tour` ends back at `start` (default false: at its last goal, or at
+    /// `goal` when one is given).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub return_to_start: bool,
     /// The job must be finished this many milliseconds after it was accepted, or it
     /// fails with `deadline-exceeded` (capped by the server's `--max-deadline-ms`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -78,7 +101,20 @@ struct Wire {
     priority: Priority,
     #[serde(default)]
     deadline_ms: Option<u64>,
+    #[serde(default)]
+    task: Task,
+    #[serde(default)]
+    goals: Vec<Location>,
+    #[serde(default)]
+    return_to_start: bool,
 }
+
+fn is_path(t: &Task) -> bool {
+    *t == Task::Path
+}
+
+/// Most goals a tour takes.
+pub const MAX_TOUR_GOALS: usize = 64;
 
 /// Why a body could not become a [`JobRequest`].
 #[derive(Debug, Clone, PartialEq)]
@@ -110,11 +146,18 @@ impl JobRequest {
             simulate,
             priority: w.priority,
             deadline_ms: w.deadline_ms,
+            task: w.task,
+            goals: w.goals,
+            return_to_start: w.return_to_start,
         };
         if let Err(e) = super::cost::resolve(&req.cost) {
             return Err(DecodeError::Invalid(vec![e]));
         }
-        let mut errs = crate::plan::validate_params(&req.plan_request());
+        let mut errs: Vec<FieldError> = crate::plan::validate_params(&req.plan_request())
+            .into_iter()
+            .map(|e| req.rename_goal_field(e))
+            .collect();
+        errs.extend(req.tour_errors());
         if req.deadline_ms == Some(0) {
             errs.push(FieldError::new("deadline_ms", "must be at least 1"));
         }
@@ -125,12 +168,92 @@ impl JobRequest {
         }
     }
 
-    /// The planner's view of the request.
+    /// How a tour ends, `None` for a path job.
+    pub fn tour_end(&self) -> Option<crate::plan::tour::End> {
+        use crate::plan::tour::End;
+        let end = match (self.return_to_start, &self.goal) {
+            (true, _) => End::Return,
+            (false, Some(_)) => End::Fixed,
+            (false, None) => End::Open,
+        };
+        (self.task == Task::Tour).then_some(end)
+    }
+
+    /// A tour's goals travel as the plan request's `via`; errors name them as sent.
+    pub fn rename_goal_field(&self, mut e: FieldError) -> FieldError {
+        if self.task == Task::Tour && e.field.starts_with("via[") {
+            e.field = e.field.replacen("via[", "goals[", 1);
+            e.message = e.message.replace("via[", "goals[");
+        }
+        e
+    }
+
+    fn tour_errors(&self) -> Vec<FieldError> {
+        let mut errs = Vec::new();
+        match self.task {
+            Task::Path => {
+                if !self.goals.is_empty() || self.return_to_start {
+                    let field = if self.goals.is_empty() {
+                        "return_to_start"
+                    } else {
+                        "goals"
+                    };
+                    errs.push(FieldError::new(
+                        field,
+                        "only a `task: tour` takes goals and return_to_start",
+                    ));
+                }
+            }
+            Task::Tour => {
+                if !(1..=MAX_TOUR_GOALS).contains(&self.goals.len()) {
+                    errs.push(FieldError::new(
+                        "goals",
+                        format!(
+                            "a tour takes 1 to {MAX_TOUR_GOALS} goals (got {})",
+                            self.goals.len()
+                        ),
+                    ));
+                }
+                if !self.via.is_empty() {
+                    errs.push(FieldError::new(
+                        "via",
+                        "a tour orders its goals itself; give them as goals",
+                    ));
+                }
+                if self.return_to_start && self.goal.is_some() {
+                    errs.push(FieldError::new(
+                        "goal",
+                        "a tour with return_to_start ends at start; leave goal out",
+                    ));
+                }
+                if self.planner.algorithm.family() != crate::plan::request::Family::Grid {
+                    errs.push(FieldError::new(
+                        "planner.algorithm",
+                        "a tour is ordered over exact grid costs: use astar, dijkstra or thesis-astar",
+                    ));
+                }
+            }
+        }
+        errs
+    }
+
+    /// The planner's view of the request (a tour's goals as `via`, its order
+    /// decided when the job runs).
     pub fn plan_request(&self) -> PlanRequest {
+        let tour = self.task == Task::Tour;
+        let start_or_origin = || self.start.clone().or(Some(Location::cell(0, 0)));
         PlanRequest {
             start: self.start.clone(),
-            goal: self.goal.clone(),
-            via: self.via.clone(),
+            goal: match (tour, self.return_to_start) {
+                (false, _) => self.goal.clone(),
+                (true, true) => start_or_origin(),
+                (true, false) => self.goal.clone().or_else(start_or_origin),
+            },
+            via: if tour {
+                self.goals.clone()
+            } else {
+                self.via.clone()
+            },
             planner: self.planner.clone(),
             constraints: self.constraints.clone(),
             cost: self.cost.clone(),

@@ -5,10 +5,11 @@
 
 use super::config::ServiceConfig;
 use crate::field::FieldError;
-use crate::jobs::job::JobResult;
+use crate::jobs::job::{JobResult, TourOut};
 use crate::jobs::problem::Problem;
 use crate::jobs::request::JobRequest;
 use crate::plan::prepare::Prepared;
+use crate::plan::tour::End;
 use crate::plan::zones::UserLayers;
 use crate::plan::{self, Budget};
 use crate::rover::{self, SimulationSettings};
@@ -24,6 +25,8 @@ pub(super) struct ReadyJob {
     max_iterations: Option<u64>,
     time_limit: Duration,
     simulate: Option<SimulationSettings>,
+    /// A tour's ending; its goals' order is found when the job runs.
+    tour: Option<End>,
 }
 
 impl ReadyJob {
@@ -37,7 +40,13 @@ impl ReadyJob {
     ) -> Result<Self, Problem> {
         let max_plan_time = config.max_plan_time;
         let plan_req = req.plan_request();
-        let setup = plan::prepare::prepare_with(&terrain, &plan_req, layers)?;
+        let setup =
+            plan::prepare::prepare_with(&terrain, &plan_req, layers).map_err(|e| match e {
+                plan::PlanError::Invalid(errs) => plan::PlanError::Invalid(
+                    errs.into_iter().map(|e| req.rename_goal_field(e)).collect(),
+                ),
+                e => e,
+            })?;
         let need = plan::memory::estimate(terrain.grid.len(), &plan_req);
         if need.bytes > config.max_job_memory {
             return Err(memory_problem(&need, config.max_job_memory));
@@ -58,6 +67,7 @@ impl ReadyJob {
             max_iterations: req.planner.max_iterations,
             time_limit,
             simulate: req.simulate.clone(),
+            tour: req.tour_end(),
         })
     }
 
@@ -74,7 +84,31 @@ impl ReadyJob {
             deadline: Some(deadline.map_or(by_limit, |d| d.min(by_limit))),
             ..budget.clone()
         };
-        let plan = plan::solve(&self.terrain, &self.setup, self.waypoints, &budget)?;
+        let (plan, tour) = match (self.tour, &self.setup) {
+            (Some(end), Prepared::Grid(g)) => {
+                let (ordered, t) =
+                    plan::grid::ordered::order_goals(&self.terrain, g, end, &budget)?;
+                let setup = Prepared::Grid(ordered);
+                let plan = plan::solve(&self.terrain, &setup, self.waypoints, &budget)?;
+                let out = TourOut {
+                    order: t.order.iter().map(|g| g - 1).collect(),
+                    cost: t.cost,
+                    exact: t.exact,
+                    lower_bound: t.lower_bound,
+                    end: match end {
+                        End::Open => "open",
+                        End::Return => "return",
+                        End::Fixed => "fixed",
+                    }
+                    .into(),
+                };
+                (plan, Some(out))
+            }
+            _ => (
+                plan::solve(&self.terrain, &self.setup, self.waypoints, &budget)?,
+                None,
+            ),
+        };
         let simulation = match &self.simulate {
             Some(s) => Some(
                 rover::simulate(&self.terrain, &plan.path.points, s)
@@ -86,6 +120,7 @@ impl ReadyJob {
             plan,
             simulation,
             crs: self.terrain.grid.crs().cloned(),
+            tour,
         })
     }
 }

@@ -4,7 +4,8 @@
 //! - [`setup`]: the validated setup; [`space`]: the `SearchSpace`, generic over the
 //!   [`objective`] (`reference-v1`, `energy-v1`, `time-v1`); [`run`]: one
 //!   search, one- or two-sided; [`reach`]: cost-distance from sources to every
-//!   cell; [`matrix`]: optimal paths between sources and targets; [`explain`]: why there is no path; [`legs`]: a whole
+//!   cell; [`matrix`]: optimal paths between sources and targets; [`ordered`]:
+//!   goals in their cheapest visiting order; [`explain`]: why there is no path; [`legs`]: a whole
 //!   mission (via points, smoothing) into the result body.
 //!
 //! Memory per cell during a search: one 8 B word of cost and open/closed flag (two
@@ -18,6 +19,7 @@ pub mod explain;
 pub mod legs;
 pub mod matrix;
 pub mod objective;
+pub mod ordered;
 pub mod reach;
 pub mod run;
 pub mod setup;
