@@ -4,6 +4,8 @@
 use crate::field::FieldError;
 use crate::plan::objective::PathCosts;
 use crate::plan::request::{Algorithm, Constraints, PlanRequest, Smoothing};
+use crate::plan::zones::Overlay;
+use std::sync::Arc;
 
 /// The thesis's RRT inputs (`thesis.md`), the defaults of every RRT-family planner.
 pub const THESIS_SEED: u64 = 42;
@@ -106,12 +108,21 @@ pub struct SamplingSetup {
     pub params: SamplingParams,
     /// What the result's energy and time are measured with.
     pub costs: PathCosts,
+    /// The job's keep-outs, clearance, penalty zones and layers (none: plain ground).
+    pub overlay: Option<Arc<Overlay>>,
 }
 
 impl SamplingSetup {
-    /// The sampling setup of a request whose parameters passed validation.
-    pub fn new(req: &PlanRequest, start: (usize, usize), goal: (usize, usize)) -> Self {
+    /// The sampling setup of a request whose parameters passed validation, with the
+    /// overlay [`crate::plan::prepare`] built for it.
+    pub fn new(
+        req: &PlanRequest,
+        start: (usize, usize),
+        goal: (usize, usize),
+        overlay: Option<Overlay>,
+    ) -> Self {
         Self {
+            overlay: overlay.map(Arc::new),
             start,
             goal,
             constraints: req.constraints.clone(),

@@ -26,7 +26,7 @@ pub fn solve(
     let g = &terrain.grid;
     let start = g.xy(setup.start.0, setup.start.1);
     let goal = g.xy(setup.goal.0, setup.goal.1);
-    let field = Field::new(
+    let field = Field::with_overlay(
         terrain,
         Limits {
             max_slope_deg: setup.constraints.max_slope_deg,
@@ -34,6 +34,7 @@ pub fn solve(
             height_step: Some((params.step, params.max_height_step)),
             max_step_m: setup.constraints.max_step_m,
         },
+        setup.overlay.as_deref(),
     );
     let mut run = Run {
         field,
@@ -161,14 +162,15 @@ fn failure(setup: &SamplingSetup, params: &SamplingParams, res: &LoopResult) -> 
             let r = &res.rejections;
             let why = match r.dominant() {
                 Some((limit, n)) => format!(
-                    "; {limit} rejected most extensions ({n} of {} rejected: outside {}, missing {}, slope {}, height step {}, max step {}, turn {})",
+                    "; {limit} rejected most extensions ({n} of {} rejected: outside {}, missing {}, slope {}, height step {}, max step {}, turn {}, zones {})",
                     r.total(),
                     r.outside,
                     r.missing,
                     r.slope,
                     r.height_step,
                     r.max_step,
-                    r.turn
+                    r.turn,
+                    r.zone
                 ),
                 None => String::new(),
             };

@@ -32,8 +32,25 @@
 //! (s) it converges to a density that equals A*'s for a straight move on smoothly
 //! curved ground, independent of the sampling spacing. `1 - n_a . n_b` is computed as
 //! `|n_a - n_b|^2 / 2`, which is exact for unit vectors and keeps its precision.
+//!
+//! **Zones** (`cost-model.md`, "Extensions"; [`crate::plan::zones::Overlay`]). A cell
+//! the overlay closes (keep-out, clearance, an impassable layer) counts as not
+//! traversable wherever the checks above ask about traversability (a chord touching
+//! one is refused as [`Reject::Zone`]). Penalty factors and layer sums enter the cost
+//! per piece between consecutive samples: with `c` the nearest cell (halves rounded
+//! up) to the piece's *midpoint*,
+//!
+//! ```text
+//! cost += piece_cost * factor(c) + extra(c) * sqrt(l^2 + dz^2)
+//! ```
+//!
+//! The midpoint rather than either end, so that an edge costs the same in both
+//! directions (RRT* uses one trace for choose-parent and rewiring). Factors >= 1 and
+//! extras >= 0 only raise costs, so every lower bound the planners use (3-D or 2-D
+//! distance) stays one. Without factors and layers the loop only tests an `Option`.
 
 use crate::plan::cost::{CellVerdict, cell_verdict};
+use crate::plan::zones::Overlay;
 use crate::terrain::Terrain;
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
@@ -57,6 +74,8 @@ pub enum Reject {
     MaxStep,
     /// Angle to the parent's edge exceeds `max_turn_deg`.
     Turn,
+    /// Touches a cell closed by a keep-out, the clearance or a layer.
+    Zone,
 }
 
 /// How many extensions each limit rejected.
@@ -74,6 +93,10 @@ pub struct Rejections {
     pub max_step: u64,
     /// Broke `planner.max_turn_deg`.
     pub turn: u64,
+    /// Touched a cell closed by `constraints.keep_out`, `constraints.clearance_m` or
+    /// an impassable `cost.layers` value.
+    #[serde(default)]
+    pub zone: u64,
 }
 
 impl Rejections {
@@ -85,11 +108,18 @@ impl Rejections {
             Reject::HeightStep => &mut self.height_step,
             Reject::MaxStep => &mut self.max_step,
             Reject::Turn => &mut self.turn,
+            Reject::Zone => &mut self.zone,
         } += 1;
     }
 
     pub fn total(&self) -> u64 {
-        self.outside + self.missing + self.slope + self.height_step + self.max_step + self.turn
+        self.outside
+            + self.missing
+            + self.slope
+            + self.height_step
+            + self.max_step
+            + self.turn
+            + self.zone
     }
 
     /// The limit that rejected most extensions, as (request field, count).
@@ -101,6 +131,7 @@ impl Rejections {
             ("planner.max_height_step_m", self.height_step),
             ("constraints.max_step_m", self.max_step),
             ("planner.max_turn_deg", self.turn),
+            ("cells closed by keep-outs, clearance or layers", self.zone),
         ]
         .into_iter()
         .filter(|(_, n)| *n > 0)
@@ -132,8 +163,11 @@ pub struct Field<'a> {
     s: f64,
     x0: f64,
     y0: f64,
-    /// Per cell: 0 traversable, 1 missing, 2 too steep or no normal.
+    /// Per cell: 0 traversable, 1 missing, 2 too steep or no normal, 3 closed by
+    /// the job's zones.
     code: Vec<u8>,
+    /// The overlay, when it has factors or layer sums (costs per piece).
+    zones: Option<&'a Overlay>,
     k: f64,
     /// (window, limit) for `max_height_step_m`.
     height_step: Option<(f64, f64)>,
@@ -158,15 +192,27 @@ pub struct Limits {
 const SNAP: f64 = 1e-9;
 
 impl<'a> Field<'a> {
+    /// The field of a terrain under `limits`.
     pub fn new(terrain: &'a Terrain, limits: Limits) -> Self {
+        Self::with_overlay(terrain, limits, None)
+    }
+
+    /// The field of a terrain under `limits` and, when the job has any, its zones.
+    pub fn with_overlay(
+        terrain: &'a Terrain,
+        limits: Limits,
+        overlay: Option<&'a Overlay>,
+    ) -> Self {
         let g = &terrain.grid;
         let code: Vec<u8> = (0..g.len())
             .map(|i| match cell_verdict(terrain, limits.max_slope_deg, i) {
+                CellVerdict::Ok if overlay.is_some_and(|o| o.is_closed(i)) => 3,
                 CellVerdict::Ok => 0,
                 CellVerdict::Missing => 1,
                 CellVerdict::NoNormal | CellVerdict::TooSteep { .. } => 2,
             })
             .collect();
+        let zones = overlay.filter(|o| o.factor.is_some() || o.extra.is_some());
         let passable_cells = code.iter().filter(|&&c| c == 0).count();
         let s = g.cell_size();
         Self {
@@ -177,6 +223,7 @@ impl<'a> Field<'a> {
             x0: g.origin()[0],
             y0: g.origin()[1],
             code,
+            zones,
             k: limits.normal_weight,
             height_step: limits.height_step,
             max_step: limits.max_step_m.map(|m| (s, m)),
@@ -275,8 +322,7 @@ impl<'a> Field<'a> {
             for &dc in cols {
                 match self.code[(r0 + dr) * self.cols + c0 + dc] {
                     0 => {}
-                    1 => return Err(Reject::Missing),
-                    _ => return Err(Reject::Slope),
+                    c => return Err(refusal(c)),
                 }
             }
         }
@@ -307,8 +353,7 @@ impl<'a> Field<'a> {
                 let i = (r0 + dr) * self.cols + c0 + dc;
                 match self.code[i] {
                     0 => {}
-                    1 => return Err(Reject::Missing),
-                    _ => return Err(Reject::Slope),
+                    c => return Err(refusal(c)),
                 }
                 let w = wr * wc;
                 h += w * z[i];
@@ -368,7 +413,16 @@ impl<'a> Field<'a> {
                     let dz = g.z - prev.z;
                     let d = [g.n[0] - prev.n[0], g.n[1] - prev.n[1], g.n[2] - prev.n[2]];
                     let one_minus_dot = 0.5 * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-                    cost += (l2 + dz * dz).sqrt() * (1.0 + self.k * (s2 / l2) * one_minus_dot);
+                    let l3 = (l2 + dz * dz).sqrt();
+                    let piece = l3 * (1.0 + self.k * (s2 / l2) * one_minus_dot);
+                    cost += match self.zones {
+                        None => piece,
+                        Some(o) => {
+                            let j = self
+                                .nearest(0.5 * (prev_xy[0] + xy[0]), 0.5 * (prev_xy[1] + xy[1]));
+                            piece * o.factor(j) + o.extra(j) * l3
+                        }
+                    };
                     along += l2.sqrt();
                 }
                 samples.push((along, g.z));
@@ -390,6 +444,15 @@ impl<'a> Field<'a> {
             cost,
             length_2d: along,
         })
+    }
+
+    /// Index of the cell nearest to a point on the grid, halves rounded up.
+    #[inline]
+    fn nearest(&self, x: f64, y: f64) -> usize {
+        // On the grid the fractions are >= -SNAP, and a cast saturates at 0.
+        let r = (((y - self.y0) / self.s + 0.5) as usize).min(self.rows - 1);
+        let c = (((x - self.x0) / self.s + 0.5) as usize).min(self.cols - 1);
+        r * self.cols + c
     }
 
     /// Exact cell check of a chord: between consecutive grid-line crossings the chord
@@ -452,6 +515,16 @@ impl<'a> Field<'a> {
         } else {
             self.trace(&[b, a])
         }
+    }
+}
+
+/// The refusal of a cell's code (other than 0, traversable).
+#[inline]
+fn refusal(code: u8) -> Reject {
+    match code {
+        1 => Reject::Missing,
+        3 => Reject::Zone,
+        _ => Reject::Slope,
     }
 }
 
