@@ -4,6 +4,7 @@
 use crate::field::FieldError;
 use crate::plan::CostSpec;
 use crate::plan::objective::{CostParameters, EnergyParams, TimeParams};
+use crate::plan::request::Footprint;
 use crate::rover::RoverPreset;
 use crate::rover::model::G;
 
@@ -30,6 +31,26 @@ fn preset(cost: &CostSpec) -> Result<RoverPreset, FieldError> {
                 )
             })
         }
+    }
+}
+
+/// The body `hybrid-astar` checks unless `planner.footprint` says otherwise: the
+/// preset's overall size where it states one (Perseverance, 3 m x 2.7 m), else the
+/// wheels' envelope, axle to axle plus a wheel radius each way by the widest track
+/// (thesis-six-wheel 2.43 m x 1.76 m; tyre width is not modelled). An unknown
+/// preset, refused when the request is decoded, gives the default's.
+pub fn footprint(cost: &CostSpec) -> Footprint {
+    let p = preset(cost).unwrap_or_default();
+    if p == RoverPreset::Perseverance {
+        return Footprint {
+            length_m: 3.0,
+            width_m: 2.7,
+        };
+    }
+    let r = p.params();
+    Footprint {
+        length_m: r.d2 + r.d3 + 2.0 * r.wheel_radius_m,
+        width_m: 2.0 * r.d1.max(r.d4),
     }
 }
 
@@ -68,6 +89,17 @@ mod tests {
             resolve(&CostSpec::default()).unwrap(),
             CostParameters::default()
         );
+    }
+
+    #[test]
+    fn footprints_follow_the_preset() {
+        let f = footprint(&CostSpec::default());
+        assert!((f.length_m - 2.43).abs() < 1e-12 && (f.width_m - 1.76).abs() < 1e-12);
+        let cost = CostSpec {
+            rover: Some("perseverance".into()),
+            ..CostSpec::default()
+        };
+        assert_eq!(footprint(&cost).width_m, 2.7);
     }
 
     #[test]

@@ -127,11 +127,16 @@ impl JobRequest {
 
     /// The planner's view of the request.
     pub fn plan_request(&self) -> PlanRequest {
+        let mut planner = self.planner.clone();
+        // Hybrid-A* checks the rover's body: the preset's unless the request says.
+        if planner.algorithm == crate::plan::Algorithm::HybridAstar && planner.footprint.is_none() {
+            planner.footprint = Some(super::cost::footprint(&self.cost));
+        }
         PlanRequest {
             start: self.start.clone(),
             goal: self.goal.clone(),
             via: self.via.clone(),
-            planner: self.planner.clone(),
+            planner,
             constraints: self.constraints.clone(),
             cost: self.cost.clone(),
             waypoints: self.waypoints,

@@ -29,7 +29,7 @@ pub use error::{BlockedBy, NoPathReport, PlanError};
 pub use output::{Endpoint, Leg, PathOut, PlanOutput, PlanStats};
 pub use prepare::{Prepared, prepare};
 pub use request::{
-    Algorithm, Constraints, CostModel, CostSpec, EnergySpec, Family, Frame, GoalHeading,
+    Algorithm, Constraints, CostModel, CostSpec, EnergySpec, Family, Footprint, Frame, GoalHeading,
     HeuristicKind, LayerWeight, Location, PlanRequest, PlannerSpec, Smoothing, TimeSpec, Zone,
 };
 pub use search::{Budget, CancelToken, Progress, StopReason};

@@ -290,7 +290,7 @@ pub fn prepare_with(
         Family::Grid => Prepared::Grid(GridSetup::new(req, start, goal, via, overlay)),
         Family::Sampling => Prepared::Sampling(SamplingSetup::new(req, start, goal, overlay)),
         Family::Hybrid => Prepared::Hybrid(Box::new(
-            hybrid::prepare(terrain, req, start, goal).map_err(PlanError::Invalid)?,
+            hybrid::prepare(terrain, req, start, goal, overlay).map_err(PlanError::Invalid)?,
         )),
     })
 }

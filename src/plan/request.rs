@@ -199,6 +199,29 @@ pub struct PlannerSpec {
     pub analytic_expansion_ratio: Option<f64>,
     /// Longest analytic curve accepted, metres; 0 turns it off (default 3).
     pub analytic_expansion_max_length_m: Option<f64>,
+    /// `hybrid-astar`: the rover's body, a rectangle centred on the pose and turned
+    /// to its heading; a pose is valid only where every cell whose centre lies
+    /// inside or on it may be entered (cells off the grid block nothing). Default:
+    /// the `cost.rover` preset's size (thesis-six-wheel 2.43 m x 1.76 m);
+    /// `{"length_m": 0, "width_m": 0}` checks the pose's point alone.
+    pub footprint: Option<Footprint>,
+}
+
+/// A rover footprint (`planner.footprint`): both sides zero (a point) or both > 0.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Footprint {
+    /// Along the heading, metres, in [0, 100].
+    pub length_m: f64,
+    /// Across the heading, metres, in [0, 100].
+    pub width_m: f64,
+}
+
+impl Footprint {
+    /// Whether this is the point (no body to check).
+    pub fn is_point(&self) -> bool {
+        self.length_m == 0.0 && self.width_m == 0.0
+    }
 }
 
 impl PlannerSpec {
@@ -253,6 +276,7 @@ impl Default for PlannerSpec {
             point_turn_penalty: None,
             analytic_expansion_ratio: None,
             analytic_expansion_max_length_m: None,
+            footprint: None,
         }
     }
 }

@@ -279,7 +279,7 @@ fn foreign_fields(req: &PlanRequest) -> Vec<FieldError> {
         return errs;
     }
     // `min_turning_radius_m` and `goal_tolerance_m` are shared with other planners.
-    let given: [(&str, bool); 13] = [
+    let given: [(&str, bool); 14] = [
         ("allow_reverse", p.allow_reverse.is_some()),
         ("allow_point_turn", p.allow_point_turn.is_some()),
         ("heading_bins", p.heading_bins.is_some()),
@@ -302,6 +302,7 @@ fn foreign_fields(req: &PlanRequest) -> Vec<FieldError> {
             "analytic_expansion_max_length_m",
             p.analytic_expansion_max_length_m.is_some(),
         ),
+        ("footprint", p.footprint.is_some()),
     ];
     for (name, set) in given {
         if set {

@@ -11,8 +11,15 @@
 //! Between two consecutive samples of a motion (at most half a cell apart) the
 //! nearest cells must form a valid grid move (step limit, no corner cutting), so
 //! every SE(2) path shadows a grid path: the 2-D heuristic is a true relaxation.
+//!
+//! A job's zones ([`Overlay`]) close cells: a closed cell may not be entered, here
+//! and in the 2-D heuristic's grid alike. With a footprint ([`FootprintTable`]) a
+//! pose is valid only when every cell under the rover's rectangle may be entered,
+//! besides the point rules above.
 
+use super::footprint::FootprintTable;
 use crate::plan::cost::{CellVerdict, cell_verdict};
+use crate::plan::zones::Overlay;
 use crate::terrain::Terrain;
 use std::sync::Arc;
 
@@ -74,12 +81,24 @@ pub struct Ground<'a> {
     sin_roll: f64,
     pub max_step: f64,
     pub limits: Limits,
+    /// The job's zones: the cells they close (read per call without a mask) and,
+    /// when it has factors or layer sums, the costs [`Ground::zones`] hands out.
+    overlay: Option<&'a Overlay>,
+    footprint: Option<&'a FootprintTable>,
 }
 
-/// Traversability of every cell under `max_slope_deg` (shared through the cache).
-pub fn mask(terrain: &Terrain, max_slope_deg: f64) -> Arc<[bool]> {
+/// Whether cell `i` may be entered: traversable under `max_slope_deg` and open.
+#[inline]
+fn enterable(terrain: &Terrain, max_slope_deg: f64, overlay: Option<&Overlay>, i: usize) -> bool {
+    cell_verdict(terrain, max_slope_deg, i) == CellVerdict::Ok
+        && !overlay.is_some_and(|o| o.is_closed(i))
+}
+
+/// Which cells may be entered under `max_slope_deg` and the job's zones (shared
+/// through the cache).
+pub fn mask(terrain: &Terrain, max_slope_deg: f64, overlay: Option<&Overlay>) -> Arc<[bool]> {
     (0..terrain.grid.len())
-        .map(|i| cell_verdict(terrain, max_slope_deg, i) == CellVerdict::Ok)
+        .map(|i| enterable(terrain, max_slope_deg, overlay, i))
         .collect()
 }
 
@@ -106,17 +125,76 @@ impl<'a> Ground<'a> {
             sin_roll: limits.max_roll_deg.to_radians().sin(),
             max_step: limits.max_step_m.unwrap_or(f64::INFINITY),
             limits,
+            overlay: None,
+            footprint: None,
         }
     }
 
-    /// Whether cell `i` may be entered (`reference-v1`).
+    /// This ground under a job's zones (the mask, if any, must already close what
+    /// they close: [`mask`] with the same overlay).
+    pub fn with_zones(mut self, overlay: Option<&'a Overlay>) -> Self {
+        self.overlay = overlay;
+        self
+    }
+
+    /// This ground for a rover body instead of a point.
+    pub fn with_footprint(mut self, footprint: Option<&'a FootprintTable>) -> Self {
+        self.footprint = footprint;
+        self
+    }
+
+    /// The footprint checked at every pose, if any.
+    pub fn footprint(&self) -> Option<&'a FootprintTable> {
+        self.footprint
+    }
+
+    /// The zones' per-cell costs, when the job has penalty factors or layer sums.
+    #[inline]
+    pub fn zones(&self) -> Option<&'a Overlay> {
+        self.overlay
+            .filter(|o| o.factor.is_some() || o.extra.is_some())
+    }
+
+    /// Whether cell `i` may be entered (`reference-v1`, and open under the zones).
     #[inline]
     pub fn passable(&self, i: usize) -> bool {
         if self.mask.is_empty() {
-            cell_verdict(self.terrain, self.limits.max_slope_deg, i) == CellVerdict::Ok
+            enterable(self.terrain, self.limits.max_slope_deg, self.overlay, i)
         } else {
             self.mask[i]
         }
+    }
+
+    /// Whether the rover's rectangle at pose (x, y, theta), which must be on the
+    /// grid, covers only cells that may be entered (always, for a point).
+    #[inline]
+    pub fn body_ok(&self, x: f64, y: f64, theta: f64) -> bool {
+        self.footprint.is_none_or(|f| {
+            f.all_open(
+                (self.rows, self.cols, [self.x0, self.y0]),
+                [x, y, theta],
+                |i| self.passable(i),
+            )
+        })
+    }
+
+    /// A cell under the rover's rectangle at a pose that may not be entered, if any
+    /// (for messages).
+    pub fn body_blocker(&self, x: f64, y: f64, theta: f64) -> Option<usize> {
+        let f = self.footprint?;
+        let mut bad = None;
+        f.all_open(
+            (self.rows, self.cols, [self.x0, self.y0]),
+            [x, y, theta],
+            |i| {
+                let ok = self.passable(i);
+                if !ok {
+                    bad = Some(i);
+                }
+                ok
+            },
+        );
+        bad
     }
 
     /// The shared traversability mask (empty when checked per call).
@@ -205,11 +283,12 @@ impl<'a> Ground<'a> {
         true
     }
 
-    /// The full check of one pose: on the ground and within the tilt limits.
+    /// The full check of one pose: on the ground, within the tilt limits and, with a
+    /// footprint, its whole body on cells that may be entered.
     #[inline]
     pub fn pose_ok(&self, x: f64, y: f64, theta: f64) -> Option<Probe> {
         let p = self.probe(x, y)?;
-        self.tilt_ok(p.grad, theta).then_some(p)
+        (self.tilt_ok(p.grad, theta) && self.body_ok(x, y, theta)).then_some(p)
     }
 }
 

@@ -16,15 +16,26 @@
 //! A settled distance's last bits depend on the order cells were settled in, which
 //! depends on the start; keying the cache by the start cell too keeps a repeated
 //! request bit for bit the same whether it finds the cache cold or warm.
+//!
+//! Zones: cells the job's overlay closes are left out (they are in the ground's
+//! mask), and the cache key holds the closed cells, so jobs with different zones
+//! never share a search. Penalty factors and layer sums are *not* in these
+//! distances: they only raise SE(2) costs (factors >= 1, sums >= 0), so the plain
+//! distances stay a lower bound, whereas charging them here would not be one (an
+//! SE(2) path pays a zone's factor for the length it runs there, which can be less
+//! than the whole grid move into each of its cells). With a footprint, cells too
+//! near a closed one for a rover's nearest cell are left out too
+//! ([`super::footprint::core`]).
 
 use super::ground::{Ground, Limits};
 use crate::plan::search::{self, Budget, Outcome, Report, SearchSpace, Settings, StopReason};
+use crate::plan::zones::Overlay;
 use std::sync::Arc;
 use std::sync::Mutex;
 
 /// What a cached search depends on besides the grid itself (the terrain id is a
 /// hash of the grid's content). Floats are kept as bits so that keys compare exactly.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Key {
     pub terrain: String,
     /// Goal x, y and the radius of the goal region, metres.
@@ -33,12 +44,19 @@ pub struct Key {
     pub limits: [u64; 3],
     /// The cell the search heads for (the SE(2) start's).
     pub start: u32,
+    /// The job's zones, compared by content (all of it, though only the closed cells
+    /// matter: jobs whose zones differ only in factors recompute, a missed reuse).
+    pub zones: Option<Arc<Overlay>>,
+    /// Radius of the footprint's core in cells ([`super::footprint::core`]; 0: none).
+    pub core: u64,
 }
 
 impl Key {
     pub fn new(terrain: &str, goal: [f64; 2], radius: f64, l: &Limits, k: f64, start: u32) -> Self {
         Self {
             start,
+            zones: None,
+            core: 0f64.to_bits(),
             terrain: terrain.to_string(),
             goal: [goal[0].to_bits(), goal[1].to_bits(), radius.to_bits()],
             limits: [
@@ -55,6 +73,9 @@ impl Key {
 /// `reference-v1` (symmetric, so distances from the goal are distances to it).
 pub struct Reverse<'g, 'a> {
     ground: &'g Ground<'a>,
+    /// With a footprint: the cells a move may enter (corners are still checked on
+    /// the ground's mask, as `Ground::transition_ok` checks them).
+    core: Option<Vec<bool>>,
     k: f64,
     seeds: Vec<u32>,
     target: u32,
@@ -72,6 +93,15 @@ impl Reverse<'_, '_> {
 
     fn source(&self) -> u32 {
         (self.ground.rows * self.ground.cols) as u32
+    }
+
+    /// Whether a move may end in cell `j`.
+    #[inline]
+    fn enters(&self, j: usize) -> bool {
+        match &self.core {
+            None => self.ground.passable(j),
+            Some(core) => core[j],
+        }
     }
 }
 
@@ -121,7 +151,7 @@ impl SearchSpace for Reverse<'_, '_> {
                 }
             }
             let j = (i as isize + dr * cols + dc) as usize;
-            if !ground.passable(j) {
+            if !self.enters(j) {
                 continue;
             }
             let diagonal = dr != 0 && dc != 0;
@@ -181,6 +211,18 @@ impl Dist2d {
             .min((ground.rows + ground.cols) as f64) as isize
             + 1;
         let (rc, cc) = (fr.round() as isize, fc.round() as isize);
+        let radius_cells = f64::from_bits(key.core);
+        let core = (radius_cells > 0.0).then(|| {
+            let (rows, cols) = (ground.rows, ground.cols);
+            match &ground.mask()[..] {
+                [] => {
+                    let open: Vec<bool> = (0..rows * cols).map(|i| ground.passable(i)).collect();
+                    super::footprint::core(&open, rows, cols, radius_cells)
+                }
+                mask => super::footprint::core(mask, rows, cols, radius_cells),
+            }
+        });
+        let enters = |i: usize| core.as_ref().map_or_else(|| ground.passable(i), |c| c[i]);
         let mut seeds = Vec::new();
         for r in (rc - span).max(0)..=(rc + span).min(ground.rows as isize - 1) {
             for c in (cc - span).max(0)..=(cc + span).min(ground.cols as isize - 1) {
@@ -188,13 +230,14 @@ impl Dist2d {
                 let (x, y) = g.xy(r, c);
                 let own = (r as isize, c as isize) == (rc, cc);
                 let i = r * ground.cols + c;
-                if ground.passable(i) && (own || (x - goal[0]).hypot(y - goal[1]) <= radius) {
+                if enters(i) && (own || (x - goal[0]).hypot(y - goal[1]) <= radius) {
                     seeds.push(i as u32);
                 }
             }
         }
         let space = Reverse {
             ground,
+            core,
             k,
             seeds,
             target: key.start,
@@ -326,7 +369,11 @@ mod tests {
             max_pitch_deg: 30.0,
             max_roll_deg: 25.0,
         };
-        let ground = Ground::with_mask(&t, limits, crate::plan::hybrid::ground::mask(&t, 45.0));
+        let ground = Ground::with_mask(
+            &t,
+            limits,
+            crate::plan::hybrid::ground::mask(&t, 45.0, None),
+        );
         let goal_cell = (20usize, 25usize);
         let (gx, gy) = t.grid.xy(goal_cell.0, goal_cell.1);
         // A region smaller than a cell: the goal's own cell only. One search headed

@@ -10,6 +10,12 @@
 //! Nav2), so paths are feasible and good, not optimal (`optimal: false`). Defaults
 //! follow Nav2's Smac Hybrid-A* (`anchors.md`) where it has one.
 //!
+//! A job's zones apply here as on the grid (`docs/zones.md`): closed cells may not
+//! be entered, penalty factors and layers are charged per sample
+//! ([`space::HybridSpace::drive`]). With `planner.footprint` a pose is valid only
+//! when the rover's whole rectangle covers cells that may be entered
+//! ([`footprint`]); a job checks its rover preset's by default.
+//!
 //! Speed: on Nav2's 384 x 384 open case (`benches/hybrid.rs`) a plan takes a few
 //! milliseconds (2.5-10 ms of CPU on flat ground, cold or warm heuristic cache). On
 //! rolling ground the 2-D distances and the SE(2) costs can differ by tiny amounts in
@@ -19,6 +25,7 @@
 
 pub mod curve;
 pub mod dubins;
+pub mod footprint;
 pub mod ground;
 pub mod heuristic;
 pub mod poses;

@@ -72,6 +72,7 @@ impl Poses {
             states_reached: found.report.reached_count() as u64,
             cusps: self.cusps(),
             point_turns: self.point_turns(),
+            footprint_m: hp.footprint.as_ref().map(|f| f.size()),
         };
         let endpoint = |x: f64, y: f64| {
             let (row, col) = terrain.grid.cell_of(space.ground.cell_at(x, y) as usize);

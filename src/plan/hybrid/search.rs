@@ -57,7 +57,7 @@ impl<'a> Search<'a> {
             .grid
             .nearest_cell(hp.start[0], hp.start[1])
             .map_or(0, |(r, c)| terrain.grid.index(r, c) as u32);
-        let key = heuristic::Key::new(
+        let mut key = heuristic::Key::new(
             &terrain.id,
             hp.goal_xy,
             region,
@@ -65,13 +65,22 @@ impl<'a> Search<'a> {
             hp.normal_weight,
             start_cell,
         );
+        key.zones = hp.overlay.clone();
+        key.core = hp
+            .footprint
+            .as_ref()
+            .map_or(0.0, |f| f.core_radius().max(0.0))
+            .to_bits();
         // The cached search brings the traversability mask it was built with.
         let cached = heuristic::take(&key);
+        let overlay = hp.overlay.as_deref();
         let mask = match &cached {
             Some(d) => d.mask.clone(),
-            None => ground::mask(terrain, hp.limits.max_slope_deg),
+            None => ground::mask(terrain, hp.limits.max_slope_deg, overlay),
         };
-        let ground = Ground::with_mask(terrain, hp.limits, mask);
+        let ground = Ground::with_mask(terrain, hp.limits, mask)
+            .with_zones(overlay)
+            .with_footprint(hp.footprint.as_ref());
         let (dist, cache) = match cached {
             Some(d) => (d, CacheUse::Hit),
             None => {
@@ -109,9 +118,14 @@ impl<'a> Search<'a> {
             heuristic::put(space.into_dist());
             return Err(no_path(
                 format!(
-                    "no path {} under {}: not even a grid path joins them (the {settled} cells connected to the goal region do not include the start's)",
+                    "no path {} under {}: not even a grid path joins them (the {settled} cells connected to the goal region do not include the start's{})",
                     ends_text(hp),
-                    limits_text(hp)
+                    limits_text(hp),
+                    if hp.footprint.as_ref().is_some_and(|f| f.core_radius() > 0.0) {
+                        "; cells too near a blocked one for the footprint are left out"
+                    } else {
+                        ""
+                    }
                 ),
                 0,
             ));
@@ -240,12 +254,25 @@ fn ends_text(hp: &HybridSetup) -> String {
 fn limits_text(hp: &HybridSetup) -> String {
     let l = &hp.limits;
     format!(
-        "max_slope_deg {}, max_pitch_deg {}, max_roll_deg {}{}",
+        "max_slope_deg {}, max_pitch_deg {}, max_roll_deg {}{}{}{}",
         l.max_slope_deg,
         l.max_pitch_deg,
         l.max_roll_deg,
         l.max_step_m
             .map(|m| format!(", max_step_m {m}"))
-            .unwrap_or_default()
+            .unwrap_or_default(),
+        hp.footprint
+            .as_ref()
+            .map(|f| format!(", footprint {} x {} m", f.size()[0], f.size()[1]))
+            .unwrap_or_default(),
+        if hp
+            .overlay
+            .as_ref()
+            .is_some_and(|o| o.closed.iter().any(|&c| c != 0))
+        {
+            ", cells closed by keep-outs, clearance or layers"
+        } else {
+            ""
+        }
     )
 }

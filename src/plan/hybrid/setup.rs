@@ -2,12 +2,15 @@
 //! applied, checked, and the start and goal poses checked against the terrain.
 
 use super::curve::wrap_2pi;
+use super::footprint::{self, FootprintTable};
 use super::ground::{Ground, Limits, tilt};
 use crate::field::FieldError;
 use crate::plan::objective::PathCosts;
 use crate::plan::request::{GoalHeading, Location, PlanRequest, Smoothing};
+use crate::plan::zones::Overlay;
 use crate::terrain::Terrain;
 use std::f64::consts::{PI, TAU};
+use std::sync::Arc;
 
 /// Defaults (Nav2 Smac Hybrid-A* where it has the parameter).
 pub const DEFAULT_MIN_TURNING_RADIUS_M: f64 = 0.4;
@@ -30,6 +33,8 @@ pub const DEFAULT_MAX_ROLL_DEG: f64 = 25.0;
 pub const MAX_STATES: u64 = u32::MAX as u64;
 /// Farthest apart two reported poses are, metres (also at most half a cell).
 pub const MAX_POSE_SPACING_M: f64 = 0.25;
+/// Longest side of `planner.footprint`, metres.
+pub const MAX_FOOTPRINT_M: f64 = 100.0;
 
 /// A validated SE(2) setup.
 #[derive(Debug, Clone, PartialEq)]
@@ -57,6 +62,10 @@ pub struct HybridSetup {
     pub weight: f64,
     /// What the result's energy and time are measured with.
     pub costs: PathCosts,
+    /// The job's keep-outs, clearance, penalty zones and layers (none: plain ground).
+    pub overlay: Option<Arc<Overlay>>,
+    /// The rover's rectangle checked at every pose (none: the point alone).
+    pub footprint: Option<FootprintTable>,
 }
 
 /// Checks the SE(2) parameters that do not depend on the terrain.
@@ -131,6 +140,23 @@ pub fn validate(req: &PlanRequest) -> Vec<FieldError> {
             errs.push(FieldError::new(field, format!("must be {what} (got {v})")));
         }
     }
+    if let Some(f) = p.footprint {
+        let ok = |v: f64| v.is_finite() && (0.0..=MAX_FOOTPRINT_M).contains(&v);
+        for (name, v) in [("length_m", f.length_m), ("width_m", f.width_m)] {
+            if !ok(v) {
+                errs.push(FieldError::new(
+                    format!("planner.footprint.{name}"),
+                    format!("must be a finite number in [0, {MAX_FOOTPRINT_M}] metres (got {v})"),
+                ));
+            }
+        }
+        if ok(f.length_m) && ok(f.width_m) && (f.length_m == 0.0) != (f.width_m == 0.0) {
+            errs.push(FieldError::new(
+                "planner.footprint",
+                "give both sides > 0 for a body, or both 0 for a point",
+            ));
+        }
+    }
     errs
 }
 
@@ -150,12 +176,14 @@ fn point_of(terrain: &Terrain, loc: Option<&Location>, cell: (usize, usize)) -> 
 }
 
 /// Validates the SE(2) setup against the terrain; `start` and `goal` are the cells
-/// [`crate::plan::prepare`] resolved (already checked traversable).
+/// [`crate::plan::prepare`] resolved (already checked traversable and open under
+/// `overlay`, the job's zones).
 pub fn prepare(
     terrain: &Terrain,
     req: &PlanRequest,
     start: (usize, usize),
     goal: (usize, usize),
+    overlay: Option<Overlay>,
 ) -> Result<HybridSetup, Vec<FieldError>> {
     let p = &req.planner;
     let c = &req.constraints;
@@ -173,6 +201,25 @@ pub fn prepare(
         ));
         return Err(errs);
     }
+    let body = match p.footprint.filter(|f| !f.is_point()) {
+        None => None,
+        Some(f) => match FootprintTable::new(f.length_m, f.width_m, grid.cell_size(), bins) {
+            Ok(t) => Some(t),
+            Err(n) => {
+                errs.push(FieldError::new(
+                    "planner.footprint",
+                    format!(
+                        "{} x {} m on cells of {} m with {bins} heading bins needs {n} cell offsets, over the limit of {}; use fewer heading bins or a coarser terrain",
+                        f.length_m,
+                        f.width_m,
+                        grid.cell_size(),
+                        footprint::MAX_ENTRIES
+                    ),
+                ));
+                return Err(errs);
+            }
+        },
+    };
     let [sx, sy] = point_of(terrain, req.start.as_ref(), start);
     let [gx, gy] = point_of(terrain, req.goal.as_ref(), goal);
     let start_heading = match p.start_heading_deg {
@@ -192,11 +239,13 @@ pub fn prepare(
         max_pitch_deg: c.max_pitch_deg.unwrap_or(DEFAULT_MAX_PITCH_DEG),
         max_roll_deg: c.max_roll_deg.unwrap_or(DEFAULT_MAX_ROLL_DEG),
     };
-    let ground = Ground::new(terrain, limits);
+    let ground = Ground::new(terrain, limits)
+        .with_zones(overlay.as_ref())
+        .with_footprint(body.as_ref());
     let describe = |x: f64, y: f64, th: f64| -> Option<String> {
         match ground.probe(x, y) {
             None => Some(format!(
-                "({x}, {y}) m is next to a cell that may not be entered (missing, no normal or steeper than max_slope_deg {})",
+                "({x}, {y}) m is next to a cell that may not be entered (missing, no normal, steeper than max_slope_deg {}, or closed by a keep-out, the clearance or a layer)",
                 limits.max_slope_deg
             )),
             Some(pr) if !ground.tilt_ok(pr.grad, th) => {
@@ -210,7 +259,14 @@ pub fn prepare(
                     limits.max_roll_deg
                 ))
             }
-            Some(_) => None,
+            Some(_) => ground.body_blocker(x, y, th).map(|i| {
+                let (r, c) = grid.cell_of(i);
+                let [l, w] = body.as_ref().map_or([0.0; 2], FootprintTable::size);
+                format!(
+                    "({x}, {y}) m at heading {:.1} deg: the rover's {l} x {w} m footprint (planner.footprint) covers cell ({r},{c}), which may not be entered",
+                    th.to_degrees()
+                )
+            }),
         }
     };
     if let Some(why) = describe(sx, sy, start_heading) {
@@ -240,6 +296,8 @@ pub fn prepare(
         return Err(errs);
     }
     Ok(HybridSetup {
+        overlay: overlay.map(Arc::new),
+        footprint: body,
         costs: req.path_costs(),
         start_cell: start,
         goal_cell: goal,

@@ -168,8 +168,9 @@ impl<'a> HybridSpace<'a> {
     }
 
     /// Drives `m` from `from` (whose ground is `here`), checking every sample; returns
-    /// the end pose, the plain `reference-v1` cost and the ground at the end. `sink`
-    /// sees every sample after the start.
+    /// the end pose, the plain `reference-v1` cost (with the zones' factors and layer
+    /// sums, when the job has them) and the ground at the end. `sink` sees every
+    /// sample after the start.
     #[inline]
     pub fn drive(
         &self,
@@ -183,7 +184,7 @@ impl<'a> HybridSpace<'a> {
             let mut p = from;
             for j in 1..=m.samples {
                 p = m.at(from, j);
-                if !g.tilt_ok(here.grad, p[2]) {
+                if !(g.tilt_ok(here.grad, p[2]) && g.body_ok(p[0], p[1], p[2])) {
                     return None;
                 }
                 sink(p, m);
@@ -198,6 +199,11 @@ impl<'a> HybridSpace<'a> {
         let mut cost = 0.0;
         let mut p = from;
         let mut at = here;
+        // Zones: each sample's share of its piece (h / stride of travel) at the
+        // factor of the sample's nearest cell, plus its layer sum per 3-D metre.
+        let zones = g.zones();
+        let ds = h / m.stride as f64;
+        let (mut factors, mut extra, mut prev_z) = (0.0, 0.0, here.z);
         for j in 1..=m.samples {
             p = m.at(from, j);
             at = g.pose_ok(p[0], p[1], p[2])?;
@@ -205,11 +211,22 @@ impl<'a> HybridSpace<'a> {
                 return None;
             }
             prev_cell = at.cell;
+            if let Some(o) = zones {
+                let (c, dz) = (at.cell as usize, at.z - prev_z);
+                factors += o.factor(c);
+                extra += o.extra(c) * (ds * ds + dz * dz).sqrt();
+                prev_z = at.z;
+            }
             if j % m.stride == 0 {
                 let n = at.normal();
                 let dz = at.z - last.z;
                 let dot = n[0] * last_n[0] + n[1] * last_n[1] + n[2] * last_n[2];
-                cost += (h * h + dz * dz).sqrt() * (1.0 + k * (1.0 - dot));
+                let base = (h * h + dz * dz).sqrt() * (1.0 + k * (1.0 - dot));
+                cost += match zones {
+                    None => base,
+                    Some(_) => base * factors / m.stride as f64 + extra,
+                };
+                (factors, extra) = (0.0, 0.0);
                 last = at;
                 last_n = n;
             }

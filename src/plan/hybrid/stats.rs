@@ -73,4 +73,8 @@ pub struct HybridStats {
     pub cusps: usize,
     /// Turns in place on the path.
     pub point_turns: usize,
+    /// The rover footprint every pose was checked with, [length, width] metres
+    /// (`planner.footprint`; absent: the pose's point alone).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub footprint_m: Option<[f64; 2]>,
 }
