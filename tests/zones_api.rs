@@ -219,12 +219,21 @@ async fn bad_geometry_walls_clearance_and_other_planners_are_explained() {
     // The grid's last centre is at 50 m; the nearest cell changes half a cell beyond.
     let s_off = off["s_m"].as_f64().unwrap();
     assert!((40.0..41.0).contains(&s_off), "{report}");
-    // Planners that do not apply zones say so.
-    let mut j = base(json!({"keep_out": [square(5.0, 5.0, 1.0)]}));
-    j["planner"] = json!({"algorithm": "rrt-star", "seed": 1});
-    let (status, p) = plan(&app, j).await;
-    assert_eq!(status, 422, "{p}");
-    assert_eq!(p["errors"][0]["field"], "constraints.keep_out", "{p}");
+    // The other planner families apply zones too (they used to refuse them).
+    for planner in [
+        json!({"algorithm": "rrt-star", "seed": 1}),
+        json!({"algorithm": "hybrid-astar"}),
+    ] {
+        let mut j = base(json!({"keep_out": [square(5.0, 5.0, 1.0)]}));
+        j["planner"] = planner.clone();
+        let (status, p) = plan(&app, j).await;
+        assert_eq!(status, 200, "{p}");
+        let points = p["result"]["path"]["points"].as_array().unwrap();
+        assert!(
+            !points.iter().any(|q| inside(q, 5.0, 5.0, 1.0)),
+            "{planner}: {p}"
+        );
+    }
 }
 
 #[tokio::test]

@@ -295,12 +295,12 @@ pub struct Constraints {
     pub max_roll_deg: Option<f64>,
     /// Areas the path must not enter: GeoJSON Polygon or MultiPolygon geometries in
     /// the terrain's frame (or lon/lat with `frame: lonlat`). A cell whose centre is
-    /// inside or on the boundary is impassable (grid planners).
+    /// inside or on the boundary is impassable (every planner).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     #[schema(value_type = Vec<Object>)]
     pub keep_out: Vec<serde_json::Value>,
     /// Metres a cell centre must keep from the centre of every impassable cell
-    /// (missing, too steep, keep-out), in (0, 1e6] (grid planners).
+    /// (missing, too steep, keep-out), in (0, 1e6] (every planner).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clearance_m: Option<f64>,
     /// Frame of `keep_out`: the terrain's x/y (default) or `lonlat`.
@@ -392,10 +392,11 @@ pub struct CostSpec {
     /// `time-v1` parameters; each absent one is the preset's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time: Option<TimeSpec>,
-    /// Penalty zones (grid planners).
+    /// Penalty zones (every planner; `cost-model.md` and docs/zones.md say how
+    /// continuous paths are charged).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub zones: Vec<Zone>,
-    /// Weighted layers added to every move (grid planners).
+    /// Weighted layers added to every move (every planner).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub layers: Vec<LayerWeight>,
     /// Frame of `zones`: the terrain's x/y (default) or `lonlat`.

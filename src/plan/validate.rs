@@ -72,24 +72,6 @@ fn objective_checks(req: &PlanRequest) -> Vec<FieldError> {
             ));
         }
     }
-    if super::zones::wanted(req) && req.planner.algorithm.family() != Family::Grid {
-        let field = if !req.constraints.keep_out.is_empty() {
-            "constraints.keep_out"
-        } else if req.constraints.clearance_m.is_some() {
-            "constraints.clearance_m"
-        } else if !req.cost.zones.is_empty() {
-            "cost.zones"
-        } else {
-            "cost.layers"
-        };
-        errs.push(FieldError::new(
-            field,
-            format!(
-                "keep-outs, clearance, penalty zones and layers are applied by the grid planners (astar, dijkstra, thesis-astar) so far, not by {:?}",
-                req.planner.algorithm
-            ),
-        ));
-    }
     if req.cost.model != CostModel::ReferenceV1 {
         let name = match req.cost.model {
             CostModel::EnergyV1 => "energy-v1",
