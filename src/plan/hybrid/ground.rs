@@ -283,12 +283,13 @@ impl<'a> Ground<'a> {
         true
     }
 
-    /// The full check of one pose: on the ground, within the tilt limits and, with a
-    /// footprint, its whole body on cells that may be entered.
+    /// The full check of one pose: on the ground, within the tilt limits and, when
+    /// `BODY` (pass whether a footprint is set), its whole body on cells that may be
+    /// entered; a constant, so that the point's check has no footprint test in it.
     #[inline]
-    pub fn pose_ok(&self, x: f64, y: f64, theta: f64) -> Option<Probe> {
+    pub fn pose_ok<const BODY: bool>(&self, x: f64, y: f64, theta: f64) -> Option<Probe> {
         let p = self.probe(x, y)?;
-        (self.tilt_ok(p.grad, theta) && self.body_ok(x, y, theta)).then_some(p)
+        (self.tilt_ok(p.grad, theta) && (!BODY || self.body_ok(x, y, theta))).then_some(p)
     }
 }
 

@@ -179,12 +179,33 @@ impl<'a> HybridSpace<'a> {
         m: &Motion,
         sink: &mut impl FnMut([f64; 3], &Motion),
     ) -> Option<([f64; 3], f64, Probe)> {
+        // One loop per combination, so a job with neither zones nor a footprint runs
+        // the loop it ran before they existed, not one that tests for them per sample.
+        let g = &self.ground;
+        match (g.zones().is_some(), g.footprint().is_some()) {
+            (false, false) => self.drive_as::<false, false>(from, here, m, sink),
+            (false, true) => self.drive_as::<false, true>(from, here, m, sink),
+            (true, false) => self.drive_as::<true, false>(from, here, m, sink),
+            (true, true) => self.drive_as::<true, true>(from, here, m, sink),
+        }
+    }
+
+    /// [`HybridSpace::drive`] with zone costs (`ZONES`) and the footprint (`BODY`)
+    /// on or off.
+    #[inline]
+    fn drive_as<const ZONES: bool, const BODY: bool>(
+        &self,
+        from: [f64; 3],
+        here: Probe,
+        m: &Motion,
+        sink: &mut impl FnMut([f64; 3], &Motion),
+    ) -> Option<([f64; 3], f64, Probe)> {
         let g = &self.ground;
         if m.kind == Kind::TurnInPlace {
             let mut p = from;
             for j in 1..=m.samples {
                 p = m.at(from, j);
-                if !(g.tilt_ok(here.grad, p[2]) && g.body_ok(p[0], p[1], p[2])) {
+                if !(g.tilt_ok(here.grad, p[2]) && (!BODY || g.body_ok(p[0], p[1], p[2]))) {
                     return None;
                 }
                 sink(p, m);
@@ -201,12 +222,12 @@ impl<'a> HybridSpace<'a> {
         let mut at = here;
         // Zones: each sample's share of its piece (h / stride of travel) at the
         // factor of the sample's nearest cell, plus its layer sum per 3-D metre.
-        let zones = g.zones();
+        let zones = if ZONES { g.zones() } else { None };
         let ds = h / m.stride as f64;
         let (mut factors, mut extra, mut prev_z) = (0.0, 0.0, here.z);
         for j in 1..=m.samples {
             p = m.at(from, j);
-            at = g.pose_ok(p[0], p[1], p[2])?;
+            at = g.pose_ok::<BODY>(p[0], p[1], p[2])?;
             if !g.transition_ok(prev_cell, at.cell) {
                 return None;
             }
@@ -222,11 +243,12 @@ impl<'a> HybridSpace<'a> {
                 let dz = at.z - last.z;
                 let dot = n[0] * last_n[0] + n[1] * last_n[1] + n[2] * last_n[2];
                 let base = (h * h + dz * dz).sqrt() * (1.0 + k * (1.0 - dot));
-                cost += match zones {
-                    None => base,
-                    Some(_) => base * factors / m.stride as f64 + extra,
-                };
-                (factors, extra) = (0.0, 0.0);
+                if ZONES {
+                    cost += base * factors / m.stride as f64 + extra;
+                    (factors, extra) = (0.0, 0.0);
+                } else {
+                    cost += base;
+                }
                 last = at;
                 last_n = n;
             }

@@ -47,7 +47,7 @@
 //! The midpoint rather than either end, so that an edge costs the same in both
 //! directions (RRT* uses one trace for choose-parent and rewiring). Factors >= 1 and
 //! extras >= 0 only raise costs, so every lower bound the planners use (3-D or 2-D
-//! distance) stays one. Without factors and layers the loop only tests an `Option`.
+//! distance) stays one. Without factors and layers the sample loop has no zone test.
 
 use crate::plan::cost::{CellVerdict, cell_verdict};
 use crate::plan::zones::Overlay;
@@ -377,6 +377,15 @@ impl<'a> Field<'a> {
 
     /// Validates a polyline edge and integrates its cost (see the module docs).
     pub fn trace(&self, pts: &[[f64; 2]]) -> Result<Trace, Reject> {
+        // One loop each, so that a job without zone costs tests for none per sample.
+        if self.zones.is_some() {
+            self.trace_as::<true>(pts)
+        } else {
+            self.trace_as::<false>(pts)
+        }
+    }
+
+    fn trace_as<const ZONES: bool>(&self, pts: &[[f64; 2]]) -> Result<Trace, Reject> {
         let mut samples = self.scratch.borrow_mut();
         samples.clear();
         let first = pts.first().ok_or(Reject::Outside)?;
@@ -416,12 +425,12 @@ impl<'a> Field<'a> {
                     let l3 = (l2 + dz * dz).sqrt();
                     let piece = l3 * (1.0 + self.k * (s2 / l2) * one_minus_dot);
                     cost += match self.zones {
-                        None => piece,
-                        Some(o) => {
+                        Some(o) if ZONES => {
                             let j = self
                                 .nearest(0.5 * (prev_xy[0] + xy[0]), 0.5 * (prev_xy[1] + xy[1]));
                             piece * o.factor(j) + o.extra(j) * l3
                         }
+                        _ => piece,
                     };
                     along += l2.sqrt();
                 }
