@@ -97,6 +97,14 @@ impl FootprintTable {
         self.offsets.len()
     }
 
+    /// How far, in cells on either axis, a covered cell can lie from the pose's
+    /// nearest cell: the half-diagonal plus half a cell (the pose's offset on that
+    /// axis), rounded down with slack. The size of [`clear`]'s square.
+    pub fn clear_reach(&self) -> usize {
+        let d = (self.half[0] + self.tol).hypot(self.half[1] + self.tol);
+        ((d + self.s / 2.0) / self.s * (1.0 + 1e-9)).floor() as usize
+    }
+
     /// Whether `open` holds for every cell of a `rows` x `cols` grid (origin
     /// `origin`) whose centre lies inside or on the rectangle of pose (x, y, theta);
     /// the pose must lie on the grid (between its outer cell centres). `open` is
@@ -202,6 +210,62 @@ pub fn core(open: &[bool], rows: usize, cols: usize, radius: f64) -> Vec<bool> {
     core
 }
 
+/// Cells with no closed cell within `reach` cells on both axes (a square around
+/// them): a pose whose nearest cell is one of these covers only open cells with any
+/// rectangle of that [`FootprintTable::clear_reach`], so the exact test is skipped
+/// there, i.e. almost everywhere on open ground. Two passes of nearest-closed
+/// distances, row by row, O(cells) whatever `reach`.
+pub fn clear(open: &[bool], rows: usize, cols: usize, reach: usize) -> Vec<bool> {
+    // Per cell: a closed cell within `reach` along its row.
+    let mut near = vec![false; open.len()];
+    for r in 0..rows {
+        let (row, out) = (
+            &open[r * cols..(r + 1) * cols],
+            &mut near[r * cols..(r + 1) * cols],
+        );
+        let mut last = None;
+        for c in 0..cols {
+            if !row[c] {
+                last = Some(c);
+            }
+            out[c] = last.is_some_and(|l| c - l <= reach);
+        }
+        last = None;
+        for c in (0..cols).rev() {
+            if !row[c] {
+                last = Some(c);
+            }
+            out[c] |= last.is_some_and(|l| l - c <= reach);
+        }
+    }
+    // Then within `reach` rows of such a cell, in its column (all columns at once,
+    // row by row, for the cache's sake).
+    let mut clear = vec![true; open.len()];
+    let mut last = vec![usize::MAX; cols];
+    for r in 0..rows {
+        for c in 0..cols {
+            if near[r * cols + c] {
+                last[c] = r;
+            }
+            if last[c] != usize::MAX && r - last[c] <= reach {
+                clear[r * cols + c] = false;
+            }
+        }
+    }
+    last.fill(usize::MAX);
+    for r in (0..rows).rev() {
+        for c in 0..cols {
+            if near[r * cols + c] {
+                last[c] = r;
+            }
+            if last[c] != usize::MAX && last[c] - r <= reach {
+                clear[r * cols + c] = false;
+            }
+        }
+    }
+    clear
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -278,6 +342,44 @@ mod tests {
                 assert_eq!(got[i], open[i] && !near, "cell {i}, radius {radius}");
             }
         }
+    }
+
+    #[test]
+    fn clear_cells_have_no_closed_cell_in_their_square_and_poses_there_are_free() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (rows, cols, s) = (30, 37, 0.25);
+        let fp = FootprintTable::new(1.3, 0.7, s, 24).unwrap();
+        let open: Vec<bool> = (0..rows * cols).map(|_| rng.gen_bool(0.985)).collect();
+        for reach in [0, 1, 3, fp.clear_reach()] {
+            let got = clear(&open, rows, cols, reach);
+            for (i, &is_clear) in got.iter().enumerate() {
+                let (r, c) = ((i / cols) as isize, (i % cols) as isize);
+                let any = (0..rows * cols).any(|j| {
+                    let (rj, cj) = ((j / cols) as isize, (j % cols) as isize);
+                    !open[j] && (r - rj).unsigned_abs() <= reach && (c - cj).unsigned_abs() <= reach
+                });
+                assert_eq!(is_clear, !any, "cell {i}, reach {reach}");
+            }
+        }
+        // Every pose whose nearest cell is clear passes the exact test.
+        let ok = clear(&open, rows, cols, fp.clear_reach());
+        let grid = (rows, cols, [0.0, 0.0]);
+        let mut checked = 0;
+        for _ in 0..3000 {
+            let pose = [
+                rng.gen_range(0.0..(cols - 1) as f64 * s),
+                rng.gen_range(0.0..(rows - 1) as f64 * s),
+                rng.gen_range(0.0..TAU),
+            ];
+            let r = ((pose[1] / s + 0.5) as usize).min(rows - 1);
+            let c = ((pose[0] / s + 0.5) as usize).min(cols - 1);
+            if ok[r * cols + c] {
+                assert!(fp.all_open(grid, pose, |i| open[i]), "{pose:?}");
+                checked += 1;
+            }
+        }
+        assert!(checked > 100, "{checked}");
     }
 
     #[test]

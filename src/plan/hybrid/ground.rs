@@ -85,6 +85,9 @@ pub struct Ground<'a> {
     /// when it has factors or layer sums, the costs [`Ground::zones`] hands out.
     overlay: Option<&'a Overlay>,
     footprint: Option<&'a FootprintTable>,
+    /// With a footprint: cells where a pose's rectangle needs no test
+    /// ([`super::footprint::clear`]; empty: test everywhere).
+    clear: Arc<[bool]>,
 }
 
 /// Whether cell `i` may be entered: traversable under `max_slope_deg` and open.
@@ -127,6 +130,7 @@ impl<'a> Ground<'a> {
             limits,
             overlay: None,
             footprint: None,
+            clear: Arc::from(Vec::new()),
         }
     }
 
@@ -146,6 +150,14 @@ impl<'a> Ground<'a> {
     /// The footprint checked at every pose, if any.
     pub fn footprint(&self) -> Option<&'a FootprintTable> {
         self.footprint
+    }
+
+    /// This ground with the footprint's clear cells ([`super::footprint::clear`] of
+    /// this ground's cells, with the footprint's reach).
+    pub fn with_clear(mut self, clear: Arc<[bool]>) -> Self {
+        debug_assert!(clear.is_empty() || clear.len() == self.rows * self.cols);
+        self.clear = clear;
+        self
     }
 
     /// The zones' per-cell costs, when the job has penalty factors or layer sums.
@@ -169,12 +181,19 @@ impl<'a> Ground<'a> {
     /// grid, covers only cells that may be entered (always, for a point).
     #[inline]
     pub fn body_ok(&self, x: f64, y: f64, theta: f64) -> bool {
+        self.body_ok_near(self.cell_at(x, y), x, y, theta)
+    }
+
+    /// [`Ground::body_ok`] given the pose's nearest cell.
+    #[inline]
+    fn body_ok_near(&self, cell: u32, x: f64, y: f64, theta: f64) -> bool {
         self.footprint.is_none_or(|f| {
-            f.all_open(
-                (self.rows, self.cols, [self.x0, self.y0]),
-                [x, y, theta],
-                |i| self.passable(i),
-            )
+            self.clear.get(cell as usize).is_some_and(|&c| c)
+                || f.all_open(
+                    (self.rows, self.cols, [self.x0, self.y0]),
+                    [x, y, theta],
+                    |i| self.passable(i),
+                )
         })
     }
 
@@ -289,7 +308,8 @@ impl<'a> Ground<'a> {
     #[inline]
     pub fn pose_ok<const BODY: bool>(&self, x: f64, y: f64, theta: f64) -> Option<Probe> {
         let p = self.probe(x, y)?;
-        (self.tilt_ok(p.grad, theta) && (!BODY || self.body_ok(x, y, theta))).then_some(p)
+        (self.tilt_ok(p.grad, theta) && (!BODY || self.body_ok_near(p.cell, x, y, theta)))
+            .then_some(p)
     }
 }
 

@@ -47,8 +47,10 @@ pub struct Key {
     /// The job's zones, compared by content (all of it, though only the closed cells
     /// matter: jobs whose zones differ only in factors recompute, a missed reuse).
     pub zones: Option<Arc<Overlay>>,
-    /// Radius of the footprint's core in cells ([`super::footprint::core`]; 0: none).
-    pub core: u64,
+    /// With a footprint: the radius of its core in cells (bits;
+    /// [`super::footprint::core`], none when <= 0) and its clear reach
+    /// ([`super::footprint::clear`]).
+    pub footprint: Option<[u64; 2]>,
 }
 
 impl Key {
@@ -56,7 +58,7 @@ impl Key {
         Self {
             start,
             zones: None,
-            core: 0f64.to_bits(),
+            footprint: None,
             terrain: terrain.to_string(),
             goal: [goal[0].to_bits(), goal[1].to_bits(), radius.to_bits()],
             limits: [
@@ -178,6 +180,9 @@ pub struct Dist2d {
     pub key: Key,
     /// The traversability mask it was computed with (same key), for reuse.
     pub mask: Arc<[bool]>,
+    /// With a footprint, the cells where a pose needs no footprint test (same key;
+    /// [`super::ground::Ground::with_clear`]); empty without one.
+    pub clear: Arc<[bool]>,
     report: Report<()>,
     /// The start cell's distance (infinite when it is not reachable).
     bound: f64,
@@ -211,17 +216,25 @@ impl Dist2d {
             .min((ground.rows + ground.cols) as f64) as isize
             + 1;
         let (rc, cc) = (fr.round() as isize, fc.round() as isize);
-        let radius_cells = f64::from_bits(key.core);
-        let core = (radius_cells > 0.0).then(|| {
-            let (rows, cols) = (ground.rows, ground.cols);
-            match &ground.mask()[..] {
-                [] => {
-                    let open: Vec<bool> = (0..rows * cols).map(|i| ground.passable(i)).collect();
-                    super::footprint::core(&open, rows, cols, radius_cells)
-                }
-                mask => super::footprint::core(mask, rows, cols, radius_cells),
+        let (rows, cols) = (ground.rows, ground.cols);
+        let (core, clear) = match key.footprint {
+            None => (None, Vec::new()),
+            Some([radius, reach]) => {
+                let owned: Vec<bool>;
+                let open = match &ground.mask()[..] {
+                    [] => {
+                        owned = (0..rows * cols).map(|i| ground.passable(i)).collect();
+                        &owned[..]
+                    }
+                    mask => mask,
+                };
+                let radius = f64::from_bits(radius);
+                (
+                    (radius > 0.0).then(|| super::footprint::core(open, rows, cols, radius)),
+                    super::footprint::clear(open, rows, cols, reach as usize),
+                )
             }
-        });
+        };
         let enters = |i: usize| core.as_ref().map_or_else(|| ground.passable(i), |c| c[i]);
         let mut seeds = Vec::new();
         for r in (rc - span).max(0)..=(rc + span).min(ground.rows as isize - 1) {
@@ -261,6 +274,7 @@ impl Dist2d {
         // The virtual source is closed too; it is no cell.
         let settled = report.closed_count().saturating_sub(1) as u64;
         Ok(Self {
+            clear: Arc::from(clear),
             start: space.start,
             cols: ground.cols,
             s: ground.s,

@@ -66,12 +66,12 @@ impl<'a> Search<'a> {
             start_cell,
         );
         key.zones = hp.overlay.clone();
-        key.core = hp
+        key.footprint = hp
             .footprint
             .as_ref()
-            .map_or(0.0, |f| f.core_radius().max(0.0))
-            .to_bits();
-        // The cached search brings the traversability mask it was built with.
+            .map(|f| [f.core_radius().to_bits(), f.clear_reach() as u64]);
+        // The cached search brings the traversability mask (and the footprint's
+        // clear cells) it was built with.
         let cached = heuristic::take(&key);
         let overlay = hp.overlay.as_deref();
         let mask = match &cached {
@@ -99,6 +99,7 @@ impl<'a> Search<'a> {
                 (d, CacheUse::Miss)
             }
         };
+        let ground = ground.with_clear(dist.clear.clone());
         let space = HybridSpace::new(ground, config(hp, motions, ds_max), dist);
         Ok(Self { hp, space, cache })
     }
