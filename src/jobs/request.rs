@@ -242,6 +242,11 @@ impl JobRequest {
     pub fn plan_request(&self) -> PlanRequest {
         let tour = self.task == Task::Tour;
         let start_or_origin = || self.start.clone().or(Some(Location::cell(0, 0)));
+        let mut planner = self.planner.clone();
+        // Hybrid-A* checks the rover's body: the preset's unless the request says.
+        if planner.algorithm == crate::plan::Algorithm::HybridAstar && planner.footprint.is_none() {
+            planner.footprint = Some(super::cost::footprint(&self.cost));
+        }
         PlanRequest {
             start: self.start.clone(),
             goal: match (tour, self.return_to_start) {
@@ -254,7 +259,7 @@ impl JobRequest {
             } else {
                 self.via.clone()
             },
-            planner: self.planner.clone(),
+            planner,
             constraints: self.constraints.clone(),
             cost: self.cost.clone(),
             waypoints: self.waypoints,

@@ -72,24 +72,6 @@ fn objective_checks(req: &PlanRequest) -> Vec<FieldError> {
             ));
         }
     }
-    if super::zones::wanted(req) && req.planner.algorithm.family() != Family::Grid {
-        let field = if !req.constraints.keep_out.is_empty() {
-            "constraints.keep_out"
-        } else if req.constraints.clearance_m.is_some() {
-            "constraints.clearance_m"
-        } else if !req.cost.zones.is_empty() {
-            "cost.zones"
-        } else {
-            "cost.layers"
-        };
-        errs.push(FieldError::new(
-            field,
-            format!(
-                "keep-outs, clearance, penalty zones and layers are applied by the grid planners (astar, dijkstra, thesis-astar) so far, not by {:?}",
-                req.planner.algorithm
-            ),
-        ));
-    }
     if req.cost.model != CostModel::ReferenceV1 {
         let name = match req.cost.model {
             CostModel::EnergyV1 => "energy-v1",
@@ -279,7 +261,7 @@ fn foreign_fields(req: &PlanRequest) -> Vec<FieldError> {
         return errs;
     }
     // `min_turning_radius_m` and `goal_tolerance_m` are shared with other planners.
-    let given: [(&str, bool); 13] = [
+    let given: [(&str, bool); 14] = [
         ("allow_reverse", p.allow_reverse.is_some()),
         ("allow_point_turn", p.allow_point_turn.is_some()),
         ("heading_bins", p.heading_bins.is_some()),
@@ -302,6 +284,7 @@ fn foreign_fields(req: &PlanRequest) -> Vec<FieldError> {
             "analytic_expansion_max_length_m",
             p.analytic_expansion_max_length_m.is_some(),
         ),
+        ("footprint", p.footprint.is_some()),
     ];
     for (name, set) in given {
         if set {
