@@ -204,6 +204,10 @@ async fn a_layer_on_the_grid_steers_jobs_belongs_to_its_uploader_and_goes_with_t
     assert_eq!(report["valid"], false, "{report}");
     let v = &report["violations"][0];
     assert_eq!(v["code"], "layer");
+    assert_eq!(
+        (v["value"].as_f64(), v["limit"].as_f64()),
+        (Some(9.0), Some(5.0))
+    );
     // The wall's cells span x in [14.5, 15.5): the first sample nearest to it.
     let s = v["s_m"].as_f64().unwrap();
     assert!((9.5..=10.0).contains(&s), "entered at {s}");

@@ -31,8 +31,9 @@ pub struct Violation {
     /// Where it starts: terrain y, m.
     pub y: f64,
     /// The worst value along the stretch: degrees for slope, pitch and roll,
-    /// metres for step; 0 for keep-out, layer, off-terrain and no-data; for
-    /// clearance, the clearance the stretch lacks (`constraints.clearance_m`).
+    /// metres for step; for layer, the blocking layer's value (0 where it is NaN);
+    /// 0 for keep-out, off-terrain and no-data; for clearance, the clearance the
+    /// stretch lacks (`constraints.clearance_m`).
     pub value: f64,
     /// The limit it broke.
     pub limit: f64,
@@ -191,7 +192,24 @@ pub fn check(
                         let limit = c.clearance_m.unwrap_or(0.0);
                         st.hit("clearance", here, p, limit, limit)
                     }
-                    LAYER => st.hit("layer", here, p, 0.0, 0.0),
+                    LAYER => {
+                        // The first weighted layer that blocks the cell: its value
+                        // and limit, or 0 and 0 where it is NaN.
+                        let (value, limit) = req
+                            .cost
+                            .layers
+                            .iter()
+                            .find_map(|l| {
+                                let v = zones::layer_value(terrain, layers, &l.name, j);
+                                match l.impassable_above {
+                                    _ if v.is_nan() => Some((0.0, 0.0)),
+                                    Some(a) if v > a => Some((v, a)),
+                                    _ => None,
+                                }
+                            })
+                            .unwrap_or((0.0, 0.0));
+                        st.hit("layer", here, p, value, limit)
+                    }
                     _ => {}
                 }
             }

@@ -90,6 +90,17 @@ impl UserLayers {
     }
 }
 
+/// The value of layer `name` at cell `i`: an uploaded one, or a built-in one.
+pub fn layer_value(terrain: &Terrain, user: &UserLayers, name: &str, i: usize) -> f64 {
+    let grid = &terrain.grid;
+    match (name, user.get(name)) {
+        (_, Some(v)) => f64::from(v[i]),
+        ("slope", _) => terrain.layers.slope_deg(i),
+        ("step", _) => f64::from(terrain.layers.step_m(grid)[i]),
+        _ => f64::from(terrain.layers.roughness_m(grid)[i]),
+    }
+}
+
 /// The layer names a request uses that are not built in (the caller resolves them).
 pub fn user_layer_names(cost: &CostSpec) -> impl Iterator<Item = &str> {
     cost.layers
@@ -266,15 +277,7 @@ pub fn build_with_keep_out(
     let extra = (!req.cost.layers.is_empty()).then(|| {
         let mut extra = vec![0.0; n];
         for l in &req.cost.layers {
-            let user = layers.get(&l.name);
-            let value = |i: usize| -> f64 {
-                match (l.name.as_str(), user) {
-                    (_, Some(v)) => f64::from(v[i]),
-                    ("slope", _) => terrain.layers.slope_deg(i),
-                    ("step", _) => f64::from(terrain.layers.step_m(grid)[i]),
-                    _ => f64::from(terrain.layers.roughness_m(grid)[i]),
-                }
-            };
+            let value = |i: usize| layer_value(terrain, layers, &l.name, i);
             for (i, e) in extra.iter_mut().enumerate() {
                 let v = value(i);
                 if v.is_nan() || l.impassable_above.is_some_and(|m| v > m) {
