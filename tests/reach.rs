@@ -43,6 +43,37 @@ fn passable(c: &Case, (r, q): (usize, usize)) -> bool {
     normal(c, r, q).is_some_and(|n| n[2].acos().to_degrees() <= c.max_slope)
 }
 
+/// A grid request from cell `a` to cell `b` with the case's limits and the model.
+fn request(
+    c: &Case,
+    model: CostModel,
+    params: &CostParameters,
+    a: (usize, usize),
+    b: (usize, usize),
+) -> PlanRequest {
+    PlanRequest {
+        start: Some(Location::cell(a.0 as i64, a.1 as i64)),
+        goal: Some(Location::cell(b.0 as i64, b.1 as i64)),
+        planner: PlannerSpec {
+            connectivity: c.conn,
+            ..PlannerSpec::default()
+        },
+        constraints: Constraints {
+            max_slope_deg: c.max_slope,
+            max_step_m: c.max_step,
+            ..Constraints::default()
+        },
+        cost: CostSpec {
+            model,
+            normal_weight: c.k,
+            ..CostSpec::default()
+        },
+        cost_parameters: params.clone(),
+        waypoints: 30,
+        ..PlanRequest::default()
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
 
@@ -78,20 +109,7 @@ proptest! {
         }
         let grid = Grid::new(c.rows, c.cols, c.s, [1.0, 2.0], c.z.clone()).unwrap();
         let t = Terrain::new(grid);
-        let req = PlanRequest {
-            start: Some(Location::cell(first.0 as i64, first.1 as i64)),
-            goal: Some(Location::cell(first.0 as i64, first.1 as i64)),
-            planner: PlannerSpec { connectivity: c.conn, ..PlannerSpec::default() },
-            constraints: Constraints {
-                max_slope_deg: c.max_slope,
-                max_step_m: c.max_step,
-                ..Constraints::default()
-            },
-            cost: CostSpec { model, normal_weight: c.k, ..CostSpec::default() },
-            cost_parameters: params.clone(),
-            waypoints: 30,
-            ..PlanRequest::default()
-        };
+        let req = request(&c, model, &params, first, first);
         let Prepared::Grid(setup) = plan::prepare(&t, &req).unwrap() else {
             panic!("a grid setup")
         };
@@ -155,20 +173,7 @@ proptest! {
         }
         let (sources, targets) = (&cells[..1], &cells[1..]);
         let t = Terrain::new(Grid::new(c.rows, c.cols, c.s, [1.0, 2.0], c.z.clone()).unwrap());
-        let req = |a: (usize, usize), b: (usize, usize)| PlanRequest {
-            start: Some(Location::cell(a.0 as i64, a.1 as i64)),
-            goal: Some(Location::cell(b.0 as i64, b.1 as i64)),
-            planner: PlannerSpec { connectivity: c.conn, ..PlannerSpec::default() },
-            constraints: Constraints {
-                max_slope_deg: c.max_slope,
-                max_step_m: c.max_step,
-                ..Constraints::default()
-            },
-            cost: CostSpec { model, normal_weight: c.k, ..CostSpec::default() },
-            cost_parameters: params.clone(),
-            waypoints: 30,
-            ..PlanRequest::default()
-        };
+        let req = |a, b| request(&c, model, &params, a, b);
         let Prepared::Grid(setup) = plan::prepare(&t, &req(sources[0], sources[0])).unwrap() else {
             panic!("a grid setup")
         };

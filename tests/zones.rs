@@ -4,8 +4,10 @@
 //! and Bellman-Ford over the spec's moves.
 
 mod oracle_support;
+mod polygon_support;
 
 use oracle_support::*;
+use polygon_support::inside;
 use proptest::prelude::*;
 use rover_planner::plan::objective::CostParameters;
 use rover_planner::plan::zones::UserLayers;
@@ -56,29 +58,6 @@ fn placed(ring: &[[f64; 2]], c: &Case) -> Vec<[f64; 2]> {
         })
         .map(|p| [p[0], p[1]])
         .collect()
-}
-
-/// Even-odd crossing test, with a centre on an edge counted inside.
-fn inside(ring: &[[f64; 2]], p: [f64; 2]) -> bool {
-    let mut odd = false;
-    for e in ring.windows(2) {
-        let (a, b) = (e[0], e[1]);
-        let cross = (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
-        let within = p[0] >= a[0].min(b[0])
-            && p[0] <= a[0].max(b[0])
-            && p[1] >= a[1].min(b[1])
-            && p[1] <= a[1].max(b[1]);
-        if cross == 0.0 && within {
-            return true;
-        }
-        if (a[1] > p[1]) != (b[1] > p[1]) {
-            let x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
-            if p[0] < x {
-                odd = !odd;
-            }
-        }
-    }
-    odd
 }
 
 fn geometry(ring: &[[f64; 2]]) -> serde_json::Value {

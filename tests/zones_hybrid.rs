@@ -4,6 +4,9 @@
 //! point-in-polygon, brute-force clearance and footprint cover, and its own sum of
 //! the documented zone cost over the returned poses.
 
+mod polygon_support;
+
+use polygon_support::{inside, polygon, rect};
 use rover_planner::jobs::{DecodeError, JobRequest};
 use rover_planner::plan::hybrid::{Direction, Pose};
 use rover_planner::plan::zones::UserLayers;
@@ -57,37 +60,6 @@ impl Map {
             })
             .collect()
     }
-}
-
-fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> Vec<[f64; 2]> {
-    vec![[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]]
-}
-
-fn polygon(ring: &[[f64; 2]]) -> Value {
-    json!({"type": "Polygon", "coordinates": [ring]})
-}
-
-/// Even-odd crossings, a point on an edge counted inside.
-fn inside(ring: &[[f64; 2]], p: [f64; 2]) -> bool {
-    let mut odd = false;
-    for e in ring.windows(2) {
-        let (a, b) = (e[0], e[1]);
-        let cross = (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
-        let within = p[0] >= a[0].min(b[0])
-            && p[0] <= a[0].max(b[0])
-            && p[1] >= a[1].min(b[1])
-            && p[1] <= a[1].max(b[1]);
-        if cross == 0.0 && within {
-            return true;
-        }
-        if (a[1] > p[1]) != (b[1] > p[1]) {
-            let x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
-            if p[0] < x {
-                odd = !odd;
-            }
-        }
-    }
-    odd
 }
 
 fn at(x: f64, y: f64) -> Option<Location> {

@@ -3,13 +3,15 @@
 //! `plan::sampling::validity`'s module docs, not from the planner's code: the test's
 //! own point-in-polygon, brute-force clearance and zone cost.
 
+mod polygon_support;
+
+use polygon_support::{inside, polygon, rect};
 use rover_planner::plan::zones::UserLayers;
 use rover_planner::plan::{
     self, Algorithm, Budget, LayerWeight, Location, PlanError, PlanOutput, PlanRequest,
     PlannerSpec, Zone,
 };
 use rover_planner::terrain::{Grid, Terrain};
-use serde_json::{Value, json};
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
@@ -19,38 +21,6 @@ const N: usize = 60;
 
 fn flat() -> Terrain {
     Terrain::new(Grid::from_fn(N, N, S, [0.0, 0.0], |_, _| 0.0).unwrap())
-}
-
-/// A rectangle as a closed ring.
-fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> Vec<[f64; 2]> {
-    vec![[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]]
-}
-
-fn polygon(ring: &[[f64; 2]]) -> Value {
-    json!({"type": "Polygon", "coordinates": [ring]})
-}
-
-/// Even-odd crossings, a point on an edge counted inside.
-fn inside(ring: &[[f64; 2]], p: [f64; 2]) -> bool {
-    let mut odd = false;
-    for e in ring.windows(2) {
-        let (a, b) = (e[0], e[1]);
-        let cross = (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
-        let within = p[0] >= a[0].min(b[0])
-            && p[0] <= a[0].max(b[0])
-            && p[1] >= a[1].min(b[1])
-            && p[1] <= a[1].max(b[1]);
-        if cross == 0.0 && within {
-            return true;
-        }
-        if (a[1] > p[1]) != (b[1] > p[1]) {
-            let x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
-            if p[0] < x {
-                odd = !odd;
-            }
-        }
-    }
-    odd
 }
 
 /// The nearest cell (row, col) of a point on the grid, halves rounded up.

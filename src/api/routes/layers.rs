@@ -1,7 +1,7 @@
 //! `/v1/terrains/{id}/layers/{name}`: download a terrain's built-in layers, and
 //! upload, download and delete the hazard and cost layers an operator lays on it.
 
-use super::terrains::{query_pairs, unsupported_type};
+use super::terrains::{query_pairs, upload_format};
 use super::{blocking, read_body_limited};
 use crate::api::auth::Owner;
 use crate::api::error::{ApiError, ApiResult};
@@ -10,7 +10,7 @@ use crate::field::FieldError;
 use crate::jobs::Problem;
 use crate::jobs::layer_store::LayerInfo;
 use crate::jobs::service::{LayerOptions, RESERVED_LAYER_NAMES};
-use crate::terrain::io::{self, Format};
+use crate::terrain::io;
 use crate::terrain::layers::{check_window, roughness};
 use axum::Json;
 use axum::body::Body;
@@ -226,11 +226,7 @@ pub async fn put_layer(
     uri: Uri,
     body: Body,
 ) -> ApiResult<Response> {
-    let ct = headers
-        .get(header::CONTENT_TYPE)
-        .and_then(|v| v.to_str().ok())
-        .unwrap_or("");
-    let format = Format::from_media_type(ct).ok_or_else(|| unsupported_type(ct))?;
+    let format = upload_format(&headers)?;
     crate::jobs::service::check_layer_name(&layer)
         .map_err(|e| ApiError(Problem::invalid(vec![e])))?;
     let options = LayerOptions::from_pairs(format, &query_pairs(&uri)?)

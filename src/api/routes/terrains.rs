@@ -15,7 +15,7 @@ use axum::extract::{Extension, Path, Query, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, Uri, header};
 use axum::response::{IntoResponse, Response};
 
-pub(super) fn unsupported_type(ct: &str) -> ApiError {
+fn unsupported_type(ct: &str) -> ApiError {
     ApiError(Problem::new(
         "unsupported-media-type",
         "Unsupported media type",
@@ -25,6 +25,15 @@ pub(super) fn unsupported_type(ct: &str) -> ApiError {
             Format::MEDIA_TYPES
         ),
     ))
+}
+
+/// The format an upload's `Content-Type` names (415 if none we read).
+pub(super) fn upload_format(headers: &HeaderMap) -> ApiResult<Format> {
+    let ct = headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .unwrap_or("");
+    Format::from_media_type(ct).ok_or_else(|| unsupported_type(ct))
 }
 
 pub(super) fn query_pairs(uri: &Uri) -> ApiResult<Vec<(String, String)>> {
@@ -114,11 +123,7 @@ pub async fn create_terrain(
     uri: Uri,
     body: Body,
 ) -> ApiResult<Response> {
-    let ct = headers
-        .get(header::CONTENT_TYPE)
-        .and_then(|v| v.to_str().ok())
-        .unwrap_or("");
-    let format = Format::from_media_type(ct).ok_or_else(|| unsupported_type(ct))?;
+    let format = upload_format(&headers)?;
     // Parameters first: a typo or an impossible size is refused before the upload.
     let options = ImportOptions::from_pairs(format, &query_pairs(&uri)?)
         .map_err(|e| ApiError(Problem::invalid(vec![e])))?;
