@@ -204,6 +204,18 @@ impl LayerStore {
         }
     }
 
+    /// Whether the owner has that layer on the terrain (without reading its values).
+    pub fn exists(&self, terrain: &str, owner: &str, name: &str) -> bool {
+        match self.folder(terrain, owner) {
+            Some(folder) => folder.join(format!("{name}.json")).is_file(),
+            None => self
+                .memory
+                .lock()
+                .get(&(terrain.into(), owner.into()))
+                .is_some_and(|l| l.contains_key(name)),
+        }
+    }
+
     /// How many layers an owner has on a terrain.
     pub fn count(&self, terrain: &str, owner: &str) -> usize {
         self.list(terrain, owner).len()
@@ -269,7 +281,9 @@ mod tests {
                 .map(|l| l.name)
                 .collect();
             assert_eq!(names, ["dust", "rocks"]);
+            assert!(store.exists(&t, "alice", "dust") && !store.exists(&t, "bob", "dust"));
             assert!(store.delete(&t, "alice", "dust").unwrap());
+            assert!(!store.exists(&t, "alice", "dust"));
             assert!(!store.delete(&t, "alice", "dust").unwrap());
             store.delete_all(&t, "alice").unwrap();
             assert_eq!(store.count(&t, "alice"), 0);

@@ -205,9 +205,7 @@ impl Service {
         let terrain = self.stored_terrain(owner, terrain_id)?;
         let store = &self.inner.layers;
         let max = self.inner.config.max_layers_per_terrain;
-        if store.get(terrain_id, owner, name).ok().flatten().is_none()
-            && store.count(terrain_id, owner) >= max
-        {
+        if !store.exists(terrain_id, owner, name) && store.count(terrain_id, owner) >= max {
             return Err(Problem::invalid(vec![FieldError::new(
                 "name",
                 format!(
