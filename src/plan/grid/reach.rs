@@ -265,11 +265,7 @@ pub fn path_to(
             walk(self.terrain, self.p, self.raster, self.target, obj)
         }
     }
-    let dijkstra = GridSetup {
-        algorithm: Algorithm::Dijkstra,
-        ..p.clone()
-    };
-    let p = &dijkstra;
+    // Only move costs are read here, which no heuristic touches: the setup as is.
     with_objective(
         terrain,
         p,

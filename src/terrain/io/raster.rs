@@ -83,20 +83,15 @@ impl Raster {
     pub fn sample(&self, x: f64, y: f64, method: Resample) -> Option<f64> {
         let (fr, fc) = self.locate(x, y)?;
         let at = |r: usize, c: usize| self.values[r * self.cols + c];
+        // The pixel under the point. Missing there is missing either way: a blocked
+        // pixel blocks all of its area, whatever its neighbours hold.
+        let r = (fr.round().max(0.0) as usize).min(self.rows - 1);
+        let c = (fc.round().max(0.0) as usize).min(self.cols - 1);
+        let under = at(r, c);
         match method {
-            Resample::Nearest => {
-                let r = (fr.round().max(0.0) as usize).min(self.rows - 1);
-                let c = (fc.round().max(0.0) as usize).min(self.cols - 1);
-                Some(at(r, c))
-            }
+            _ if under.is_nan() => Some(f64::NAN),
+            Resample::Nearest => Some(under),
             Resample::Bilinear => {
-                // A point on a missing pixel is missing: a blocked pixel blocks all
-                // of its area, whatever its neighbours hold.
-                let r = (fr.round().max(0.0) as usize).min(self.rows - 1);
-                let c = (fc.round().max(0.0) as usize).min(self.cols - 1);
-                if at(r, c).is_nan() {
-                    return Some(f64::NAN);
-                }
                 let (r0, c0) = (fr.floor(), fc.floor());
                 let (wy, wx) = (fr - r0, fc - c0);
                 let clamp = |k: f64, n: usize| (k.max(0.0) as usize).min(n - 1);
@@ -116,7 +111,8 @@ impl Raster {
                         weight += w;
                     }
                 }
-                Some(if weight > 0.0 { sum / weight } else { f64::NAN })
+                // The pixel under the point is one of the four and carries weight.
+                Some(sum / weight)
             }
         }
     }
