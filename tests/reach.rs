@@ -121,7 +121,7 @@ proptest! {
             got.cost[a].total_cmp(&got.cost[b])
         });
         if let Some(v) = far {
-            let cells = path_to(&t, &setup, &got, (v / c.cols, v % c.cols)).expect("a path");
+            let cells = path_to(&got, (v / c.cols, v % c.cols)).expect("a path");
             prop_assert!(sources.contains(&cells[0]), "starts at {:?}", cells[0]);
             prop_assert_eq!(*cells.last().unwrap(), (v / c.cols, v % c.cols));
             let all = moves(&c);

@@ -51,7 +51,7 @@ pub fn matrix(
         let row = targets
             .iter()
             .map(|&t| {
-                let cells = path_to(terrain, p, &raster, t)?;
+                let cells = path_to(&raster, t)?;
                 let points: Vec<[f64; 3]> = cells
                     .iter()
                     .map(|&(r, c)| {

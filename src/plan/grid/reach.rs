@@ -21,27 +21,41 @@ use crate::plan::search::{self, Budget, Outcome, SearchSpace, Settings, StopReas
 use crate::terrain::Terrain;
 
 /// The cost-to-come of every cell (row 0 = south), `INFINITY` where no source
-/// reaches it (or beyond `max_cost`), and what finds the path to any cell without
-/// a new search ([`path_to`]).
-#[derive(Debug, Clone)]
+/// reaches it (or beyond `max_cost`), and per cell the move its cheapest path
+/// arrives by, so the path to any cell needs no new search ([`path_to`]).
+#[derive(Debug, Clone, PartialEq)]
 pub struct CostRaster {
     pub rows: usize,
     pub cols: usize,
     pub cost: Vec<f64>,
+    /// Per cell, where its cheapest path comes from: [`from_code`] of the
+    /// predecessor's offset, [`SOURCE`] at a source, [`UNREACHED`] elsewhere.
+    pub from: Vec<u8>,
     /// Cells expanded by the search.
     pub expanded: u64,
-    /// The search's own (reduced) cost per cell, `INFINITY` where not settled: a
-    /// cell's predecessor is a neighbour whose cost plus the move's is exactly it.
-    reduced: Vec<f64>,
-    /// Per source cell, the cost of its edge from the virtual state.
-    sources: Vec<(usize, f64)>,
+}
+
+/// [`CostRaster::from`] of a source cell.
+pub const SOURCE: u8 = 254;
+/// [`CostRaster::from`] of a cell no path reaches.
+pub const UNREACHED: u8 = 255;
+
+/// The code of a predecessor at row and column offsets `(dr, dc)`, each in -2..=2.
+pub fn from_code(dr: isize, dc: isize) -> u8 {
+    ((dr + 2) * 5 + (dc + 2)) as u8
+}
+
+/// The offsets a predecessor code stands for (`None` for [`SOURCE`] and
+/// [`UNREACHED`]).
+pub fn from_offset(code: u8) -> Option<(isize, isize)> {
+    (code < 25).then(|| (code as isize / 5 - 2, code as isize % 5 - 2))
 }
 
 /// When a cost-distance search may stop before it has settled every cell.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Until {
-    /// Cells costing more are left unreached (the search itself does not stop
-    /// early for it yet).
+    /// Cells costing more are left unreached, and the search stops once every
+    /// cell still open must cost more.
     pub max_cost: Option<f64>,
     /// Stop once all of these are settled (a matrix's targets); empty: never.
     pub settled: Vec<(usize, usize)>,
@@ -57,6 +71,8 @@ struct Sources<'a, O: MoveCost> {
     targets: Vec<bool>,
     /// Targets not yet settled: the search is over at 0.
     left: std::cell::Cell<usize>,
+    /// No cell whose search cost is above this is wanted.
+    cutoff: f64,
 }
 
 impl<O: MoveCost> SearchSpace for Sources<'_, O> {
@@ -68,6 +84,10 @@ impl<O: MoveCost> SearchSpace for Sources<'_, O> {
 
     fn heuristic(&self, _: u32, _: &()) -> f64 {
         0.0
+    }
+
+    fn cost_cutoff(&self) -> f64 {
+        self.cutoff
     }
 
     /// Called once per settled state: counts the targets down.
@@ -189,12 +209,23 @@ fn reach_with<O: MoveCost>(
         }
     }
     let left = targets.iter().filter(|&&t| t).count();
+    // A cell's true cost is its search cost - m + offset(z0, z): none whose search
+    // cost is above max_cost + m - (the least offset) can be within max_cost.
+    let cutoff = until.max_cost.map_or(f64::INFINITY, |b| {
+        let least = z
+            .iter()
+            .filter(|h| !h.is_nan())
+            .map(|&h| obj.offset(z0, h))
+            .fold(f64::INFINITY, f64::min);
+        b + m - least.min(0.0)
+    });
     let space = Sources {
         grid: GridSpace::with(terrain, p, obj),
         cells: n as u32,
-        edges: edges.clone(),
+        edges,
         targets,
         left: std::cell::Cell::new(left),
+        cutoff,
     };
     let settings = Settings {
         weight: 1.0,
@@ -223,12 +254,21 @@ fn reach_with<O: MoveCost>(
             }
         })
         .collect();
-    let reduced = (0..n as u32)
+    let (cols, virtual_state) = (grid.cols(), n as u32);
+    let from = (0..n)
         .map(|v| {
-            if settled(v) {
-                report.g(v)
-            } else {
-                f64::INFINITY
+            if !cost[v].is_finite() {
+                return UNREACHED;
+            }
+            match report.parent(v as u32) {
+                Some(u) if u == virtual_state => SOURCE,
+                Some(u) => {
+                    let (u, v) = (u as usize, v);
+                    let dr = (u / cols) as isize - (v / cols) as isize;
+                    let dc = (u % cols) as isize - (v % cols) as isize;
+                    from_code(dr, dc)
+                }
+                None => UNREACHED,
             }
         })
         .collect();
@@ -236,103 +276,47 @@ fn reach_with<O: MoveCost>(
         rows: grid.rows(),
         cols: grid.cols(),
         cost,
+        from,
         expanded: report.expanded,
-        reduced,
-        sources: edges.iter().map(|&(s, c)| (s as usize, c)).collect(),
     })
 }
 
 /// The cells of a cheapest path from a source to `target` (source first), or
-/// `None` where the raster has no cost: walked back through the settled costs,
-/// each step to a neighbour whose cost plus the move's equals the current cost
-/// exactly, as the search computed it (a cost of 0 being the smallest positive
-/// step, such neighbours may cost the same). `p` must be the setup the raster came from.
-pub fn path_to(
-    terrain: &Terrain,
-    p: &GridSetup,
-    raster: &CostRaster,
-    target: (usize, usize),
-) -> Option<Vec<(usize, usize)>> {
-    struct Walk<'a> {
-        terrain: &'a Terrain,
-        p: &'a GridSetup,
-        raster: &'a CostRaster,
-        target: (usize, usize),
-    }
-    impl WithObjective for Walk<'_> {
-        type Out = Option<Vec<(usize, usize)>>;
-        fn run<O: MoveCost>(self, obj: O) -> Self::Out {
-            walk(self.terrain, self.p, self.raster, self.target, obj)
-        }
-    }
-    // Only move costs are read here, which no heuristic touches: the setup as is.
-    with_objective(
-        terrain,
-        p,
-        Walk {
-            terrain,
-            p,
-            raster,
-            target,
-        },
-    )
+/// `None` where the raster has no cost there: the predecessors walked back.
+pub fn path_to(raster: &CostRaster, target: (usize, usize)) -> Option<Vec<(usize, usize)>> {
+    path_in(raster.rows, raster.cols, &raster.from, target)
 }
 
-fn walk<O: MoveCost>(
-    terrain: &Terrain,
-    p: &GridSetup,
-    raster: &CostRaster,
-    target: (usize, usize),
-    obj: O,
+/// [`path_to`] over a raster's predecessor codes alone, as stored with a result.
+pub fn path_in(
+    rows: usize,
+    cols: usize,
+    from: &[u8],
+    (r, c): (usize, usize),
 ) -> Option<Vec<(usize, usize)>> {
-    let grid = &terrain.grid;
-    let v = grid.index(target.0, target.1);
-    if !raster.cost.get(v)?.is_finite() {
+    if r >= rows || c >= cols || from.len() != rows * cols {
         return None;
     }
-    let space = GridSpace::with(terrain, p, obj);
-    let g = &raster.reduced;
-    let (rows, cols) = (grid.rows() as isize, grid.cols() as isize);
-    let mut path = vec![v];
-    let mut cur = v;
+    let mut cur = (r, c);
+    let mut path = vec![cur];
     loop {
-        if raster.sources.iter().any(|&(s, c)| s == cur && c == g[cur]) {
-            break;
-        }
-        let (r, c) = grid.cell_of(cur);
-        let mut prev = None;
-        'scan: for dr in -1isize..=1 {
-            for dc in -1isize..=1 {
-                let (nr, nc) = (r as isize + dr, c as isize + dc);
-                if (dr, dc) == (0, 0) || nr < 0 || nc < 0 || nr >= rows || nc >= cols {
-                    continue;
+        match from[cur.0 * cols + cur.1] {
+            SOURCE => break,
+            code => {
+                let (dr, dc) = from_offset(code)?;
+                let (nr, nc) = (cur.0 as isize + dr, cur.1 as isize + dc);
+                if nr < 0 || nc < 0 || nr as usize >= rows || nc as usize >= cols {
+                    return None;
                 }
-                let u = grid.index(nr as usize, nc as usize);
-                // Equal costs too: a move of no energy (a descent steep enough
-                // to roll down) costs the smallest positive step, lost in the sum.
-                if g[u].is_nan() || g[u] > g[cur] {
-                    continue;
-                }
-                space.expand(u as u32, &(), &mut |j, step, ()| {
-                    if prev.is_none() && j as usize == cur && g[u] + step == g[cur] {
-                        prev = Some(u);
-                    }
-                });
-                if prev.is_some() {
-                    break 'scan;
-                }
+                cur = (nr as usize, nc as usize);
             }
         }
-        // Every settled cell but a source has such a neighbour: its cost was set
-        // as one's cost plus a move. Costs never rise along the walk, and a level
-        // stretch is a strict descent in height (a move of no energy), so the walk
-        // cannot cycle; the length cap only guards against a broken invariant.
-        cur = prev?;
         path.push(cur);
-        if path.len() > g.len() {
+        // Parents form a tree; the cap guards against codes that were tampered with.
+        if path.len() > from.len() {
             return None;
         }
     }
     path.reverse();
-    Some(path.into_iter().map(|i| grid.cell_of(i)).collect())
+    Some(path)
 }

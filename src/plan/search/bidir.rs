@@ -479,6 +479,7 @@ pub fn bidirectional_on<S: SearchSpace<Payload = ()> + Sync>(
         expanded,
         book: Book::Dense {
             rec: fw,
+            parent: Vec::new(),
             payload: vec![(); n],
             start,
         },

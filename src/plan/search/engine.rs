@@ -187,6 +187,9 @@ fn run<S: SearchSpace, Q: OpenList, St: Store<S::Payload>>(
         let Some((slot, gs)) = store.live(state) else {
             continue; // stale entry
         };
+        if gs > space.cost_cutoff() {
+            break Outcome::Exhausted;
+        }
         if space.is_goal(state) {
             break Outcome::Found {
                 path: path_to(&store, state, gs),

@@ -4,7 +4,7 @@
 //! engine and the two-sided search alike.
 
 use super::budget::StopReason;
-use super::store::{Book, CLOSED};
+use super::store::{Book, CLOSED, NO_PARENT};
 use super::words::{CLOSED_BIT, rec_g};
 
 /// How a search ended.
@@ -44,9 +44,24 @@ impl<P: Copy + Default> Report<P> {
                 rec,
                 payload,
                 start,
+                ..
             } => (rec[s as usize] != 0 || s == *start).then(|| payload[s as usize]),
             Book::Sparse(t) => t.find(s).map(|k| t.nodes[k].payload),
         }
+    }
+    /// The state a reached state's best cost came from (`None` for the start, a
+    /// state never reached, or a reversible space, which keeps no parents).
+    pub fn parent(&self, s: u32) -> Option<u32> {
+        let p = match &self.book {
+            Book::Dense { rec, parent, .. } => {
+                if rec[s as usize] == 0 {
+                    return None;
+                }
+                *parent.get(s as usize)?
+            }
+            Book::Sparse(t) => t.parent_of(s)?,
+        };
+        (p != NO_PARENT).then_some(p)
     }
     /// Whether a state was expanded.
     pub fn closed(&self, s: u32) -> bool {

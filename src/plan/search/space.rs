@@ -58,6 +58,14 @@ pub trait SearchSpace {
     /// equals the current cost exactly. Default false: parents are stored.
     const REVERSIBLE: bool = false;
 
+    /// Opt-in: the search ends (as exhausted) when the cost of the state it takes
+    /// next is above this; a cost-distance search with a bound stops there instead
+    /// of settling the whole map. Default: no bound, compiled away.
+    #[inline(always)]
+    fn cost_cutoff(&self) -> f64 {
+        f64::INFINITY
+    }
+
     /// About how far above the smallest open key a newly queued key can land: an
     /// edge's cost plus the heuristic's drop across it, so with a consistent
     /// heuristic every open key lies within this of the smallest. Where a space

@@ -49,6 +49,8 @@ pub(super) trait Store<P: Copy + Default> {
 pub(super) enum Book<P> {
     Dense {
         rec: Words,
+        /// Empty for a reversible space (its paths are walked back from costs).
+        parent: Vec<u32>,
         payload: Vec<P>,
         start: u32,
     },
@@ -143,6 +145,7 @@ impl<P: Copy + Default> Store<P> for Dense<P> {
     fn into_book(self) -> Book<P> {
         Book::Dense {
             rec: self.rec,
+            parent: self.parent,
             payload: self.payload,
             start: self.start,
         }
@@ -188,6 +191,11 @@ impl<P: Copy + Default> Sparse<P> {
                 _ => i = (i + 1) & self.mask,
             }
         }
+    }
+
+    /// The parent recorded with a reached state.
+    pub(super) fn parent_of(&self, s: u32) -> Option<u32> {
+        self.find(s).map(|k| self.nodes[k].parent)
     }
 
     fn insert(&mut self, s: u32, at: u32) {
