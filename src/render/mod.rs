@@ -4,6 +4,7 @@
 
 pub mod geo;
 pub mod geojson;
+pub mod isochrone;
 mod raster;
 
 use crate::plan::PlanOutput;
