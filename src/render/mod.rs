@@ -2,6 +2,7 @@
 //! colouring, colour bar, path overlay, elevation/slope profile) and GeoJSON.
 //! Pure: knows terrain and plan products, nothing of jobs or HTTP.
 
+pub mod cost_map;
 pub mod geo;
 pub mod geojson;
 pub mod isochrone;
