@@ -193,7 +193,12 @@ fn hill_job(model: &str) -> JobRequest {
 #[test]
 fn over_a_hill_the_energy_optimal_path_draws_less_energy() {
     let config = ServiceConfig::default();
-    let run = |model: &str| run_once_with(&hill_job(model), &config, &Budget::default()).unwrap();
+    let run = |model: &str| {
+        run_once_with(&hill_job(model), &config, &Budget::default())
+            .unwrap()
+            .into_path()
+            .expect("a path job")
+    };
     let (short, frugal) = (run("reference-v1"), run("energy-v1"));
     let planned = |r: &rover_planner::jobs::job::JobResult| r.plan.path.energy_wh;
     let metered = |r: &rover_planner::jobs::job::JobResult| {

@@ -1,7 +1,7 @@
 //! `task: "tour"` through the API: the order it finds for six goals on rough
 //! ground costs what brute force over all 720 orders finds, with the pair costs
 //! taken from separate single-path jobs; it ends as asked (open, back at start, at
-//! a fixed goal); and bad tours are refused naming the field.
+//! a fixed `end`); and bad tours are refused naming the field.
 
 mod common;
 
@@ -82,13 +82,13 @@ async fn a_tour_costs_what_brute_force_over_single_jobs_finds() {
         let mut job = json!({"terrain": terrain(), "task": "tour", "start": start, "goals": goals});
         match ending {
             "return" => job["return_to_start"] = json!(true),
-            "fixed" => job["goal"] = end.clone(),
+            "fixed" => job["end"] = end.clone(),
             _ => {}
         }
         let (status, out) = plan(&app, job).await;
         assert_eq!(status, 200, "{ending}: {out}");
         let tour = &out["result"]["tour"];
-        assert_eq!(tour["end"], ending);
+        assert_eq!(tour["ending"], ending);
         assert_eq!(tour["exact"], true);
         let order: Vec<usize> = tour["order"]
             .as_array()
@@ -100,7 +100,7 @@ async fn a_tour_costs_what_brute_force_over_single_jobs_finds() {
             .iter()
             .map(|o| priced(o, last))
             .fold(f64::INFINITY, f64::min);
-        let got = tour["cost"].as_f64().unwrap();
+        let got = tour["total_cost"].as_f64().unwrap();
         assert!(
             (got - brute).abs() < 1e-6,
             "{ending}: tour {got} vs brute force {brute}"
@@ -112,6 +112,7 @@ async fn a_tour_costs_what_brute_force_over_single_jobs_finds() {
         // The path drives that order: its legs, and its cost is the tour's.
         let legs = out["result"]["legs"].as_array().unwrap();
         assert_eq!(legs.len(), 6 + usize::from(last.is_some()), "{ending}");
+        assert_eq!(&tour["legs"], &out["result"]["legs"], "{ending}");
         let path_cost = out["result"]["path"]["cost"].as_f64().unwrap();
         assert!(
             (path_cost - got).abs() < 1e-6,
@@ -130,7 +131,11 @@ async fn bad_tours_name_the_field() {
             "via",
         ),
         (
-            json!({"terrain": terrain(), "task": "tour", "goals": [cell(5, 5)], "return_to_start": true, "goal": cell(7, 7)}),
+            json!({"terrain": terrain(), "task": "tour", "goals": [cell(5, 5)], "return_to_start": true, "end": cell(7, 7)}),
+            "end",
+        ),
+        (
+            json!({"terrain": terrain(), "task": "tour", "goals": [cell(5, 5)], "goal": cell(7, 7)}),
             "goal",
         ),
         (

@@ -1,7 +1,8 @@
 //! Keep-out polygons, clearance, penalty zones and weighted layers (`cost-model.md`,
 //! "Extensions") against an independent solver written here: its own
 //! point-in-polygon (even-odd crossings, boundary included), brute-force clearance
-//! and Bellman-Ford over the spec's moves.
+//! and Bellman-Ford over the spec's moves; for paths, and for the cost-distance
+//! raster at every cell.
 
 mod oracle_support;
 mod polygon_support;
@@ -9,7 +10,9 @@ mod polygon_support;
 use oracle_support::*;
 use polygon_support::inside;
 use proptest::prelude::*;
+use rover_planner::plan::grid::reach::{Until, cost_to_come};
 use rover_planner::plan::objective::CostParameters;
+use rover_planner::plan::prepare::Prepared;
 use rover_planner::plan::zones::UserLayers;
 use rover_planner::plan::{
     self, Algorithm, Budget, Constraints, CostModel, CostSpec, LayerWeight, Location, PlanError,
@@ -19,6 +22,9 @@ use rover_planner::terrain::{Grid, Terrain};
 use serde_json::json;
 
 const ORIGIN: [f64; 2] = [1.0, 2.0];
+
+/// A model's move cost from d, dz and the two normals.
+type BaseCost = dyn Fn(f64, f64, [f64; 3], [f64; 3]) -> f64;
 
 /// A star-shaped (hence simple) polygon: vertices at sorted angles around a centre.
 fn star() -> impl Strategy<Value = Vec<[f64; 2]>> {
@@ -107,6 +113,18 @@ fn extras() -> impl Strategy<Value = Extras> {
 
 /// The oracle's cost (or None), under `base` (a model's move cost from d, dz).
 fn oracle(c: &Case, x: &Extras, base: &dyn Fn(f64, f64, [f64; 3], [f64; 3]) -> f64) -> Option<f64> {
+    let goal = c.goal.0 * c.cols + c.goal.1;
+    let (dist, ok) = oracle_all(c, x, base)?;
+    (ok[goal] && dist[goal].is_finite()).then_some(dist[goal])
+}
+
+/// The oracle's cost of every cell from the start (`None` when the start is
+/// closed), and which cells are open.
+fn oracle_all(
+    c: &Case,
+    x: &Extras,
+    base: &dyn Fn(f64, f64, [f64; 3], [f64; 3]) -> f64,
+) -> Option<(Vec<f64>, Vec<bool>)> {
     let n = c.rows * c.cols;
     let centre = |i: usize| {
         [
@@ -147,9 +165,8 @@ fn oracle(c: &Case, x: &Extras, base: &dyn Fn(f64, f64, [f64; 3], [f64; 3]) -> f
         }
     }
     let start = c.start.0 * c.cols + c.start.1;
-    let goal = c.goal.0 * c.cols + c.goal.1;
     let ok = |i: usize| !closed[i] && slope(i).is_some_and(|s| s <= c.max_slope);
-    if !ok(start) || !ok(goal) {
+    if !ok(start) {
         return None;
     }
     let edges: Vec<(usize, usize, f64)> = moves_with(c, &closed)
@@ -172,9 +189,11 @@ fn oracle(c: &Case, x: &Extras, base: &dyn Fn(f64, f64, [f64; 3], [f64; 3]) -> f
         })
         .collect();
     let dist = bellman_ford(n, &edges, start);
-    dist[goal].is_finite().then_some(dist[goal])
+    Some((dist, (0..n).map(ok).collect()))
 }
 
+/// The library's cost from the start to the goal: `Err(false)` when the request
+/// is refused, `Err(true)` when there is no path.
 fn library(
     c: &Case,
     x: &Extras,
@@ -182,6 +201,44 @@ fn library(
     model: CostModel,
     params: &CostParameters,
 ) -> Result<f64, bool> {
+    let (t, req, layers) = setup(c, x, algorithm, model, params);
+    let prepared = match plan::prepare::prepare_with(&t, &req, &layers) {
+        Ok(p) => p,
+        Err(PlanError::Invalid(_)) => return Err(false),
+        Err(e) => panic!("unexpected {e:?}"),
+    };
+    match plan::solve(&t, &prepared, 30, &Budget::default()) {
+        Ok(o) => Ok(o.path.cost),
+        Err(PlanError::NoPath { .. }) => Err(true),
+        Err(e) => panic!("unexpected {e:?}"),
+    }
+}
+
+/// The library's cost-distance raster from the start (`None` when refused).
+fn library_reach(
+    c: &Case,
+    x: &Extras,
+    model: CostModel,
+    params: &CostParameters,
+) -> Option<Vec<f64>> {
+    let (t, mut req, layers) = setup(c, x, Algorithm::Dijkstra, model, params);
+    req.goal = req.start.clone();
+    let Ok(Prepared::Grid(g)) = plan::prepare::prepare_with(&t, &req, &layers) else {
+        return None;
+    };
+    let until = Until::default();
+    let r = cost_to_come(&t, &g, &[g.start], &until, &Budget::default()).unwrap();
+    Some(r.cost)
+}
+
+/// The terrain, request and uploaded layers of a case.
+fn setup(
+    c: &Case,
+    x: &Extras,
+    algorithm: Algorithm,
+    model: CostModel,
+    params: &CostParameters,
+) -> (Terrain, PlanRequest, UserLayers) {
     let grid = Grid::new(c.rows, c.cols, c.s, ORIGIN, c.z.clone()).unwrap();
     let t = Terrain::new(grid);
     let req = PlanRequest {
@@ -237,16 +294,7 @@ fn library(
             .collect();
         layers.0.insert("hazard".into(), values.into());
     }
-    let prepared = match plan::prepare::prepare_with(&t, &req, &layers) {
-        Ok(p) => p,
-        Err(PlanError::Invalid(_)) => return Err(false),
-        Err(e) => panic!("unexpected {e:?}"),
-    };
-    match plan::solve(&t, &prepared, 30, &Budget::default()) {
-        Ok(o) => Ok(o.path.cost),
-        Err(PlanError::NoPath { .. }) => Err(true),
-        Err(e) => panic!("unexpected {e:?}"),
-    }
+    (t, req, layers)
 }
 
 proptest! {
@@ -263,19 +311,29 @@ proptest! {
         params.energy.regen_efficiency = rho;
         let e = params.energy;
         let k = c.k;
-        let (model, want) = if energy {
-            let base = move |d: f64, dz: f64, _: [f64; 3], _: [f64; 3]| {
-                let w = e.mass_kg * e.gravity_m_s2 * (e.rolling_resistance * d + dz);
-                (if w >= 0.0 { w / e.drive_efficiency } else { e.regen_efficiency * w }) / 3600.0
-            };
-            (CostModel::EnergyV1, oracle(&c, &x, &base))
-        } else {
-            let base = move |d: f64, dz: f64, a: [f64; 3], b: [f64; 3]| {
-                let dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-                (d * d + dz * dz).sqrt() * (1.0 + k * (1.0 - dot))
-            };
-            (CostModel::ReferenceV1, oracle(&c, &x, &base))
+        let energy_base = move |d: f64, dz: f64, _: [f64; 3], _: [f64; 3]| {
+            let w = e.mass_kg * e.gravity_m_s2 * (e.rolling_resistance * d + dz);
+            (if w >= 0.0 { w / e.drive_efficiency } else { e.regen_efficiency * w }) / 3600.0
         };
+        let reference_base = move |d: f64, dz: f64, a: [f64; 3], b: [f64; 3]| {
+            let dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+            (d * d + dz * dz).sqrt() * (1.0 + k * (1.0 - dot))
+        };
+        let (model, base): (CostModel, &BaseCost) = if energy {
+            (CostModel::EnergyV1, &energy_base)
+        } else {
+            (CostModel::ReferenceV1, &reference_base)
+        };
+        let want = oracle(&c, &x, base);
+        // The cost-distance raster, at every cell, under the same zones and layers.
+        if let (Some((all, _)), Some(got)) = (oracle_all(&c, &x, base), library_reach(&c, &x, model, &params)) {
+            for (v, (&w, &g)) in all.iter().zip(&got).enumerate() {
+                prop_assert!(
+                    (w.is_infinite() && g.is_infinite()) || (g - w).abs() <= 1e-9 * w.abs().max(1.0),
+                    "reach {model:?} cell {v}: {g} vs oracle {w}"
+                );
+            }
+        }
         for algorithm in [Algorithm::Astar, Algorithm::Dijkstra] {
             match (want, library(&c, &x, algorithm, model, &params)) {
                 (Some(w), Ok(got)) => prop_assert!(

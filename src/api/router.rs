@@ -2,7 +2,7 @@
 
 use super::auth::authenticate;
 use super::error::ApiError;
-use super::routes::{health, jobs, layers, metrics, results, simulate, terrains, validate};
+use super::routes::{health, jobs, layers, metrics, reach, results, simulate, terrains, validate};
 use super::state::AppState;
 use crate::jobs::Problem;
 use axum::Router;
@@ -75,6 +75,7 @@ fn v1_router() -> OpenApiRouter<AppState> {
         .routes(routes!(simulate::simulate_path))
         .routes(routes!(validate::validate_path))
         .routes(routes!(results::job_result))
+        .routes(routes!(reach::job_path))
         .routes(routes!(results::render_terrain))
         .routes(routes!(results::render_world_file))
 }

@@ -158,14 +158,26 @@ pub fn plan(args: PlanArgs) -> ExitCode {
         run_once_with(&req, &args.limits.service(Some(1), 1), &budget)
     });
     match result {
-        Ok(out) => {
-            let bytes = match args.format {
-                OutFormat::Json => {
+        Ok(output) => {
+            let out = match (&output, args.format) {
+                (_, OutFormat::Json) => None,
+                (crate::jobs::job::JobOutput::Path(p), _) => Some(p),
+                _ => {
+                    eprintln!(
+                        "a `task: {}` job's result is JSON only here; the server gives its other forms",
+                        req.task.as_str()
+                    );
+                    return ExitCode::from(2);
+                }
+            };
+            let bytes = match (args.format, out) {
+                (OutFormat::Json, _) | (_, None) => {
+                    let out = &output;
                     let mut s = serde_json::to_string_pretty(&out).expect("results serialize");
                     s.push('\n');
                     s.into_bytes()
                 }
-                OutFormat::Geojson => {
+                (OutFormat::Geojson, Some(out)) => {
                     let fc = crate::render::geojson::plan_feature_collection(
                         &out.plan,
                         None,
@@ -182,10 +194,10 @@ pub fn plan(args: PlanArgs) -> ExitCode {
                     s.push('\n');
                     s.into_bytes()
                 }
-                OutFormat::Csv => {
+                (OutFormat::Csv, Some(out)) => {
                     crate::plan::trajectory::waypoints_csv(&out.plan.waypoints).into_bytes()
                 }
-                OutFormat::Png => {
+                (OutFormat::Png, Some(out)) => {
                     // run_once owns its terrain; rebuilding it (it built once already) is
                     // cheaper than widening the service API for one CLI path.
                     let grid = match req.terrain.build(args.limits.max_cells) {

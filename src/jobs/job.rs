@@ -57,14 +57,45 @@ pub struct TourOut {
     /// Indices into the request's `goals` (from 0), in visiting order.
     pub order: Vec<usize>,
     /// Total cost under the job's model (the sum of the legs' exact costs).
-    pub cost: f64,
+    pub total_cost: f64,
     /// Whether the order is proven optimal (Held-Karp, up to 12 goals).
     pub exact: bool,
-    /// A lower bound on the optimal total (`cost` itself when exact), so the gap of
-    /// a heuristic order is known.
+    /// A lower bound on the optimal total (`total_cost` itself when exact), so the
+    /// gap of a heuristic order is known.
     pub lower_bound: f64,
-    /// `open` (at the last goal), `return` (back at start) or `fixed` (at `goal`).
-    pub end: String,
+    /// `open` (at the last goal), `return` (back at start) or `fixed` (at `end`).
+    pub ending: String,
+    /// The legs in visiting order (as the path result's `legs`).
+    pub legs: Vec<crate::plan::output::Leg>,
+}
+
+/// What a finished job produced, by its `task`: a path (`path`, `tour`), a
+/// cost-distance raster's summary (`reachability`) or a cost matrix (`matrix`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(untagged)]
+pub enum JobOutput {
+    Reachability(super::cost_distance::ReachabilityResult),
+    Matrix(super::cost_distance::MatrixResult),
+    Path(Box<JobResult>),
+}
+
+impl JobOutput {
+    /// A path or tour job's result (`None` for the other tasks).
+    pub fn into_path(self) -> Option<JobResult> {
+        match self {
+            JobOutput::Path(p) => Some(*p),
+            _ => None,
+        }
+    }
+
+    /// Nodes the job's searches expanded.
+    pub fn expanded(&self) -> u64 {
+        match self {
+            JobOutput::Reachability(r) => r.stats.expanded,
+            JobOutput::Matrix(m) => m.stats.expanded,
+            JobOutput::Path(p) => p.plan.stats.expanded,
+        }
+    }
 }
 
 /// A job as `GET /v1/jobs/{id}` shows it.
@@ -96,7 +127,7 @@ pub struct JobView {
     pub deadline_at: Option<String>,
     /// Present when `status` is `succeeded` (stored as written, returned verbatim).
     #[serde(skip_serializing_if = "Option::is_none")]
-    #[schema(value_type = Option<JobResult>)]
+    #[schema(value_type = Option<JobOutput>)]
     pub result: Option<Box<RawValue>>,
     /// Present when `status` is `failed` or `cancelled`.
     #[serde(skip_serializing_if = "Option::is_none")]

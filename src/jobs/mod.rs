@@ -2,6 +2,7 @@
 //! Uses `terrain` and `plan`; knows nothing of HTTP.
 
 pub mod cost;
+pub mod cost_distance;
 pub mod job;
 pub mod layer_store;
 pub mod metrics;
@@ -12,6 +13,7 @@ pub mod request;
 pub mod service;
 pub mod simulate;
 pub mod store;
+pub mod tasks;
 pub mod terrain_owners;
 pub mod terrains;
 pub mod validate;

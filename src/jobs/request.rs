@@ -1,6 +1,7 @@
 //! A job request as clients send it, decoded so that every error names its field.
 
 use super::job::Priority;
+use super::tasks::{Stops, Task, TaskFields};
 use crate::field::{self, FieldError};
 use crate::plan::{Constraints, CostSpec, Location, PlanRequest, PlannerSpec};
 use crate::rover::SimulationSettings;
@@ -10,19 +11,6 @@ use utoipa::ToSchema;
 
 fn default_waypoints() -> usize {
     30
-}
-
-/// What a job computes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
-#[serde(rename_all = "lowercase")]
-pub enum Task {
-    /// One path from `start` through `via` to `goal` (the default).
-    #[default]
-    Path,
-    /// The cheapest order to visit `goals` from `start` (exact up to 12 goals,
-    /// 2-opt/Or-opt with a lower bound beyond), then back to `start` with
-    /// `return_to_start`, or on to `goal` when it is given; grid planners only.
-    Tour,
 }
 
 /// A planning job (`POST /v1/jobs`, `POST /v1/plan`, `rover-planner plan`).
@@ -60,16 +48,38 @@ pub struct JobRequest {
     /// Queue priority (default `normal`).
     #[serde(default)]
     pub priority: Priority,
-    /// `path` (default) or `tour`.
+    /// `path` (default), `reachability`, `matrix` or `tour`.
     #[serde(default, skip_serializing_if = "is_path")]
     pub task: Task,
     /// The stops of a `tour`, in any order (1 to 64).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub goals: Vec<Location>,
     /// A `tour` ends back at `start` (default false: at its last goal, or at
-    /// `goal` when one is given).
+    /// `end` when one is given).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub return_to_start: bool,
+    /// Where a `tour` ends after its last goal (default: at that goal).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub end: Option<Location>,
+    /// `reachability`: several sources instead of `start` (each cell's cost is from
+    /// the cheapest of them); `matrix`: the rows' sources (1 to 64).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sources: Vec<Location>,
+    /// `matrix`: the columns' targets (1 to 64).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub targets: Vec<Location>,
+    /// `reachability`: leave cells costing more unreached (in the cost model's
+    /// units: `reference-v1` weighted metres, `energy-v1` Wh, `time-v1` s); the
+    /// search stops there.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_cost: Option<f64>,
+    /// `reachability`: thresholds (cost model units, up to 32) whose regions come as
+    /// GeoJSON polygons (`result?format=geojson`) and are counted in the result.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub isochrones: Vec<f64>,
+    /// `matrix`: each entry's path as points in `matrix.paths` (default false).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub paths: bool,
     /// The job must be finished this many milliseconds after it was accepted, or it
     /// fails with `deadline-exceeded` (capped by the server's `--max-deadline-ms`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -107,14 +117,23 @@ struct Wire {
     goals: Vec<Location>,
     #[serde(default)]
     return_to_start: bool,
+    #[serde(default)]
+    end: Option<Location>,
+    #[serde(default)]
+    sources: Vec<Location>,
+    #[serde(default)]
+    targets: Vec<Location>,
+    #[serde(default)]
+    max_cost: Option<f64>,
+    #[serde(default)]
+    isochrones: Vec<f64>,
+    #[serde(default)]
+    paths: bool,
 }
 
 fn is_path(t: &Task) -> bool {
     *t == Task::Path
 }
-
-/// Most goals a tour takes.
-pub const MAX_TOUR_GOALS: usize = 64;
 
 /// Why a body could not become a [`JobRequest`].
 #[derive(Debug, Clone, PartialEq)]
@@ -149,15 +168,33 @@ impl JobRequest {
             task: w.task,
             goals: w.goals,
             return_to_start: w.return_to_start,
+            end: w.end,
+            sources: w.sources,
+            targets: w.targets,
+            max_cost: w.max_cost,
+            isochrones: w.isochrones,
+            paths: w.paths,
         };
         if let Err(e) = super::cost::resolve(&req.cost) {
             return Err(DecodeError::Invalid(vec![e]));
         }
+        let stops = req.stops();
         let mut errs: Vec<FieldError> = crate::plan::validate_params(&req.plan_request())
             .into_iter()
-            .map(|e| req.rename_goal_field(e))
+            .filter_map(|e| stops.rename(e))
             .collect();
-        errs.extend(req.tour_errors());
+        errs.extend(req.task_fields().errors());
+        if req.task != Task::Path
+            && req.planner.algorithm.family() != crate::plan::request::Family::Grid
+        {
+            errs.push(FieldError::new(
+                "planner.algorithm",
+                format!(
+                    "a `task: {}` job runs on exact grid costs: use astar, dijkstra or thesis-astar",
+                    req.task.as_str()
+                ),
+            ));
+        }
         if req.deadline_ms == Some(0) {
             errs.push(FieldError::new("deadline_ms", "must be at least 1"));
         }
@@ -168,10 +205,10 @@ impl JobRequest {
         }
     }
 
-    /// How a tour ends, `None` for a path job.
+    /// How a tour ends, `None` for other tasks.
     pub fn tour_end(&self) -> Option<crate::plan::tour::End> {
         use crate::plan::tour::End;
-        let end = match (self.return_to_start, &self.goal) {
+        let end = match (self.return_to_start, &self.end) {
             (true, _) => End::Return,
             (false, Some(_)) => End::Fixed,
             (false, None) => End::Open,
@@ -179,86 +216,44 @@ impl JobRequest {
         (self.task == Task::Tour).then_some(end)
     }
 
-    /// A tour's goals travel as the plan request's `via`; errors name them as sent.
-    pub fn rename_goal_field(&self, mut e: FieldError) -> FieldError {
-        if self.task == Task::Tour && e.field.starts_with("via[") {
-            e.field = e.field.replacen("via[", "goals[", 1);
-            e.message = e.message.replace("via[", "goals[");
+    /// The task-specific fields, for the checks and the stops in `tasks`.
+    pub fn task_fields(&self) -> TaskFields {
+        TaskFields {
+            task: self.task,
+            start: self.start.clone(),
+            goal: self.goal.clone(),
+            via: self.via.clone(),
+            goals: self.goals.clone(),
+            return_to_start: self.return_to_start,
+            end: self.end.clone(),
+            sources: self.sources.clone(),
+            targets: self.targets.clone(),
+            max_cost: self.max_cost,
+            isochrones: self.isochrones.clone(),
+            paths: self.paths,
+            simulate: self.simulate.is_some(),
         }
-        e
     }
 
-    fn tour_errors(&self) -> Vec<FieldError> {
-        let mut errs = Vec::new();
-        match self.task {
-            Task::Path => {
-                if !self.goals.is_empty() || self.return_to_start {
-                    let field = if self.goals.is_empty() {
-                        "return_to_start"
-                    } else {
-                        "goals"
-                    };
-                    errs.push(FieldError::new(
-                        field,
-                        "only a `task: tour` takes goals and return_to_start",
-                    ));
-                }
-            }
-            Task::Tour => {
-                if !(1..=MAX_TOUR_GOALS).contains(&self.goals.len()) {
-                    errs.push(FieldError::new(
-                        "goals",
-                        format!(
-                            "a tour takes 1 to {MAX_TOUR_GOALS} goals (got {})",
-                            self.goals.len()
-                        ),
-                    ));
-                }
-                if !self.via.is_empty() {
-                    errs.push(FieldError::new(
-                        "via",
-                        "a tour orders its goals itself; give them as goals",
-                    ));
-                }
-                if self.return_to_start && self.goal.is_some() {
-                    errs.push(FieldError::new(
-                        "goal",
-                        "a tour with return_to_start ends at start; leave goal out",
-                    ));
-                }
-                if self.planner.algorithm.family() != crate::plan::request::Family::Grid {
-                    errs.push(FieldError::new(
-                        "planner.algorithm",
-                        "a tour is ordered over exact grid costs: use astar, dijkstra or thesis-astar",
-                    ));
-                }
-            }
-        }
-        errs
+    /// Where the task's locations travel in the planner's request, and how its
+    /// errors are named back.
+    pub fn stops(&self) -> Stops {
+        self.task_fields().stops()
     }
 
-    /// The planner's view of the request (a tour's goals as `via`, its order
-    /// decided when the job runs).
+    /// The planner's view of the request: the task's locations as its stops
+    /// ([`Stops`]; a tour's order is decided when the job runs).
     pub fn plan_request(&self) -> PlanRequest {
-        let tour = self.task == Task::Tour;
-        let start_or_origin = || self.start.clone().or(Some(Location::cell(0, 0)));
+        let stops = self.stops();
         let mut planner = self.planner.clone();
         // Hybrid-A* checks the rover's body: the preset's unless the request says.
         if planner.algorithm == crate::plan::Algorithm::HybridAstar && planner.footprint.is_none() {
             planner.footprint = Some(super::cost::footprint(&self.cost));
         }
         PlanRequest {
-            start: self.start.clone(),
-            goal: match (tour, self.return_to_start) {
-                (false, _) => self.goal.clone(),
-                (true, true) => start_or_origin(),
-                (true, false) => self.goal.clone().or_else(start_or_origin),
-            },
-            via: if tour {
-                self.goals.clone()
-            } else {
-                self.via.clone()
-            },
+            start: stops.start,
+            goal: stops.goal,
+            via: stops.via,
             planner,
             constraints: self.constraints.clone(),
             cost: self.cost.clone(),

@@ -2,6 +2,7 @@
 //! before its 202 is sent, so an accepted job survives a crash; on start, queued and
 //! interrupted jobs are read back and run again.
 
+use super::cost_distance::StoredRaster;
 use parking_lot::Mutex;
 use rusqlite::{Connection, OptionalExtension, params};
 use std::path::Path;
@@ -36,6 +37,8 @@ pub struct Final {
     pub finished_ms: i64,
     pub result: Option<String>,
     pub error: Option<String>,
+    /// A reachability job's raster, committed with its result.
+    pub raster: Option<StoredRaster>,
 }
 
 pub struct Store {
@@ -129,7 +132,16 @@ CREATE TABLE IF NOT EXISTS jobs (
 CREATE INDEX IF NOT EXISTS jobs_owner_created ON jobs(owner, created_ms, id);
 CREATE INDEX IF NOT EXISTS jobs_status ON jobs(status);
 CREATE UNIQUE INDEX IF NOT EXISTS jobs_idem ON jobs(owner, idem_key) WHERE idem_key IS NOT NULL;
+CREATE TABLE IF NOT EXISTS rasters (
+    job_id     TEXT PRIMARY KEY,
+    rows       INTEGER NOT NULL,
+    cols       INTEGER NOT NULL,
+    cost       BLOB NOT NULL,
+    from_codes BLOB NOT NULL
+);
 ";
+
+const PUT_RASTER: &str = "INSERT OR REPLACE INTO rasters (job_id, rows, cols, cost, from_codes) VALUES (?1, ?2, ?3, ?4, ?5)";
 
 /// A job's final state; its start time where it started (else the one stored).
 const FINISH: &str = "UPDATE jobs SET status = ?2, started_ms = COALESCE(?3, started_ms), finished_ms = ?4, result = ?5, error = ?6 WHERE id = ?1";
@@ -326,9 +338,37 @@ impl Store {
                     r.result,
                     r.error
                 ])?;
+                if let Some(raster) = &r.raster {
+                    tx.prepare_cached(PUT_RASTER)?.execute(params![
+                        r.id,
+                        raster.rows as i64,
+                        raster.cols as i64,
+                        raster.cost_bytes(),
+                        raster.from,
+                    ])?;
+                }
             }
         }
         tx.commit()
+    }
+
+    /// A reachability job's raster (`None` for other jobs, or once purged).
+    pub fn raster(&self, id: &str) -> StoreResult<Option<StoredRaster>> {
+        let c = self.conn.lock();
+        let row = c
+            .prepare_cached("SELECT rows, cols, cost, from_codes FROM rasters WHERE job_id = ?1")?
+            .query_row(params![id], |r| {
+                Ok((
+                    r.get::<_, i64>(0)?,
+                    r.get::<_, i64>(1)?,
+                    r.get::<_, Vec<u8>>(2)?,
+                    r.get::<_, Vec<u8>>(3)?,
+                ))
+            })
+            .optional()?;
+        Ok(row.and_then(|(rows, cols, cost, from)| {
+            StoredRaster::from_parts(rows as usize, cols as usize, &cost, from)
+        }))
     }
 
     pub fn get(&self, id: &str) -> StoreResult<Option<StoredJob>> {
@@ -381,6 +421,10 @@ impl Store {
     /// Deletes finished jobs older than the cut-off; returns how many.
     pub fn purge_finished_before(&self, cutoff_ms: i64) -> StoreResult<usize> {
         let c = self.conn.lock();
+        c.execute(
+            "DELETE FROM rasters WHERE job_id IN (SELECT id FROM jobs WHERE finished_ms IS NOT NULL AND finished_ms < ?1)",
+            params![cutoff_ms],
+        )?;
         c.execute(
             "DELETE FROM jobs WHERE finished_ms IS NOT NULL AND finished_ms < ?1",
             params![cutoff_ms],
@@ -459,6 +503,12 @@ mod tests {
                 finished_ms: 20 + i,
                 result: (i % 2 == 0).then(|| format!("{{\"i\":{i}}}")),
                 error: (i % 2 == 1).then(|| "{}".to_string()),
+                raster: (i == 2).then(|| StoredRaster {
+                    rows: 2,
+                    cols: 3,
+                    cost: vec![0.0, 1.5, f64::INFINITY, 2.25, 1e300, -0.5],
+                    from: vec![254, 13, 255, 7, 12, 18],
+                }),
             })
             .collect();
         {
@@ -485,7 +535,11 @@ mod tests {
                 (r.started_ms, Some(r.finished_ms))
             );
             assert_eq!((&j.result, &j.error), (&r.result, &r.error));
+            assert_eq!(s.raster(&r.id).unwrap(), r.raster, "{}", r.id);
         }
+        // The janitor takes a raster with its job.
+        assert_eq!(s.purge_finished_before(23).unwrap(), 3);
+        assert_eq!(s.raster("j2").unwrap(), None);
     }
 
     #[test]

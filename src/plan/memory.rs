@@ -26,6 +26,11 @@ pub const HYBRID_BYTES_PER_CELL: u64 = GRID_SEARCH_BYTES_PER_CELL + 4 + 1;
 /// (12), the k-d tree's copy (24), children lists and the rewiring scratch (~68).
 pub const TREE_BYTES_PER_VERTEX: u64 = 128;
 
+/// Bytes per cell of a cost-distance search (reachability, matrix, tour): the grid
+/// search's, plus a parent (4: the virtual source makes the space one-way), the
+/// cost raster (8), the predecessor codes (1) and the target mask (1).
+pub const COST_DISTANCE_BYTES_PER_CELL: u64 = GRID_SEARCH_BYTES_PER_CELL + 4 + 8 + 1 + 1;
+
 /// What a job is estimated to need, and which input drives most of it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct MemoryEstimate {
@@ -74,6 +79,17 @@ pub fn estimate(cells: usize, req: &PlanRequest) -> MemoryEstimate {
         } else {
             "terrain"
         },
+    }
+}
+
+/// [`estimate`] for the cost-distance tasks (the searches run one at a time).
+pub fn estimate_cost_distance(cells: usize) -> MemoryEstimate {
+    let per_cell_bytes = (cells as u64).saturating_mul(COST_DISTANCE_BYTES_PER_CELL);
+    MemoryEstimate {
+        bytes: per_cell_bytes,
+        per_cell_bytes,
+        per_iteration_bytes: 0,
+        driven_by: "terrain",
     }
 }
 

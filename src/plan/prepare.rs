@@ -169,6 +169,20 @@ fn lonlat_point(terrain: &Terrain, lon: f64, lat: f64, name: &str) -> Result<[f6
         .map_err(|e| FieldError::new(name, format!("{name} ({lon}, {lat}): {}", e.0)))
 }
 
+/// The cell a location names (a point's nearest centre), passable or not: where a
+/// raster computed on the terrain is read.
+pub fn location_cell(
+    terrain: &Terrain,
+    l: &Location,
+    name: &str,
+) -> Result<(usize, usize), FieldError> {
+    let [x, y] = location_point(terrain, l, name)?;
+    terrain
+        .grid
+        .nearest_cell(x, y)
+        .ok_or_else(|| FieldError::new(name, format!("{name} ({x}, {y}) m is outside the grid")))
+}
+
 /// Any form of location as the terrain's x/y, unsnapped: a cell's centre, the
 /// point itself, or lon/lat through the CRS (for checking paths a client has).
 pub fn location_point(terrain: &Terrain, l: &Location, name: &str) -> Result<[f64; 2], FieldError> {

@@ -4,6 +4,7 @@ pub mod health;
 pub mod jobs;
 pub mod layers;
 pub mod metrics;
+pub mod reach;
 pub mod results;
 pub mod simulate;
 pub mod terrains;

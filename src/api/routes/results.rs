@@ -2,12 +2,13 @@
 //! stored terrain's map. The formats themselves live in `render` and `plan`.
 
 use super::blocking;
+use super::reach::{self, Kind, RasterForm};
 use crate::api::auth::Owner;
 use crate::api::error::{ApiError, ApiResult};
 use crate::api::state::AppState;
 use crate::field::FieldError;
+use crate::jobs::Problem;
 use crate::jobs::job::JobResult;
-use crate::jobs::{JobStatus, Problem};
 use crate::plan::trajectory::waypoints_csv;
 use crate::render::{self, MapOptions, Overlay};
 use axum::extract::{Extension, Path, Query, State};
@@ -26,6 +27,8 @@ enum Format {
     Png,
     Gpx,
     Kml,
+    F32,
+    GeoTiff,
 }
 
 impl Format {
@@ -37,10 +40,14 @@ impl Format {
             "png" => Format::Png,
             "gpx" => Format::Gpx,
             "kml" => Format::Kml,
+            "f32" => Format::F32,
+            "geotiff" => Format::GeoTiff,
             other => {
                 return Err(ApiError(Problem::invalid(vec![FieldError::new(
                     "format",
-                    format!("must be one of json, geojson, csv, png, gpx, kml (got {other:?})"),
+                    format!(
+                        "must be one of json, geojson, csv, png, gpx, kml, f32, geotiff (got {other:?})"
+                    ),
                 )])));
             }
         })
@@ -53,7 +60,10 @@ pub struct ResultQuery {
     /// `json` (default, the result as in the job), `geojson` (FeatureCollection:
     /// RFC 7946 WGS 84 lon/lat when the terrain has an Earth CRS, else the terrain's
     /// coordinates), `csv` (the waypoint table), `png` (map and profile), `gpx` or
-    /// `kml` (WGS 84 track; Earth CRSs only, 422 otherwise).
+    /// `kml` (WGS 84 track; Earth CRSs only, 422 otherwise). A `reachability`
+    /// job's: `json`, `f32` (little-endian, row 0 = south first, NaN where
+    /// unreached), `geotiff` (float32, the terrain's CRS), `png` (with a colour bar)
+    /// and `geojson` (its isochrones as polygons); a `matrix` job's: `json`.
     pub format: Option<String>,
     /// For `geojson`: `native` writes the terrain's own CRS coordinates with a
     /// top-level `crs` member naming it, instead of WGS 84 lon/lat.
@@ -97,7 +107,7 @@ fn with_type(body: impl IntoResponse, content_type: &'static str) -> Response {
 #[utoipa::path(get, path = "/v1/jobs/{id}/result", tag = "jobs",
     params(("id" = String, Path, description = "Job id"), ResultQuery),
     responses(
-        (status = 200, description = "The result: application/json, application/geo+json, text/csv, image/png, application/gpx+xml or application/vnd.google-earth.kml+xml"),
+        (status = 200, description = "The result: application/json, application/geo+json, text/csv, image/png, application/gpx+xml, application/vnd.google-earth.kml+xml, application/octet-stream (f32) or image/tiff"),
         (status = 401, body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job for this caller, or (png) its terrain is no longer held", body = Problem, content_type = "application/problem+json"),
         (status = 409, description = "The job is queued or running (`not-finished`), or failed or was cancelled (`no-result`)", body = Problem, content_type = "application/problem+json"),
@@ -124,41 +134,39 @@ pub async fn job_result(
         }
     };
     let limit = parse_limit(q.max_slope_deg.as_deref())?;
-    let view = state
-        .service
-        .get(&owner.0, &uuid)
-        .ok_or_else(|| ApiError(Problem::not_found("job", &id)))?;
-    let raw = match (view.status, view.result) {
-        (JobStatus::Succeeded, Some(raw)) => raw,
-        (JobStatus::Queued | JobStatus::Running, _) => {
-            let mut p = Problem::new(
-                "not-finished",
-                "The job has not finished",
-                409,
-                format!(
-                    "job {id} is {}; poll GET /v1/jobs/{id}",
-                    view.status.as_str()
-                ),
-            );
-            p.retry_after_s = Some(1);
-            return Err(ApiError(p));
-        }
-        (status, _) => {
-            return Err(ApiError(Problem::new(
-                "no-result",
-                "The job has no result",
-                409,
-                format!("job {id} is {}; see its error", status.as_str()),
-            )));
-        }
+    let (view, raw) = state.service.succeeded(&owner.0, &uuid)?;
+    let kind = reach::kind_of(&view);
+    let wrong = |takes: &str| {
+        Err(ApiError(Problem::invalid(vec![FieldError::new(
+            "format",
+            format!("this job's result comes as {takes}"),
+        )])))
     };
+    match (kind, format) {
+        (_, Format::Json) => {}
+        (Kind::Reachability, f) => {
+            let form = match f {
+                Format::F32 => RasterForm::F32,
+                Format::GeoTiff => RasterForm::GeoTiff,
+                Format::Png => RasterForm::Png,
+                Format::GeoJson => RasterForm::GeoJson,
+                _ => return wrong("json, f32, geotiff, png or geojson (a reachability job)"),
+            };
+            return reach::raster_result(state, owner.0, uuid, form, native).await;
+        }
+        (Kind::Matrix, _) => return wrong("json (a matrix job)"),
+        (Kind::Path, Format::F32 | Format::GeoTiff) => {
+            return wrong("json, geojson, csv, png, gpx or kml (a path job)");
+        }
+        (Kind::Path, _) => {}
+    }
     if format == Format::Json {
         return Ok(with_type(raw.get().to_string(), "application/json"));
     }
     let result: JobResult = serde_json::from_str(raw.get())
         .map_err(|e| ApiError(Problem::internal(format!("stored result unreadable: {e}"))))?;
     match format {
-        Format::Json => unreachable!("answered above"),
+        Format::Json | Format::F32 | Format::GeoTiff => unreachable!("answered above"),
         Format::GeoJson => {
             let fc = render::geojson::plan_feature_collection(
                 &result.plan,

@@ -7,7 +7,9 @@
 //! (terrain access), `run` (a job's run step), `workers` (the threads).
 
 mod config;
+mod cost_distance;
 mod layers;
+mod rasters;
 mod run;
 mod state;
 mod submit;

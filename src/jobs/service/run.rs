@@ -4,10 +4,13 @@
 //! grid planner's validated setup.
 
 use super::config::ServiceConfig;
+use super::cost_distance;
 use crate::field::FieldError;
-use crate::jobs::job::{JobResult, TourOut};
+use crate::jobs::cost_distance::StoredRaster;
+use crate::jobs::job::{JobOutput, JobResult, TourOut};
 use crate::jobs::problem::Problem;
 use crate::jobs::request::JobRequest;
+use crate::jobs::tasks::Task;
 use crate::plan::prepare::Prepared;
 use crate::plan::tour::End;
 use crate::plan::zones::UserLayers;
@@ -27,6 +30,19 @@ pub(super) struct ReadyJob {
     simulate: Option<SimulationSettings>,
     /// A tour's ending; its goals' order is found when the job runs.
     tour: Option<End>,
+    task: Task,
+    max_cost: Option<f64>,
+    isochrones: Vec<f64>,
+    /// A matrix's sources (the rest of its stops are its targets).
+    sources: usize,
+    paths: bool,
+}
+
+/// What a job run produced: the result, and a reachability job's raster, which is
+/// stored beside it.
+pub(super) struct Finished {
+    pub(super) output: JobOutput,
+    pub(super) raster: Option<StoredRaster>,
 }
 
 impl ReadyJob {
@@ -40,18 +56,23 @@ impl ReadyJob {
     ) -> Result<Self, Problem> {
         let max_plan_time = config.max_plan_time;
         let plan_req = req.plan_request();
+        let stops = req.stops();
         let setup =
             plan::prepare::prepare_with(&terrain, &plan_req, layers).map_err(|e| match e {
                 plan::PlanError::Invalid(errs) => plan::PlanError::Invalid(
-                    errs.into_iter().map(|e| req.rename_goal_field(e)).collect(),
+                    errs.into_iter().filter_map(|e| stops.rename(e)).collect(),
                 ),
                 e => e,
             })?;
-        let need = plan::memory::estimate(terrain.grid.len(), &plan_req);
+        let need = if req.task == Task::Path {
+            plan::memory::estimate(terrain.grid.len(), &plan_req)
+        } else {
+            plan::memory::estimate_cost_distance(terrain.grid.len())
+        };
         if need.bytes > config.max_job_memory {
             return Err(memory_problem(&need, config.max_job_memory));
         }
-        if req.simulate.is_some() && setup.start() == setup.goal() {
+        if req.simulate.is_some() && req.task == Task::Path && setup.start() == setup.goal() {
             return Err(Problem::invalid(vec![FieldError::new(
                 "simulate",
                 "start and goal are the same cell: there is no path to drive",
@@ -68,6 +89,11 @@ impl ReadyJob {
             time_limit,
             simulate: req.simulate.clone(),
             tour: req.tour_end(),
+            task: req.task,
+            max_cost: req.max_cost,
+            isochrones: req.isochrones.clone(),
+            sources: req.sources.len(),
+            paths: req.paths,
         })
     }
 
@@ -77,13 +103,32 @@ impl ReadyJob {
         &self,
         budget: &Budget,
         deadline: Option<Instant>,
-    ) -> Result<JobResult, Problem> {
+    ) -> Result<Finished, Problem> {
         let by_limit = Instant::now() + self.time_limit;
         let budget = Budget {
             max_expansions: self.max_iterations,
             deadline: Some(deadline.map_or(by_limit, |d| d.min(by_limit))),
             ..budget.clone()
         };
+        let (t, g) = (&*self.terrain, &self.setup);
+        let (output, raster) = match (self.task, g) {
+            (Task::Reachability, Prepared::Grid(g)) => {
+                let (out, raster) =
+                    cost_distance::reachability(t, g, self.max_cost, &self.isochrones, &budget)?;
+                (JobOutput::Reachability(out), Some(raster))
+            }
+            (Task::Matrix, Prepared::Grid(g)) => {
+                let out = cost_distance::cost_matrix(t, g, self.sources, self.paths, &budget)?;
+                (JobOutput::Matrix(out), None)
+            }
+            _ => (JobOutput::Path(Box::new(self.run_path(&budget)?)), None),
+        };
+        Ok(Finished { output, raster })
+    }
+
+    /// A path or a tour.
+    fn run_path(&self, budget: &Budget) -> Result<JobResult, Problem> {
+        let budget = budget.clone();
         let (plan, tour) = match (self.tour, &self.setup) {
             (Some(end), Prepared::Grid(g)) => {
                 let (ordered, t) =
@@ -92,10 +137,11 @@ impl ReadyJob {
                 let plan = plan::solve(&self.terrain, &setup, self.waypoints, &budget)?;
                 let out = TourOut {
                     order: t.order.iter().map(|g| g - 1).collect(),
-                    cost: t.cost,
+                    total_cost: t.cost,
                     exact: t.exact,
                     lower_bound: t.lower_bound,
-                    end: match end {
+                    legs: plan.legs.clone(),
+                    ending: match end {
                         End::Open => "open",
                         End::Return => "return",
                         End::Fixed => "fixed",
@@ -148,8 +194,8 @@ fn memory_problem(need: &plan::memory::MemoryEstimate, limit: u64) -> Problem {
 }
 
 /// Runs one request to completion without a server (`rover-planner plan`). Stored
-/// terrains are not reachable from here.
-pub fn run_once(req: &JobRequest, config: &ServiceConfig) -> Result<JobResult, Problem> {
+/// terrains are not reachable from here, nor is a reachability job's raster.
+pub fn run_once(req: &JobRequest, config: &ServiceConfig) -> Result<JobOutput, Problem> {
     run_once_with(req, config, &Budget::default())
 }
 
@@ -159,7 +205,7 @@ pub fn run_once_with(
     req: &JobRequest,
     config: &ServiceConfig,
     budget: &Budget,
-) -> Result<JobResult, Problem> {
+) -> Result<JobOutput, Problem> {
     let grid = req.terrain.build(config.max_cells).map_err(|e| match e {
         TerrainError::Stored(id) => Problem::invalid(vec![FieldError::new(
             "terrain.id",
@@ -174,4 +220,5 @@ pub fn run_once_with(
         config,
     )?
     .run(budget, None)
+    .map(|f| f.output)
 }

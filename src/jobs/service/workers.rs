@@ -247,17 +247,22 @@ impl Service {
         if let Ok(out) = &outcome {
             m.expansions
                 .get_or_create(&label)
-                .observe(out.plan.stats.expanded as f64);
+                .observe(out.output.expanded() as f64);
         }
-        let (status, result, error) = match outcome {
-            Ok(out) => (JobStatus::Succeeded, serde_json::to_string(&out).ok(), None),
+        let (status, result, error, raster) = match outcome {
+            Ok(out) => (
+                JobStatus::Succeeded,
+                serde_json::to_string(&out.output).ok(),
+                None,
+                out.raster,
+            ),
             Err(p) => {
                 let status = if p.kind() == "cancelled" {
                     JobStatus::Cancelled
                 } else {
                     JobStatus::Failed
                 };
-                (status, None, serde_json::to_string(&p).ok())
+                (status, None, serde_json::to_string(&p).ok(), None)
             }
         };
         let finished = now_ms();
@@ -271,12 +276,13 @@ impl Service {
             finished_ms: finished,
             result,
             error,
+            raster,
         };
         m.running.dec();
         if let Err(mpsc::SendError((id, row))) = self.inner.finals.send((id, row)) {
             // No committer (it cannot have stopped while the service lives): commit here.
-            let (result, error) = (row.result.as_deref(), row.error.as_deref());
-            self.finish(&id, status, Some(started), finished, result, error);
+            let _ = self.inner.store.finish_many(std::slice::from_ref(&row));
+            self.inner.retire(&id, row.status);
         }
     }
 

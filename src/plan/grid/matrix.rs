@@ -19,6 +19,8 @@ pub struct MatrixEntry {
     pub time_s: f64,
     /// The path's cells, source first.
     pub cells: Vec<(usize, usize)>,
+    /// Their centres `[x, y, z]`, m.
+    pub points: Vec<[f64; 3]>,
 }
 
 /// `entries[i][j]`: from `sources[i]` to `targets[j]`, `None` where unreachable.
@@ -70,6 +72,7 @@ pub fn matrix(
                     energy_wh,
                     time_s,
                     cells,
+                    points,
                 })
             })
             .collect();

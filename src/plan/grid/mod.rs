@@ -21,6 +21,7 @@ pub mod matrix;
 pub mod objective;
 pub mod ordered;
 pub mod reach;
+pub mod reach_path;
 pub mod run;
 pub mod setup;
 pub mod space;
