@@ -1,7 +1,8 @@
 //! Cost-distance (`plan::grid::reach`) against the tests' own Bellman-Ford over the
 //! spec's moves, at every cell: one source or several, `reference-v1`, `time-v1`
 //! and `energy-v1` with and without regeneration (whose negative moves need no
-//! potential in Bellman-Ford), random grids with holes and limits, and a cost bound.
+//! potential in Bellman-Ford), random grids with holes and limits, and a cost bound
+//! (no path may exceed it part of the way).
 
 mod oracle_support;
 
@@ -74,6 +75,31 @@ fn request(
     }
 }
 
+/// Bellman-Ford that never takes a label over `bound`: the cheapest cost over the
+/// paths whose every prefix is within it (a rover cannot pass a point it lacks
+/// the budget to reach, whatever regeneration gives back later).
+fn within(n: usize, edges: &[(usize, usize, f64)], start: usize, bound: Option<f64>) -> Vec<f64> {
+    let Some(b) = bound else {
+        return bellman_ford(n, edges, start);
+    };
+    let mut dist = vec![f64::INFINITY; n];
+    dist[start] = 0.0;
+    for _ in 0..n {
+        let mut changed = false;
+        for &(u, v, w) in edges {
+            let d = dist[u] + w;
+            if d <= b && d < dist[v] {
+                dist[v] = d;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    dist
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
 
@@ -103,7 +129,7 @@ proptest! {
             moves(&c).iter().map(|m| (m.0, m.1, cost(m))).collect();
         let mut want = vec![f64::INFINITY; n];
         for &(r, q) in &sources {
-            for (w, d) in want.iter_mut().zip(bellman_ford(n, &edges, r * c.cols + q)) {
+            for (w, d) in want.iter_mut().zip(within(n, &edges, r * c.cols + q, bound)) {
                 *w = w.min(d);
             }
         }
@@ -195,4 +221,41 @@ proptest! {
             }
         }
     }
+}
+
+/// A cost-distance search under way stops within 100 ms of a cancel, saying so.
+#[test]
+fn a_running_cost_distance_search_stops_soon_after_cancel() {
+    use rover_planner::plan::StopReason;
+    use std::time::{Duration, Instant};
+    let grid = Grid::from_fn(1500, 1500, 0.5, [0.0, 0.0], |x, y| {
+        0.3 * (x * 0.05).sin() * (y * 0.04).cos()
+    })
+    .unwrap();
+    let t = Terrain::new(grid);
+    let req = PlanRequest {
+        start: Some(Location::cell(0, 0)),
+        goal: Some(Location::cell(0, 0)),
+        waypoints: 30,
+        ..PlanRequest::default()
+    };
+    let Prepared::Grid(setup) = plan::prepare(&t, &req).unwrap() else {
+        panic!("a grid setup")
+    };
+    let budget = Budget::default();
+    let (cancel, progress) = (budget.cancel.clone(), budget.progress.clone());
+    let canceller = std::thread::spawn(move || {
+        while progress.get() == 0 {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        let at = Instant::now();
+        cancel.cancel();
+        at
+    });
+    let res = cost_to_come(&t, &setup, &[(0, 0)], &Until::default(), &budget);
+    let stopped_at = Instant::now();
+    let cancelled_at = canceller.join().unwrap();
+    assert_eq!(res.err(), Some(StopReason::Cancelled));
+    let took = stopped_at.duration_since(cancelled_at);
+    assert!(took < Duration::from_millis(100), "{took:?}");
 }

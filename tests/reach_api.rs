@@ -406,3 +406,46 @@ async fn bad_requests_name_the_field() {
         assert_eq!(v["errors"][0]["field"], field, "{query}: {v}");
     }
 }
+
+#[tokio::test]
+async fn big_jobs_are_refused_up_front_and_running_ones_show_progress_and_cancel() {
+    let mut settings = rover_planner::config::Settings::for_tests();
+    settings.service.max_job_memory = 16 << 20;
+    let app = common::spawn_app_with(settings).await;
+    let big = |n: usize| {
+        json!({"terrain": {"generator": "fractal", "rows": n, "cols": n, "cell_size": 0.5, "seed": 7},
+               "task": "reachability"})
+    };
+    // 1024^2 cells at 38 B a cell is over 16 MiB.
+    let res = app.post_json("/v1/jobs", &big(1024)).await;
+    assert_eq!(res.status(), 413);
+    let v: Value = res.json().await.unwrap();
+    assert!(
+        v["type"].as_str().unwrap().ends_with("job-too-large"),
+        "{v}"
+    );
+    assert_eq!(v["errors"][0]["field"], "terrain");
+    // 640^2 fits; while it runs its view counts the cells expanded; a DELETE ends it.
+    let res = app.post_json("/v1/jobs", &big(640)).await;
+    assert_eq!(res.status(), 202);
+    let location = res.headers()["location"].to_str().unwrap().to_string();
+    let mut seen = 0;
+    for _ in 0..2000 {
+        let v: Value = app.get(&location).await.json().await.unwrap();
+        if v["status"] != "queued" {
+            seen = v["progress"]["expanded"].as_u64().unwrap();
+            if seen > 0 || v["status"] != "running" {
+                break;
+            }
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(2)).await;
+    }
+    let v: Value = app.get(&location).await.json().await.unwrap();
+    if v["status"] == "running" {
+        assert!(seen > 0, "no progress while running");
+        let res = app.client.delete(app.url(&location)).send().await.unwrap();
+        assert!(res.status().is_success());
+        let v = app.wait_job(&location).await;
+        assert_eq!(v["status"], "cancelled", "{v}");
+    }
+}

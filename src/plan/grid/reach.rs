@@ -55,7 +55,9 @@ pub fn from_offset(code: u8) -> Option<(isize, isize)> {
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Until {
     /// Cells costing more are left unreached, and the search stops once every
-    /// cell still open must cost more.
+    /// cell still open must cost more. A cell is reached only along paths that
+    /// stay within the bound all the way (with `energy-v1`'s regeneration a path
+    /// may cost less at its end than half way).
     pub max_cost: Option<f64>,
     /// Stop once all of these are settled (a matrix's targets); empty: never.
     pub settled: Vec<(usize, usize)>,
@@ -73,6 +75,10 @@ struct Sources<'a, O: MoveCost> {
     left: std::cell::Cell<usize>,
     /// No cell whose search cost is above this is wanted.
     cutoff: f64,
+    /// With a bound under a model with a potential (`energy-v1`): per cell, the
+    /// search cost above which its true cost is over the bound (empty otherwise,
+    /// where the cutoff alone does it, costs never falling along a path).
+    bound: Vec<f64>,
 }
 
 impl<O: MoveCost> SearchSpace for Sources<'_, O> {
@@ -88,6 +94,16 @@ impl<O: MoveCost> SearchSpace for Sources<'_, O> {
 
     fn cost_cutoff(&self) -> f64 {
         self.cutoff
+    }
+
+    const PRUNES: bool = true;
+
+    /// A cell whose cheapest cost from sources through cells within the bound is
+    /// over the bound is not expanded: the rover cannot be there on the budget, so
+    /// nothing is reached through it (regeneration downhill cannot pay for it).
+    #[inline(always)]
+    fn pruned(&self, state: u32, g: f64) -> bool {
+        self.bound.get(state as usize).is_some_and(|&b| g > b)
     }
 
     /// Called once per settled state: counts the targets down.
@@ -219,6 +235,12 @@ fn reach_with<O: MoveCost>(
             .fold(f64::INFINITY, f64::min);
         b + m - least.min(0.0)
     });
+    let bound = match until.max_cost {
+        Some(b) if z.iter().any(|&h| obj.offset(z0, h) != 0.0) => {
+            z.iter().map(|&h| b + m - obj.offset(z0, h)).collect()
+        }
+        _ => Vec::new(),
+    };
     let space = Sources {
         grid: GridSpace::with(terrain, p, obj),
         cells: n as u32,
@@ -226,6 +248,7 @@ fn reach_with<O: MoveCost>(
         targets,
         left: std::cell::Cell::new(left),
         cutoff,
+        bound,
     };
     let settings = Settings {
         weight: 1.0,

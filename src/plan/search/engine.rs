@@ -197,6 +197,9 @@ fn run<S: SearchSpace, Q: OpenList, St: Store<S::Payload>>(
             };
         }
         store.close(slot);
+        if S::PRUNES && space.pruned(state, gs) {
+            continue;
+        }
         // Two ahead as well: about one pop in two is a stale entry, so the next
         // state expanded is often the one after the next entry (4096^2: 4-9 %).
         for next in [open.peek2(), open.peek()].into_iter().flatten() {

@@ -66,6 +66,17 @@ pub trait SearchSpace {
         f64::INFINITY
     }
 
+    /// Opt-in: some states are dead ends at some costs ([`SearchSpace::pruned`]).
+    const PRUNES: bool = false;
+
+    /// A state settled at cost `g` that must not be expanded: a cost-distance
+    /// search under a budget, where a state reached only above it is unreachable
+    /// and nothing may be reached through it. Read only with `PRUNES`.
+    #[inline(always)]
+    fn pruned(&self, _state: u32, _g: f64) -> bool {
+        false
+    }
+
     /// About how far above the smallest open key a newly queued key can land: an
     /// edge's cost plus the heuristic's drop across it, so with a consistent
     /// heuristic every open key lies within this of the smallest. Where a space
