@@ -5,7 +5,8 @@
 //!
 //! cargo run --release --example reach_timing -- '{"generator":"fractal","rows":2048,"cols":2048,"cell_size":0.5,"seed":7}' [OUT_DIR]
 //!
-//! `RUNS=n` (default 5) repeats the search and reports the fastest. With OUT_DIR it
+//! `RUNS=n` (default 5) repeats the search and reports the fastest (wall clock,
+//! and apart the least process CPU time, which a loaded machine moves less). With OUT_DIR it
 //! writes there, raw little-endian f64, row-major (row 0 = south):
 //! - `meta.json`: rows, cols, cell_size, the source cell, the move order;
 //! - `cell_costs.f64`: per cell, the cost surface MCP takes, `cell_size * (1 + k (1 -
@@ -44,6 +45,24 @@ const MOVES: [(i64, i64); 8] = [
     (-1, -1),
 ];
 
+/// CPU time of the whole process, seconds (all threads): on a shared machine it
+/// moves less with the load than the wall clock does. NaN off Linux.
+#[cfg(target_os = "linux")]
+fn cpu_s() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: a valid clock id and a pointer to a live timespec.
+    unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
+
+#[cfg(not(target_os = "linux"))]
+fn cpu_s() -> f64 {
+    f64::NAN
+}
+
 fn write_f64(path: &std::path::Path, values: impl Iterator<Item = f64>) {
     let mut f = std::io::BufWriter::new(std::fs::File::create(path).expect("create"));
     for v in values {
@@ -74,9 +93,9 @@ fn main() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(5);
-    let (mut best, mut out) = (f64::INFINITY, None);
+    let (mut best, mut best_cpu, mut out) = (f64::INFINITY, f64::INFINITY, None);
     for _ in 0..runs.max(1) {
-        let t0 = Instant::now();
+        let (t0, c0) = (Instant::now(), cpu_s());
         let r = cost_to_come(
             &terrain,
             &setup,
@@ -86,12 +105,13 @@ fn main() {
         )
         .expect("no budget to run out");
         best = best.min(t0.elapsed().as_secs_f64());
+        best_cpu = best_cpu.min(cpu_s() - c0);
         out = Some(r);
     }
     let r = out.expect("one run");
     let reached = r.cost.iter().filter(|c| c.is_finite()).count();
     println!(
-        "reach_s {best:.6} rows {rows} cols {cols} source {} {} expanded {} reached {reached}",
+        "reach_s {best:.6} cpu_s {best_cpu:.6} rows {rows} cols {cols} source {} {} expanded {} reached {reached}",
         src.0, src.1, r.expanded
     );
     let Some(dir) = args.get(2) else { return };
