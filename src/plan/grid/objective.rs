@@ -38,6 +38,11 @@ pub trait MoveCost: Copy + Send + Sync {
     fn bound(&self, dist: f64, z: f64) -> f64;
     /// The true cost of a path from height `za` to `zb` minus its search cost.
     fn offset(&self, za: f64, zb: f64) -> f64;
+    /// A lower bound of the search cost of any move at least `d` long
+    /// horizontally, with normal weight `k`; 0 where there is none above 0.
+    fn least(&self, _d: f64, _k: f64) -> f64 {
+        0.0
+    }
 }
 
 /// A model's own move cost with a zone factor applied as the spec says (to the
@@ -90,6 +95,10 @@ impl<O: Base> MoveCost for Overlaid<'_, O> {
     fn offset(&self, za: f64, zb: f64) -> f64 {
         self.inner.offset(za, zb)
     }
+    /// Zone factors (>= 1) and layer terms (>= 0) only raise the model's costs.
+    fn least(&self, d: f64, k: f64) -> f64 {
+        self.inner.least(d, k)
+    }
 }
 
 /// `reference-v1`.
@@ -116,6 +125,11 @@ impl MoveCost for Reference {
     }
     fn offset(&self, _za: f64, _zb: f64) -> f64 {
         0.0
+    }
+    /// `sqrt(d^2 + dz^2) >= d`, and `1 + k (1 - dot) >= 1` for unit normals and
+    /// `k >= 0` (up to rounding, which the engine's margin of two covers).
+    fn least(&self, d: f64, k: f64) -> f64 {
+        if k >= 0.0 { d } else { 0.0 }
     }
 }
 
@@ -243,5 +257,11 @@ impl MoveCost for Time {
     }
     fn offset(&self, _za: f64, _zb: f64) -> f64 {
         0.0
+    }
+    /// At least the horizontal length at the top speed (the speed is never above
+    /// it: the minimum fraction is at most 1).
+    fn least(&self, d: f64, _k: f64) -> f64 {
+        let top = self.p.max_speed_m_s * self.p.min_speed_fraction.max(1.0);
+        if top > 0.0 { d / top } else { 0.0 }
     }
 }

@@ -171,6 +171,21 @@ impl<'a, O: MoveCost> GridSpace<'a, O> {
         (h - self.tol_m).max(0.0)
     }
 
+    /// A lower bound of every move's search cost (0 where the model has none): the
+    /// straight move is the shortest.
+    pub fn least_move_cost(&self) -> f64 {
+        self.obj.least(self.d[0], self.k)
+    }
+
+    /// The states in the rows above and below `state`, whose cost words an
+    /// expansion reads besides its own row's (see
+    /// [`SearchSpace::prefetch_records`]).
+    #[inline(always)]
+    pub fn neighbour_rows(&self, state: u32) -> [u32; 2] {
+        let c = self.cols as u32;
+        [state.wrapping_sub(c), state.wrapping_add(c)]
+    }
+
     /// Row and column of a state. `(i + 0.5) / cols` lies at least `0.5 / cols`
     /// inside its row's interval, far beyond f64 rounding for any u32 state, so the
     /// truncated product is the exact row.
@@ -288,10 +303,16 @@ impl<O: MoveCost> SearchSpace for GridSpace<'_, O> {
             let moves = if self.nmoves == 8 { 0xFF } else { 0x0F };
             let valid = pass & low & (0x0F | corners << 4) & moves;
             let (rf, cf) = (r as f64, c as f64);
-            v.offer_eight(&next, &step, valid as u8, (), |m| {
-                let (dr, dc) = MOVES[m];
-                self.heuristic_at(rf + dr as f64, cf + dc as f64, next[m] as usize)
-            });
+            v.offer_eight(
+                &next,
+                &step,
+                valid as u8,
+                |_| (),
+                |m| {
+                    let (dr, dc) = MOVES[m];
+                    self.heuristic_at(rf + dr as f64, cf + dc as f64, next[m] as usize)
+                },
+            );
             return;
         }
         let mut pass = [false; 8];

@@ -275,7 +275,7 @@ impl<S: SearchSpace<Payload = ()>, Q: KeyedList> Visit<()> for SideRelax<'_, S, 
         next: &[u32; 8],
         step: &[f64; 8],
         valid: u8,
-        (): (),
+        _: impl Fn(usize),
         h: impl Fn(usize) -> f64,
     ) {
         let better = mask8(|m| {

@@ -6,6 +6,7 @@
 use super::budget::{Budget, POLL_EVERY, StopReason};
 use super::queue::{BucketQueue, HeapQueue, OpenList, RadixQueue};
 use super::report::{Outcome, Report};
+use super::settle::SettleQueue;
 use super::space::{SearchSpace, Visit, each_bit, mask8};
 use super::store::{Dense, NO_PARENT, Sparse, Store};
 
@@ -77,6 +78,12 @@ pub fn best_first<S: SearchSpace>(
     // for none of the opt-in items.
     let (p, st, b) = (start_payload, settings, budget);
     let radix = settings.consistent && settings.weight == 1.0;
+    if !S::SPARSE
+        && radix
+        && let Some(width) = space.settle_width()
+    {
+        return run::<S, _, Dense<_>>(space, start, p, st, b, SettleQueue::new(width));
+    }
     match (S::SPARSE, radix, space.key_span()) {
         (false, true, Some(span)) => {
             run::<S, _, Dense<_>>(space, start, p, st, b, BucketQueue::new(span))
@@ -113,12 +120,12 @@ impl<S: SearchSpace, St: Store<S::Payload>, Q: OpenList> Visit<S::Payload> for R
         next: &[u32; 8],
         step: &[f64; 8],
         valid: u8,
-        p: S::Payload,
+        p: impl Fn(usize) -> S::Payload,
         h: impl Fn(usize) -> f64,
     ) {
         let better = mask8(|m| self.store.wants(next[m], self.g + step[m]));
         each_bit(valid & better, |m| {
-            self.relax(next[m], step[m], p, |_| h(m))
+            self.relax(next[m], step[m], p(m), |_| h(m))
         });
     }
 }
@@ -188,7 +195,12 @@ fn run<S: SearchSpace, Q: OpenList, St: Store<S::Payload>>(
             continue; // stale entry
         };
         if gs > space.cost_cutoff() {
-            break Outcome::Exhausted;
+            // In key order nothing cheaper is left; otherwise only this one is
+            // past the bound (nothing beyond it is expanded, so the list drains).
+            if Q::IN_ORDER {
+                break Outcome::Exhausted;
+            }
+            continue;
         }
         if space.is_goal(state) {
             break Outcome::Found {
@@ -199,9 +211,12 @@ fn run<S: SearchSpace, Q: OpenList, St: Store<S::Payload>>(
         store.close(slot);
         // Two ahead as well: about one pop in two is a stale entry, so the next
         // state expanded is often the one after the next entry (4096^2: 4-9 %).
-        for next in [open.peek2(), open.peek()].into_iter().flatten() {
-            store.prefetch(next);
-            space.prefetch(next);
+        for next in [open.peek2(), open.peek()] {
+            if let Some(next) = next {
+                store.prefetch(next);
+                space.prefetch(next);
+                space.prefetch_records(next, |s| store.prefetch(s));
+            }
         }
         expanded += 1;
         if expanded.is_multiple_of(POLL_EVERY) {

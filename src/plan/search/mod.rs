@@ -10,7 +10,7 @@
 //! The files, each using only those before it: `space` (what a node type
 //! implements), `budget` (limits and cancellation), `words` (the dense layout's
 //! cost words), `store` (per-state bookkeeping, dense or sparse), `report` (what a
-//! search hands back), `queue` (open lists), `engine` ([`best_first`]) and `bidir`
+//! search hands back), `queue` (open lists), `settle` (the bucket list of a raster-wide Dijkstra), `engine` ([`best_first`]) and `bidir`
 //! (the same A* from both ends). This file only names their public items here, so
 //! `plan::search::X` is the one path callers use.
 
@@ -19,6 +19,7 @@ mod budget;
 mod engine;
 pub mod queue;
 mod report;
+pub mod settle;
 mod space;
 mod store;
 mod words;

@@ -14,6 +14,10 @@ use std::collections::BinaryHeap;
 
 /// What the engine needs of an open list.
 pub trait OpenList {
+    /// Entries come off in key order. False for [`SettleQueue`](super::settle::SettleQueue), which gives a
+    /// bucket's states in any order: the engine then cannot end a bounded search at
+    /// the first key past its bound, and skips such states instead.
+    const IN_ORDER: bool = true;
     /// Queues `state` under key `f`; `g` only breaks ties where a queue can.
     fn push(&mut self, f: f64, g: f64, state: u32);
     /// The state of the smallest-f entry; `None` when empty. The engine reads the
@@ -297,7 +301,7 @@ pub struct BucketQueue {
 
 /// Buckets beyond any finite key of interest; infinite and NaN keys share it (and the
 /// heap orders them by their bits, as [`RadixQueue`] does).
-const LAST_BUCKET: u64 = 1 << 62;
+pub(super) const LAST_BUCKET: u64 = 1 << 62;
 
 impl BucketQueue {
     /// A queue for keys that land at most about `span` above the smallest queued one.

@@ -63,6 +63,20 @@ impl<P: Copy + Default> Report<P> {
         };
         (p != NO_PARENT).then_some(p)
     }
+    /// Every state of the dense layout in order, with its cost where it was
+    /// expanded (`None` elsewhere) and its payload (meaningful where it was
+    /// reached); `None` for the sparse layout. For callers that read every state,
+    /// a pass over the arrays instead of a look-up per state.
+    pub fn dense_expanded(&self) -> Option<impl Iterator<Item = (Option<f64>, P)> + '_> {
+        match &self.book {
+            Book::Dense { rec, payload, .. } => Some(
+                rec.iter()
+                    .zip(payload)
+                    .map(|(&w, &p)| ((w & CLOSED_BIT != 0).then(|| rec_g(w)), p)),
+            ),
+            Book::Sparse(_) => None,
+        }
+    }
     /// Whether a state was expanded.
     pub fn closed(&self, s: u32) -> bool {
         match &self.book {

@@ -51,6 +51,12 @@ pub trait SearchSpace {
     #[inline(always)]
     fn prefetch(&self, _state: u32) {}
 
+    /// Names to `f` the states other than `state` whose records expanding `state`
+    /// will read (its neighbours off the cache line of its own), so the engine can
+    /// fetch those ahead too. Default: none.
+    #[inline(always)]
+    fn prefetch_records(&self, _state: u32, _f: impl FnMut(u32)) {}
+
     /// Opt-in: every move has a reverse move of the bit-identical cost (the grid:
     /// the cost model is symmetric, and its arithmetic is too). The engine then keeps
     /// no parent per state, 4 B per cell less to zero and write: it walks a path back
@@ -76,6 +82,16 @@ pub trait SearchSpace {
     fn key_span(&self) -> Option<f64> {
         None
     }
+
+    /// Opt-in, for a space searched without a heuristic (Dijkstra) whose moves
+    /// all cost more than twice this, but for the start's own: the open list may
+    /// then settle keys a bucket of this width at a time, each bucket's states in
+    /// any order ([`settle::SettleQueue`](super::settle::SettleQueue), no heap). The
+    /// costs are an ordered search's, bit for bit; of several predecessors giving
+    /// a state exactly the same cost, the one recorded may differ. Default `None`.
+    fn settle_width(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// What a search does with the moves out of a state ([`SearchSpace::expand_into`]).
@@ -84,22 +100,20 @@ pub trait Visit<P> {
     fn offer(&mut self, next: u32, step: f64, payload: P);
 
     /// Eight moves at once, those with bit m of `valid` set: `next[m]` at cost
-    /// `step[m]` (the others' entries are to be ignored), with `h(m)` the
-    /// heuristic of `next[m]` as [`SearchSpace::heuristic`] gives it, cheaper. A
-    /// visitor that can test its records for all eight without a branch each
-    /// overrides this.
+    /// `step[m]` with payload `payload(m)` (the others' entries are to be
+    /// ignored), with `h(m)` the heuristic of `next[m]` as
+    /// [`SearchSpace::heuristic`] gives it, cheaper. A visitor that can test its
+    /// records for all eight without a branch each overrides this.
     #[inline(always)]
     fn offer_eight(
         &mut self,
         next: &[u32; 8],
         step: &[f64; 8],
         valid: u8,
-        payload: P,
+        payload: impl Fn(usize) -> P,
         _h: impl Fn(usize) -> f64,
-    ) where
-        P: Copy,
-    {
-        each_bit(valid, |m| self.offer(next[m], step[m], payload));
+    ) {
+        each_bit(valid, |m| self.offer(next[m], step[m], payload(m)));
     }
 }
 
