@@ -16,6 +16,7 @@ use super::objective::MoveCost;
 use super::run::{WithObjective, with_objective};
 use super::setup::GridSetup;
 use super::space::GridSpace;
+use crate::plan::cost::MOVES;
 use crate::plan::request::Algorithm;
 use crate::plan::search::{self, Budget, Outcome, SearchSpace, Settings, StopReason, Visit};
 use crate::terrain::Terrain;
@@ -61,10 +62,13 @@ pub struct Until {
     pub settled: Vec<(usize, usize)>,
 }
 
-/// The grid joined to a virtual state (index `cells`) with an edge to each source.
+/// The grid joined to a virtual state (index `cells`) with an edge to each source
+/// and back, of the same cost, so the space is reversible where the grid is. A
+/// state's payload is the [`CostRaster::from`] code of the move its cost came by.
 struct Sources<'a, O: MoveCost> {
     grid: GridSpace<'a, O>,
     cells: u32,
+    cols: usize,
     /// (source state, edge cost).
     edges: Vec<(u32, f64)>,
     /// Per cell, whether it is a target still to settle (empty without targets).
@@ -73,16 +77,67 @@ struct Sources<'a, O: MoveCost> {
     left: std::cell::Cell<usize>,
     /// No cell whose search cost is above this is wanted.
     cutoff: f64,
+    /// A lower bound of the grid's move costs (0 where the model has none).
+    least: f64,
+}
+
+/// The code a cell reached by grid move `m` (`MOVES[m]`) keeps: its
+/// predecessor lies the opposite way.
+const ARRIVED_BY: [u8; 8] = {
+    let mut codes = [0; 8];
+    let mut m = 0;
+    while m < 8 {
+        let (dr, dc) = MOVES[m];
+        codes[m] = ((2 - dr) * 5 + (2 - dc)) as u8;
+        m += 1;
+    }
+    codes
+};
+
+impl<O: MoveCost> Sources<'_, O> {
+    /// The code of a move from `state` to its grid neighbour `next`.
+    fn code(&self, state: u32, next: u32) -> u8 {
+        let (a, b) = (state as usize, next as usize);
+        let dr = (a / self.cols) as isize - (b / self.cols) as isize;
+        let dc = (a % self.cols) as isize - (b % self.cols) as isize;
+        from_code(dr, dc)
+    }
+}
+
+/// Hands a grid expansion of `from` on with each move's code as its payload.
+struct Coded<'v, 's, V, O: MoveCost> {
+    v: &'v mut V,
+    from: u32,
+    space: &'s Sources<'s, O>,
+}
+
+impl<V: Visit<u8>, O: MoveCost> Visit<()> for Coded<'_, '_, V, O> {
+    #[inline(always)]
+    fn offer(&mut self, next: u32, step: f64, (): ()) {
+        self.v.offer(next, step, self.space.code(self.from, next));
+    }
+
+    #[inline(always)]
+    fn offer_eight(
+        &mut self,
+        next: &[u32; 8],
+        step: &[f64; 8],
+        valid: u8,
+        _: impl Fn(usize),
+        h: impl Fn(usize) -> f64,
+    ) {
+        self.v.offer_eight(next, step, valid, |m| ARRIVED_BY[m], h);
+    }
 }
 
 impl<O: MoveCost> SearchSpace for Sources<'_, O> {
-    type Payload = ();
+    type Payload = u8;
 
     fn num_states(&self) -> usize {
         self.cells as usize + 1
     }
 
-    fn heuristic(&self, _: u32, _: &()) -> f64 {
+    fn heuristic(&self, _: u32, _: &u8) -> f64 {
         0.0
     }
 
@@ -99,31 +154,73 @@ impl<O: MoveCost> SearchSpace for Sources<'_, O> {
         false
     }
 
-    fn expand(&self, state: u32, payload: &(), emit: &mut impl FnMut(u32, f64, ())) {
+    /// With the move back to the virtual state from a source (which a path walked
+    /// back from the costs takes).
+    fn expand(&self, state: u32, _: &u8, emit: &mut impl FnMut(u32, f64, u8)) {
         if state == self.cells {
             for &(s, c) in &self.edges {
-                emit(s, c, ());
+                emit(s, c, SOURCE);
             }
-        } else {
-            self.grid.expand(state, payload, emit);
+            return;
+        }
+        self.grid
+            .expand(state, &(), &mut |j, c, ()| emit(j, c, self.code(state, j)));
+        for &(s, c) in &self.edges {
+            if s == state {
+                emit(self.cells, c, SOURCE);
+            }
         }
     }
 
+    /// As [`SearchSpace::expand`] but for the moves back to the virtual state,
+    /// which is expanded first and closed whenever another state is.
     #[inline(always)]
-    fn expand_into(&self, state: u32, payload: &(), v: &mut impl Visit<()>) {
+    fn expand_into(&self, state: u32, _: &u8, v: &mut impl Visit<u8>) {
         if state == self.cells {
             for &(s, c) in &self.edges {
-                v.offer(s, c, ());
+                v.offer(s, c, SOURCE);
             }
         } else {
-            self.grid.expand_into(state, payload, v);
+            let mut coded = Coded {
+                v,
+                from: state,
+                space: self,
+            };
+            self.grid.expand_into(state, &(), &mut coded);
         }
+    }
+
+    /// The grid's: the virtual state's moves cost the same both ways.
+    const REVERSIBLE: bool = O::SYMMETRIC;
+
+    /// The grid's span: the virtual state's edges may land further above, and
+    /// wait in the ring's overflow, ordered exactly all the same.
+    fn key_span(&self) -> Option<f64> {
+        self.grid.key_span()
+    }
+
+    /// Half the least move cost, where the model has one: the whole raster is then
+    /// settled a bucket at a time (the virtual state's edges are the start's, which
+    /// may cost less). Not with targets, whose search stops at the last of them:
+    /// the other cells settled by then are an ordered search's.
+    fn settle_width(&self) -> Option<f64> {
+        let w = 0.5 * self.least;
+        (self.targets.is_empty() && w > 0.0 && w.is_finite()).then_some(w)
     }
 
     #[inline(always)]
     fn prefetch(&self, state: u32) {
         if state != self.cells {
             self.grid.prefetch(state);
+        }
+    }
+
+    /// The cost words of the rows above and below: a raster-wide search misses
+    /// them about as often as its own.
+    #[inline(always)]
+    fn prefetch_records(&self, state: u32, mut f: impl FnMut(u32)) {
+        for s in self.grid.neighbour_rows(state) {
+            f(s);
         }
     }
 }
@@ -219,59 +316,47 @@ fn reach_with<O: MoveCost>(
             .fold(f64::INFINITY, f64::min);
         b + m - least.min(0.0)
     });
+    let grid_space = GridSpace::with(terrain, p, obj);
     let space = Sources {
-        grid: GridSpace::with(terrain, p, obj),
+        least: grid_space.least_move_cost(),
+        grid: grid_space,
         cells: n as u32,
         edges,
         targets,
         left: std::cell::Cell::new(left),
         cutoff,
+        cols: grid.cols(),
     };
     let settings = Settings {
         weight: 1.0,
         consistent: true,
     };
-    let report = search::best_first(&space, n as u32, (), settings, budget);
+    let report = search::best_first(&space, n as u32, SOURCE, settings, budget);
     // The last target to settle ends the search before it is marked closed.
     let last = match &report.outcome {
         Outcome::Stopped(reason) => return Err(*reason),
         Outcome::Found { path, .. } => path.last().copied(),
         Outcome::Exhausted => None,
     };
-    let settled = |v: u32| report.closed(v) || Some(v) == last;
     // A source's own cost comes out as 0 up to rounding (it may be below 0 where
     // regeneration brings the rover down to it from another source more cheaply).
-    let cost: Vec<f64> = (0..n)
-        .map(|v| {
-            if !settled(v as u32) {
-                return f64::INFINITY;
-            }
-            let g = report.g(v as u32) - m + obj.offset(z0, z[v]);
-            if until.max_cost.is_some_and(|b| g > b) {
+    let states = report
+        .dense_expanded()
+        .expect("the cost-distance space is dense");
+    let (mut cost, mut from) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    for (v, (g, code)) in states.take(n).enumerate() {
+        let g = g.or_else(|| (Some(v as u32) == last).then(|| report.g(v as u32)));
+        let c = g.map_or(f64::INFINITY, |g| {
+            let c = g - m + obj.offset(z0, z[v]);
+            if until.max_cost.is_some_and(|b| c > b) {
                 f64::INFINITY
             } else {
-                g
+                c
             }
-        })
-        .collect();
-    let (cols, virtual_state) = (grid.cols(), n as u32);
-    let from = (0..n)
-        .map(|v| {
-            if !cost[v].is_finite() {
-                return UNREACHED;
-            }
-            match report.parent(v as u32) {
-                Some(u) if u == virtual_state => SOURCE,
-                Some(u) => {
-                    let (u, v) = (u as usize, v);
-                    let dr = (u / cols) as isize - (v / cols) as isize;
-                    let dc = (u % cols) as isize - (v % cols) as isize;
-                    from_code(dr, dc)
-                }
-                None => UNREACHED,
-            }
-        })
-        .collect();
+        });
+        cost.push(c);
+        from.push(if c.is_finite() { code } else { UNREACHED });
+    }
     Ok(CostRaster {
         rows: grid.rows(),
         cols: grid.cols(),
