@@ -211,12 +211,10 @@ fn run<S: SearchSpace, Q: OpenList, St: Store<S::Payload>>(
         store.close(slot);
         // Two ahead as well: about one pop in two is a stale entry, so the next
         // state expanded is often the one after the next entry (4096^2: 4-9 %).
-        for next in [open.peek2(), open.peek()] {
-            if let Some(next) = next {
-                store.prefetch(next);
-                space.prefetch(next);
-                space.prefetch_records(next, |s| store.prefetch(s));
-            }
+        for next in [open.peek2(), open.peek()].into_iter().flatten() {
+            store.prefetch(next);
+            space.prefetch(next);
+            space.prefetch_records(next, |s| store.prefetch(s));
         }
         expanded += 1;
         if expanded.is_multiple_of(POLL_EVERY) {
