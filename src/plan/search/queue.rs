@@ -375,23 +375,7 @@ impl BucketQueue {
 
     /// The first non-empty ring bucket after `cur`.
     fn next_in_ring(&self) -> Option<u64> {
-        let words = RING / 64;
-        let here = (self.cur as usize) & (RING - 1);
-        let from = (here + 1) & (RING - 1);
-        let (w0, b0) = (from / 64, from % 64);
-        for step in 0..=words {
-            let w = (w0 + step) % words;
-            let mut word = self.bits[w];
-            if step == 0 {
-                word &= !0u64 << b0;
-            }
-            if word != 0 {
-                let slot = w * 64 + word.trailing_zeros() as usize;
-                let ahead = (slot + RING - here) & (RING - 1);
-                return Some(self.cur + ahead as u64);
-            }
-        }
-        None
+        next_set_bucket(&self.bits, self.cur)
     }
 
     /// Makes the next non-empty bucket current and fills the heap from it.
@@ -516,6 +500,30 @@ impl OpenList for HeapQueue {
     fn pop(&mut self) -> Option<u32> {
         self.0.pop().map(|e| e.state)
     }
+}
+
+/// The first bucket after `cur` whose bit is set in a ring of `64 * bits.len()`
+/// buckets (a power of two), where bucket `b` sits at slot `b` modulo the ring:
+/// shared by the bucket queues.
+pub(super) fn next_set_bucket(bits: &[u64], cur: u64) -> Option<u64> {
+    let words = bits.len();
+    let ring = words * 64;
+    let here = (cur as usize) & (ring - 1);
+    let from = (here + 1) & (ring - 1);
+    let (w0, b0) = (from / 64, from % 64);
+    for step in 0..=words {
+        let w = (w0 + step) % words;
+        let mut word = bits[w];
+        if step == 0 {
+            word &= !0u64 << b0;
+        }
+        if word != 0 {
+            let slot = w * 64 + word.trailing_zeros() as usize;
+            let ahead = (slot + ring - here) & (ring - 1);
+            return Some(cur + ahead as u64);
+        }
+    }
+    None
 }
 
 #[cfg(test)]

@@ -1,7 +1,7 @@
 //! The open list of a raster-wide Dijkstra whose moves all cost more than a
 //! known bound: Dial's buckets, each settled in any order ([`SettleQueue`]).
 
-use super::queue::{LAST_BUCKET, OpenList};
+use super::queue::{LAST_BUCKET, OpenList, next_set_bucket};
 
 /// Buckets in a [`SettleQueue`]'s ring: keys up to this many widths above the
 /// current bucket are filed directly (a grid move costs a few widths).
@@ -78,23 +78,7 @@ impl SettleQueue {
 
     /// The first non-empty ring bucket after `cur`.
     fn next_in_ring(&self) -> Option<u64> {
-        let words = SETTLE_RING / 64;
-        let here = (self.cur as usize) & (SETTLE_RING - 1);
-        let from = (here + 1) & (SETTLE_RING - 1);
-        let (w0, b0) = (from / 64, from % 64);
-        for step in 0..=words {
-            let w = (w0 + step) % words;
-            let mut word = self.bits[w];
-            if step == 0 {
-                word &= !0u64 << b0;
-            }
-            if word != 0 {
-                let slot = w * 64 + word.trailing_zeros() as usize;
-                let ahead = (slot + SETTLE_RING - here) & (SETTLE_RING - 1);
-                return Some(self.cur + ahead as u64);
-            }
-        }
-        None
+        next_set_bucket(&self.bits, self.cur)
     }
 
     /// Makes the next non-empty bucket current (`now` is empty, the queue not).
