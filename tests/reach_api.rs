@@ -99,6 +99,7 @@ async fn the_raster_paths_and_isochrones_agree_with_single_jobs() {
     )
     .await;
     let r = &job["result"]["reachability"];
+    assert_eq!(job["algorithm"], "dijkstra");
     let cost = raster(&app, &loc).await;
     let reached = cost.iter().filter(|c| !c.is_nan()).count();
     assert_eq!(r["reached_cells"], reached);
@@ -216,6 +217,28 @@ async fn the_raster_paths_and_isochrones_agree_with_single_jobs() {
             .unwrap();
         assert_eq!(counted, within);
     }
+
+    // Other thresholds on request, without a new job; a bad one is named.
+    let other: Value = app
+        .get(&format!("{loc}/result?format=geojson&isochrones=12.5,30"))
+        .await
+        .json()
+        .await
+        .unwrap();
+    let got: Vec<f64> = other["features"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["properties"]["threshold"].as_f64().unwrap())
+        .collect();
+    assert_eq!(got, [12.5, 30.0]);
+    let bad: Value = app
+        .get(&format!("{loc}/result?format=geojson&isochrones=5,-1"))
+        .await
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(bad["errors"][0]["field"], "isochrones");
 
     // The other forms: a PNG, a GeoTIFF, and a refusal naming the format.
     let png = app.get(&format!("{loc}/result?format=png")).await;

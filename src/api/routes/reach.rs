@@ -38,13 +38,15 @@ fn typed(body: Vec<u8>, content_type: &'static str) -> Response {
     res
 }
 
-/// A reachability job's raster or isochrones; `native` as for path GeoJSON.
+/// A reachability job's raster or isochrones; `native` as for path GeoJSON;
+/// `thresholds` instead of the job's isochrones.
 pub async fn raster_result(
     state: AppState,
     owner: String,
     id: Uuid,
     form: RasterForm,
     native: bool,
+    thresholds: Option<Vec<f64>>,
 ) -> ApiResult<Response> {
     let svc = state.service.clone();
     blocking(move || {
@@ -63,7 +65,8 @@ pub async fn raster_result(
                 .iter()
                 .map(|&c| if c.is_finite() { c } else { f64::NAN })
         };
-        let thresholds: Vec<f64> = r.isochrones.iter().map(|i| i.threshold).collect();
+        let thresholds: Vec<f64> =
+            thresholds.unwrap_or_else(|| r.isochrones.iter().map(|i| i.threshold).collect());
         Ok(match form {
             RasterForm::F32 => typed(io::f32::write(nan()), "application/octet-stream"),
             RasterForm::GeoTiff => {

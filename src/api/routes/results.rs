@@ -70,6 +70,31 @@ pub struct ResultQuery {
     pub crs: Option<String>,
     /// For `png`: draw cells as traversable or not at this slope, degrees in [0, 90].
     pub max_slope_deg: Option<String>,
+    /// For a reachability job's `geojson` and `png`: isochrone thresholds to draw
+    /// instead of the job's, comma-separated, in the cost model's unit (up to 32,
+    /// each positive).
+    pub isochrones: Option<String>,
+}
+
+/// `10,20.5,40` as thresholds, a bad one named.
+fn parse_thresholds(s: Option<&str>) -> ApiResult<Option<Vec<f64>>> {
+    let Some(s) = s else { return Ok(None) };
+    let bad = |m: String| ApiError(Problem::invalid(vec![FieldError::new("isochrones", m)]));
+    let values = s
+        .split(',')
+        .map(|v| match v.trim().parse::<f64>() {
+            Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+            _ => Err(bad(format!("not a positive cost: {v:?}"))),
+        })
+        .collect::<ApiResult<Vec<f64>>>()?;
+    if values.len() > crate::jobs::tasks::MAX_ISOCHRONES {
+        return Err(bad(format!(
+            "at most {} thresholds (got {})",
+            crate::jobs::tasks::MAX_ISOCHRONES,
+            values.len()
+        )));
+    }
+    Ok(Some(values))
 }
 
 #[derive(Debug, Deserialize, IntoParams)]
@@ -134,6 +159,7 @@ pub async fn job_result(
         }
     };
     let limit = parse_limit(q.max_slope_deg.as_deref())?;
+    let thresholds = parse_thresholds(q.isochrones.as_deref())?;
     let (view, raw) = state.service.succeeded(&owner.0, &uuid)?;
     let kind = reach::kind_of(&view);
     let wrong = |takes: &str| {
@@ -152,7 +178,7 @@ pub async fn job_result(
                 Format::GeoJson => RasterForm::GeoJson,
                 _ => return wrong("json, f32, geotiff, png or geojson (a reachability job)"),
             };
-            return reach::raster_result(state, owner.0, uuid, form, native).await;
+            return reach::raster_result(state, owner.0, uuid, form, native, thresholds).await;
         }
         (Kind::Matrix, _) => return wrong("json (a matrix job)"),
         (Kind::Path, Format::F32 | Format::GeoTiff) => {

@@ -23,9 +23,16 @@ pub struct Submitted {
     pub replayed: bool,
 }
 
-/// The algorithm's wire name, kept on the job for its view and metrics.
+/// The algorithm's wire name, kept on the job for its view and metrics: the
+/// request's, or `dijkstra` for the cost-distance tasks, which run it whatever
+/// the request names.
 fn algorithm_name(req: &JobRequest) -> String {
-    serde_json::to_value(req.planner.algorithm)
+    use crate::jobs::tasks::Task;
+    let algorithm = match req.task {
+        Task::Reachability | Task::Matrix => crate::plan::Algorithm::Dijkstra,
+        Task::Path | Task::Tour => req.planner.algorithm,
+    };
+    serde_json::to_value(algorithm)
         .ok()
         .and_then(|v| v.as_str().map(str::to_string))
         .unwrap_or_default()
