@@ -4,6 +4,7 @@
 pub mod auth;
 pub mod error;
 pub mod limit;
+pub mod links;
 pub mod router;
 pub mod routes;
 pub mod startup;

@@ -92,12 +92,17 @@ fn api_router() -> OpenApiRouter<AppState> {
     open_router().merge(v1_router())
 }
 
-/// The OpenAPI document as served at `/openapi.json` and committed in `openapi/`.
+/// The OpenAPI document as served at `/openapi.json` and committed in `openapi/`,
+/// with the links between its operations.
 pub fn openapi_json() -> String {
-    let (_, doc) = api_router().split_for_parts();
-    let mut s = doc
+    let (_, mut doc) = api_router().split_for_parts();
+    super::links::add(&mut doc);
+    let s = doc
         .to_pretty_json()
         .expect("the OpenAPI document serializes");
+    // utoipa 5 writes a link's `operationId` in snake case, which no client
+    // reads; no schema of ours has a property of that name.
+    let mut s = s.replace("\"operation_id\": ", "\"operationId\": ");
     s.push('\n');
     s
 }
@@ -115,12 +120,8 @@ pub fn router(state: AppState) -> Router {
         ))
         .split_for_parts();
     let (open, _) = open_router().split_for_parts();
-    let (_, doc) = api_router().split_for_parts();
     let api = open.merge(v1);
-    let mut json = doc
-        .to_pretty_json()
-        .expect("the OpenAPI document serializes");
-    json.push('\n');
+    let json = openapi_json();
     let openapi = move || {
         let json = json.clone();
         async move {
