@@ -73,6 +73,14 @@ async fn single(app: &TestApp, from: (usize, usize), to: (usize, usize)) -> Opti
         json!({"terrain": terrain(), "start": cell(from.0, from.1), "goal": cell(to.0, to.1)});
     let res = app.post_json("/v1/plan", &job).await;
     assert_eq!(res.status(), 200);
+    // A finished job's own URL, not a redirect.
+    assert!(res.headers().get("location").is_none());
+    assert!(
+        res.headers()["content-location"]
+            .to_str()
+            .unwrap()
+            .starts_with("/v1/jobs/")
+    );
     let v: Value = res.json().await.unwrap();
     match v["status"].as_str() {
         Some("succeeded") => Some(v["result"].clone()),

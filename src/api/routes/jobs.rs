@@ -64,13 +64,21 @@ fn idempotency_key(headers: &HeaderMap) -> ApiResult<Option<String>> {
     }
 }
 
+/// The job's own URL: `Location` on a 202 (where to poll), `Content-Location` on
+/// `POST /v1/plan`'s 200 (the body is that resource; a `Location` there reads as
+/// a redirect to HTTP clients such as oha).
 fn with_location(status: StatusCode, view: JobView, replayed: bool) -> Response {
     let location = format!("/v1/jobs/{}", view.id);
     let pending = !view.status.is_final();
     let mut res = (status, Json(view)).into_response();
     let h = res.headers_mut();
+    let name = if status == StatusCode::OK {
+        header::CONTENT_LOCATION
+    } else {
+        header::LOCATION
+    };
     h.insert(
-        header::LOCATION,
+        name,
         HeaderValue::from_str(&location).expect("a uuid path is a valid header"),
     );
     if pending {
@@ -156,8 +164,10 @@ pub struct PlanQuery {
     request_body(content = JobRequest, content_type = "application/json"),
     params(PlanQuery, ("Idempotency-Key" = Option<String>, Header, description = "As for POST /v1/jobs")),
     responses(
-        (status = 200, description = "Finished (succeeded, failed or cancelled)", body = JobView),
-        (status = 202, description = "Still running after wait_ms", body = JobView),
+        (status = 200, description = "Finished (succeeded, failed or cancelled)", body = JobView,
+            headers(("Content-Location" = String, description = "/v1/jobs/{id}"))),
+        (status = 202, description = "Still running after wait_ms; poll the `Location`", body = JobView,
+            headers(("Location" = String, description = "/v1/jobs/{id}"))),
         (status = 400, body = Problem, content_type = "application/problem+json"),
         (status = 401, body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "Unknown terrain id", body = Problem, content_type = "application/problem+json"),
