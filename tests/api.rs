@@ -235,6 +235,13 @@ async fn a_full_queue_answers_429_with_retry_after() {
     for loc in &accepted {
         let res = app.client.delete(app.url(loc)).send().await.unwrap();
         assert_eq!(res.status().as_u16(), 200);
+        // A job still running says at once that it was asked to stop.
+        let v: Value = res.json().await.unwrap();
+        if v["status"] == "running" {
+            assert_eq!(v["cancel_requested"], true, "{v}");
+        } else {
+            assert!(v.get("cancel_requested").is_none(), "{v}");
+        }
     }
     for loc in &accepted {
         let job = app.wait_job(loc).await;

@@ -476,6 +476,11 @@ async fn big_jobs_are_refused_up_front_and_running_ones_show_progress_and_cancel
         assert!(seen > 0, "no progress while running");
         let res = app.client.delete(app.url(&location)).send().await.unwrap();
         assert!(res.status().is_success());
+        let v: Value = res.json().await.unwrap();
+        assert!(
+            v["status"] != "running" || v["cancel_requested"] == true,
+            "{v}"
+        );
         let v = app.wait_job(&location).await;
         assert_eq!(v["status"], "cancelled", "{v}");
     }

@@ -132,6 +132,10 @@ pub struct JobView {
     /// Present when `status` is `failed` or `cancelled`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<Problem>,
+    /// `true` once a `DELETE` asked a running job to stop, until it has (it then
+    /// reads `cancelled`, or `succeeded` when it finished first); absent otherwise.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub cancel_requested: bool,
 }
 
 /// Queue priority: higher runs first; owners take turns within a priority.

@@ -265,7 +265,7 @@ pub async fn list_jobs(
 #[utoipa::path(delete, path = "/v1/jobs/{id}", tag = "jobs",
     params(("id" = String, Path, description = "Job id")),
     responses(
-        (status = 200, body = JobView),
+        (status = 200, description = "The job: `cancelled` when it was queued, or still `running` with `cancel_requested: true` until its search stops", body = JobView),
         (status = 401, body = Problem, content_type = "application/problem+json"),
         (status = 404, body = Problem, content_type = "application/problem+json")),
     security(("bearer" = [])))]

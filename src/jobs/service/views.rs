@@ -54,6 +54,7 @@ impl Service {
             terrain_id: row.terrain_id,
             result,
             error,
+            cancel_requested: false,
         }
     }
 
@@ -73,6 +74,7 @@ impl Service {
             terrain_id: a.job.terrain.id.clone(),
             result: None,
             error: None,
+            cancel_requested: a.budget.cancel.is_cancelled(),
         }
     }
 
