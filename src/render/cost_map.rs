@@ -122,8 +122,7 @@ fn unreachable(terrain: Option<&Terrain>, i: usize) -> Rgb {
         return UNREACHABLE;
     };
     let n = t.layers.normal(i);
-    let light = [-0.5, 0.5, std::f64::consts::FRAC_1_SQRT_2];
-    let lit = n[0] * light[0] + n[1] * light[1] + n[2] * light[2];
+    let lit = super::sun(n);
     if !lit.is_finite() {
         return UNREACHABLE;
     }

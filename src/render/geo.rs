@@ -36,6 +36,20 @@ impl Frame {
         }
     }
 
+    /// A FeatureCollection's top-level members for this frame: `units`, and the
+    /// CRS by name when native (the GeoJSON 2008 convention GDAL reads).
+    pub fn members(&self, crs: Option<&Crs>) -> geojson::JsonObject {
+        let mut m = geojson::JsonObject::new();
+        m.insert("units".into(), serde_json::json!(self.describe()));
+        if let (Frame::Native, Some(c)) = (self, crs) {
+            m.insert(
+                "crs".into(),
+                serde_json::json!({"type": "name", "properties": {"name": c.urn()}}),
+            );
+        }
+        m
+    }
+
     pub fn describe(&self) -> &'static str {
         match self {
             Frame::Local => "local x/y metres (east, north): the terrain has no CRS; z metres",

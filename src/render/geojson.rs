@@ -7,7 +7,7 @@
 //! WGS 84 only. A terrain with no CRS keeps local x/y metres, and the `units`
 //! member says so rather than letting a viewer assume WGS 84.
 
-use super::geo::{Frame, frame};
+use super::geo::frame;
 use crate::plan::PlanOutput;
 use crate::terrain::crs::Crs;
 use geojson::{Feature, FeatureCollection, Geometry, JsonObject, Value};
@@ -51,13 +51,7 @@ pub fn plan_feature_collection(
         props.insert("index".into(), json!(i));
         features.push(feature(Value::Point(f.point([w.x, w.y, w.z])?), props));
     }
-    let mut members = object(json!({"units": f.describe()}));
-    if let (Frame::Native, Some(c)) = (&f, crs) {
-        members.insert(
-            "crs".into(),
-            json!({"type": "name", "properties": {"name": c.urn()}}),
-        );
-    }
+    let mut members = f.members(crs);
     if let Some(id) = terrain_id {
         members.insert("terrain_id".into(), json!(id));
     }

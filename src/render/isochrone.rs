@@ -22,7 +22,7 @@ use crate::terrain::crs::Crs;
 use geo::Simplify;
 use geo::line_intersection::{LineIntersection, line_intersection};
 use geo_types::{Coord, Line, LineString};
-use geojson::{Feature, FeatureCollection, Geometry, JsonObject, Value};
+use geojson::{Feature, FeatureCollection, Geometry, Value};
 use serde_json::json;
 
 /// A cost-to-come raster with its geometry, which results keep after the
@@ -145,14 +145,7 @@ pub fn isochrones(
             foreign_members: None,
         });
     }
-    let mut members = JsonObject::new();
-    members.insert("units".into(), json!(f.describe()));
-    if let (Frame::Native, Some(c)) = (&f, crs) {
-        members.insert(
-            "crs".into(),
-            json!({"type": "name", "properties": {"name": c.urn()}}),
-        );
-    }
+    let members = f.members(crs);
     Ok(FeatureCollection {
         bbox: None,
         features,

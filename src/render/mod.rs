@@ -181,14 +181,19 @@ fn slope_colour(slope: f64, limit: Option<f64>) -> Rgb {
     }
 }
 
+/// How squarely a surface normal faces the sun: from the north-west, 45 degrees
+/// up (the cartographic convention), as every map here lights the terrain.
+fn sun(n: [f64; 3]) -> f64 {
+    let light = [-0.5, 0.5, std::f64::consts::FRAC_1_SQRT_2];
+    n[0] * light[0] + n[1] * light[1] + n[2] * light[2]
+}
+
 fn draw_terrain(canvas: &mut Canvas, terrain: &Terrain, layout: &Layout, limit: Option<f64>) {
     let g = &terrain.grid;
     let (rows, cols) = (g.rows(), g.cols());
     if rows == 0 || cols == 0 {
         return;
     }
-    // Sun from the north-west, 45 degrees up (the cartographic convention).
-    let light = [-0.5, 0.5, std::f64::consts::FRAC_1_SQRT_2];
     let col_of: Vec<usize> = (0..layout.map_w)
         .map(|px| (((px as f64 + 0.5) * cols as f64 / layout.map_w as f64) as usize).min(cols - 1))
         .collect();
@@ -203,8 +208,7 @@ fn draw_terrain(canvas: &mut Canvas, terrain: &Terrain, layout: &Layout, limit: 
             let colour = if slope.is_nan() || n[2].is_nan() {
                 MISSING
             } else {
-                let lit = (n[0] * light[0] + n[1] * light[1] + n[2] * light[2]).max(0.0);
-                let k = 0.45 + 0.55 * lit;
+                let k = 0.45 + 0.55 * sun(n).max(0.0);
                 slope_colour(slope, limit).map(|v| (v as f64 * k).round().min(255.0) as u8)
             };
             canvas.set(layout.map_x + px, layout.map_y + py, colour);

@@ -19,6 +19,7 @@ use axum::extract::{Extension, Path, Query, State};
 use axum::http::{HeaderValue, header};
 use axum::response::{IntoResponse, Response};
 use serde::Deserialize;
+use serde_json::value::RawValue;
 use utoipa::IntoParams;
 use uuid::Uuid;
 
@@ -38,19 +39,19 @@ fn typed(body: Vec<u8>, content_type: &'static str) -> Response {
     res
 }
 
-/// A reachability job's raster or isochrones; `native` as for path GeoJSON;
+/// A reachability job's raster or isochrones, from its view and result as read
+/// ([`crate::jobs::Service::succeeded`]); `native` as for path GeoJSON;
 /// `thresholds` instead of the job's isochrones.
 pub async fn raster_result(
     state: AppState,
-    owner: String,
-    id: Uuid,
+    (view, raw): (JobView, Box<RawValue>),
     form: RasterForm,
     native: bool,
     thresholds: Option<Vec<f64>>,
 ) -> ApiResult<Response> {
     let svc = state.service.clone();
     blocking(move || {
-        let (view, result, raster) = svc.job_raster(&owner, &id)?;
+        let (result, raster) = svc.raster_of(&view, &raw)?;
         let r = &result.reachability;
         let field = CostField {
             rows: raster.rows,

@@ -178,7 +178,7 @@ pub async fn job_result(
                 Format::GeoJson => RasterForm::GeoJson,
                 _ => return wrong("json, f32, geotiff, png or geojson (a reachability job)"),
             };
-            return reach::raster_result(state, owner.0, uuid, form, native, thresholds).await;
+            return reach::raster_result(state, (view, raw), form, native, thresholds).await;
         }
         (Kind::Matrix, _) => return wrong("json (a matrix job)"),
         (Kind::Path, Format::F32 | Format::GeoTiff) => {

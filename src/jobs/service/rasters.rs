@@ -58,6 +58,18 @@ impl Service {
         id: &Uuid,
     ) -> Result<(JobView, ReachabilityResult, StoredRaster), Problem> {
         let (view, raw) = self.succeeded(owner, id)?;
+        let (result, raster) = self.raster_of(&view, &raw)?;
+        Ok((view, result, raster))
+    }
+
+    /// The result and raster of a succeeded job already read ([`Service::succeeded`]);
+    /// 409 `no-raster` for another task's job.
+    pub fn raster_of(
+        &self,
+        view: &JobView,
+        raw: &RawValue,
+    ) -> Result<(ReachabilityResult, StoredRaster), Problem> {
+        let id = &view.id;
         let no_raster = || {
             Problem::new(
                 "no-raster",
@@ -71,10 +83,10 @@ impl Service {
         let raster = self
             .inner
             .store
-            .raster(&id.to_string())
+            .raster(id)
             .map_err(|e| Problem::internal(format!("the raster cannot be read: {e}")))?
             .ok_or_else(no_raster)?;
-        Ok((view, result, raster))
+        Ok((result, raster))
     }
 
     /// The optimal path from the sources of reachability job `id` to `to`, as a
