@@ -45,12 +45,12 @@ fn main() {
                 let p = plan::prepare(&t, &req).expect("corners are traversable");
                 let out = plan::solve(&t, &p, 30, &Budget::default()).expect("a path");
                 let mut d = std::collections::hash_map::DefaultHasher::new();
-                out.path.cells.hash(&mut d);
+                out.path.grid_cells().hash(&mut d);
                 println!(
                     "{name} {hname} two_sided={two_sided} expanded {} cost {:?} cells {} path_digest {:016x}",
                     out.stats.expanded,
                     out.path.cost,
-                    out.path.cells.len(),
+                    out.path.grid_cells().len(),
                     d.finish()
                 );
             }

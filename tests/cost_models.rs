@@ -95,7 +95,7 @@ fn library(c: &Case, req: &PlanRequest) -> Result<Found, bool> {
     match plan::solve(&t, &prepared, 30, &Budget::default()) {
         Ok(o) => Ok((
             o.path.cost,
-            o.path.cells,
+            o.path.grid_cells().to_vec(),
             o.path.energy_wh,
             o.path.time_s,
             o.path.optimal,

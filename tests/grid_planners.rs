@@ -98,10 +98,23 @@ fn via_points_are_visited_in_order_and_legs_add_up() {
     let sum: f64 = out.legs.iter().map(|l| l.cost).sum();
     assert!((sum - out.path.cost).abs() < 1e-9 * sum);
     for via in [[15, 2], [3, 17]] {
-        assert!(out.path.cells.contains(&via), "{via:?} not on the path");
+        assert!(
+            out.path.grid_cells().contains(&via),
+            "{via:?} not on the path"
+        );
     }
-    let p15 = out.path.cells.iter().position(|c| *c == [15, 2]).unwrap();
-    let p3 = out.path.cells.iter().position(|c| *c == [3, 17]).unwrap();
+    let p15 = out
+        .path
+        .grid_cells()
+        .iter()
+        .position(|c| *c == [15, 2])
+        .unwrap();
+    let p3 = out
+        .path
+        .grid_cells()
+        .iter()
+        .position(|c| *c == [3, 17])
+        .unwrap();
     assert!(p15 < p3);
     // Each leg alone costs what the leg says.
     let leg = plan::prepare(&t, &req((15, 2), (3, 17))).unwrap();
@@ -271,12 +284,18 @@ fn two_sided_search_agrees_with_the_one_sided_optimum() {
                         "{a:?} -> {b:?} {heuristic:?}: {x} vs {y}"
                     );
                     assert!(two.path.optimal && (two.stats.bidirectional || a == b));
-                    assert_eq!(two.path.cells.first(), Some(&[a.0 as usize, a.1 as usize]));
-                    assert_eq!(two.path.cells.last(), Some(&[b.0 as usize, b.1 as usize]));
+                    assert_eq!(
+                        two.path.grid_cells().first(),
+                        Some(&[a.0 as usize, a.1 as usize])
+                    );
+                    assert_eq!(
+                        two.path.grid_cells().last(),
+                        Some(&[b.0 as usize, b.1 as usize])
+                    );
                     // Every step is one move; the cost re-adds from the terrain's layers.
                     let g = &t.grid;
                     let mut sum = 0.0;
-                    for w in two.path.cells.windows(2) {
+                    for w in two.path.grid_cells().windows(2) {
                         let (i, j) = (g.index(w[0][0], w[0][1]), g.index(w[1][0], w[1][1]));
                         let (dr, dc) = (w[0][0].abs_diff(w[1][0]), w[0][1].abs_diff(w[1][1]));
                         assert!(dr <= 1 && dc <= 1 && dr + dc > 0);
@@ -400,7 +419,7 @@ fn two_sided_search_returns_the_same_path_whatever_the_threads() {
                     [r, c]
                 })
                 .collect();
-            assert_eq!(out.path.cells, cells);
+            assert_eq!(out.path.grid_cells(), cells);
             assert!(out.stats.bidirectional);
         }
     }

@@ -51,7 +51,9 @@ async fn a_hybrid_job_returns_poses_and_the_common_table() {
     assert_eq!(job["status"], "succeeded", "{job}");
     let r = &job["result"];
     assert_eq!(r["stats"]["algorithm"], "hybrid-astar");
-    assert_eq!(r["path"]["cells"], json!([]));
+    // Grid-only fields are absent for an SE(2) path.
+    assert!(r["path"].get("cells").is_none(), "{r}");
+    assert!(r["stats"].get("connectivity").is_none(), "{r}");
     assert!(r["path"]["cost"].as_f64().unwrap() > 0.0);
     assert_eq!(r["path"]["optimal"], false);
     let points = r["path"]["points"].as_array().unwrap();

@@ -155,3 +155,80 @@ async fn the_server_serves_it_byte_for_byte_and_the_docs_page() {
         "Swagger UI page expected"
     );
 }
+
+/// Every `$ref` names a schema the document has: a client generator drops an
+/// operation whose parameter or body refers to a missing one.
+#[test]
+fn every_reference_resolves() {
+    let text = rover_planner::api::openapi_json();
+    let doc: Value = serde_json::from_str(&text).unwrap();
+    let schemas = doc["components"]["schemas"].as_object().unwrap();
+    let prefix = "\"#/components/schemas/";
+    let missing: Vec<&str> = text
+        .match_indices(prefix)
+        .map(|(at, _)| {
+            let rest = &text[at + prefix.len()..];
+            &rest[..rest.find('"').unwrap()]
+        })
+        .filter(|name| !schemas.contains_key(*name))
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "references to missing schemas: {missing:?}"
+    );
+}
+
+/// Every operation under `/v1` sits behind the key check (`api::router`), so each
+/// declares the bearer scheme and a 401: Swagger UI and generated clients send the
+/// key only where the document asks for it.
+#[test]
+fn every_v1_operation_declares_the_key_and_its_401() {
+    let doc: Value = serde_json::from_str(&rover_planner::api::openapi_json()).unwrap();
+    let mut missing = Vec::new();
+    for (path, item) in doc["paths"].as_object().unwrap() {
+        for (method, op) in item.as_object().unwrap() {
+            if !path.starts_with("/v1/") || op.get("responses").is_none() {
+                continue;
+            }
+            let keyed = op["security"]
+                .as_array()
+                .is_some_and(|s| s.iter().any(|r| r.get("bearer").is_some()));
+            if !keyed || op["responses"].get("401").is_none() {
+                missing.push(format!("{method} {path}"));
+            }
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "without the bearer scheme or a 401: {missing:?}"
+    );
+}
+
+/// Every body and response names a schema for each of its media types: a
+/// generator skips (and warns on) content without one.
+#[test]
+fn every_body_has_a_schema_per_media_type() {
+    let doc: Value = serde_json::from_str(&rover_planner::api::openapi_json()).unwrap();
+    let mut missing = Vec::new();
+    for (path, item) in doc["paths"].as_object().unwrap() {
+        for (method, op) in item.as_object().unwrap() {
+            let bodies = op.get("requestBody").into_iter().chain(
+                op["responses"]
+                    .as_object()
+                    .into_iter()
+                    .flat_map(|r| r.values()),
+            );
+            for body in bodies {
+                for (media, entry) in body["content"].as_object().into_iter().flatten() {
+                    if entry.get("schema").is_none() {
+                        missing.push(format!("{method} {path} {media}"));
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "media types without a schema: {missing:?}"
+    );
+}

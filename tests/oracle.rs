@@ -107,8 +107,8 @@ fn library_with(c: &Case, planner: PlannerSpec) -> Result<(f64, bool), bool> {
     match plan::solve(&t, &prepared, 30, &Budget::default()) {
         Ok(out) => {
             // The reported cost must also be the sum of the path's own moves.
-            assert_eq!(out.path.cells.first(), Some(&[c.start.0, c.start.1]));
-            let end = out.path.cells.last().unwrap();
+            assert_eq!(out.path.grid_cells().first(), Some(&[c.start.0, c.start.1]));
+            let end = out.path.grid_cells().last().unwrap();
             let d = c.s
                 * ((end[0] as f64 - c.goal.0 as f64).powi(2)
                     + (end[1] as f64 - c.goal.1 as f64).powi(2))
@@ -133,7 +133,7 @@ fn library_with(c: &Case, planner: PlannerSpec) -> Result<(f64, bool), bool> {
                 && c.start != c.goal;
             assert_eq!(out.stats.bidirectional, two_sided);
             // The reported cost is the sum of the moves along the reported cells.
-            let resum = path_cost(c, &out.path.cells);
+            let resum = path_cost(c, out.path.grid_cells());
             assert!(
                 (resum - out.path.cost).abs() <= 1e-9 * resum.max(1e-12),
                 "{resum} vs {}",

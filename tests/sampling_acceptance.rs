@@ -135,7 +135,7 @@ fn approaches_astar(t: &Terrain, alg: Algorithm) {
     let mut smoothed = f64::INFINITY;
     for n in [1_000, 4_000, 16_000] {
         let out = match plan_req(t, &req(alg, Some(n))) {
-            Err(PlanError::NoPath { .. }) if n < 16_000 => continue,
+            Err(PlanError::BudgetExhausted { .. }) if n < 16_000 => continue,
             other => other.unwrap(),
         };
         let sm = out.sampling.as_ref().unwrap();
@@ -234,7 +234,7 @@ fn every_path_passes_an_independent_check_and_smoothing_never_hurts() {
                 assert!(out.waypoints.iter().all(|w| w.slope_deg <= 30.0 + 1e-9));
                 let g = out.waypoints.last().unwrap();
                 assert_eq!([g.x, g.y], [out.goal.x, out.goal.y]);
-                assert!(out.path.cells.is_empty() && !out.path.optimal);
+                assert!(out.path.cells.is_none() && !out.path.optimal);
             }
         }
     }
@@ -323,14 +323,12 @@ fn a_failure_names_the_limit_that_rejected_most_extensions() {
                         "{detail}"
                     );
                 }
-                Err(PlanError::NoPath {
-                    detail, expanded, ..
-                }) => {
+                Err(PlanError::BudgetExhausted { detail, iterations }) => {
                     assert!(
                         detail.contains(&format!("{limit} rejected most extensions")),
                         "{detail}"
                     );
-                    assert_eq!(expanded, 2000, "{detail}");
+                    assert_eq!(iterations, 2000, "{detail}");
                 }
                 other => panic!("{alg:?}: {other:?}"),
             }

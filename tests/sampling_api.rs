@@ -25,7 +25,9 @@ fn every_sampling_algorithm_name_runs_from_json() {
         let path = &v["path"];
         assert!(path["points"].as_array().unwrap().len() >= 2, "{name}");
         assert!(path["cost"].as_f64().unwrap() >= path["length_m"].as_f64().unwrap());
-        assert_eq!(path["cells"], json!([]));
+        // Grid-only fields are absent, not empty, for a sampling planner.
+        assert!(path.get("cells").is_none(), "{name}: {path}");
+        assert!(v["stats"].get("connectivity").is_none(), "{name}");
         assert_eq!(path["optimal"], false);
         let s = &v["sampling"];
         assert_eq!(s["seed"], seed);
@@ -108,8 +110,9 @@ async fn a_sampling_job_over_http_and_a_failure_that_names_the_limit() {
     assert_eq!(done["result"]["sampling"]["iterations"], 2000);
     assert_eq!(done["progress"]["expanded"], 2000);
 
-    // A 30 m wall of missing cells across a small grid: no path, and the problem says
-    // which limit refused the extensions.
+    // A 30 m wall of missing cells across a small grid: the budget runs out (a
+    // sampling planner proves nothing about no path), and the problem says which
+    // limit refused the extensions.
     let (rows, cols) = (30usize, 30usize);
     let heights: Vec<Value> = (0..rows * cols)
         .map(|i| {
@@ -130,7 +133,10 @@ async fn a_sampling_job_over_http_and_a_failure_that_names_the_limit() {
     let done = app.wait_job(&loc).await;
     assert_eq!(done["status"], "failed");
     let err = &done["error"];
-    assert!(err["type"].as_str().unwrap().ends_with("no-path"), "{err}");
+    assert!(
+        err["type"].as_str().unwrap().ends_with("budget-exhausted"),
+        "{err}"
+    );
     assert!(
         err["detail"].as_str().unwrap().contains("missing cells"),
         "{err}"

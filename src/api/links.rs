@@ -6,11 +6,18 @@ use utoipa::openapi::link::LinkBuilder;
 use utoipa::openapi::{OpenApi, RefOr};
 
 /// Operations that take a job's id, from `POST /v1/jobs` and `POST /v1/plan`.
-const JOB_OPS: [(&str, &str); 5] = [
+const JOB_OPS: [(&str, &str); 12] = [
     ("get_job", "Read the job"),
     ("cancel_job", "Cancel the job"),
     ("job_events", "Follow the job's progress"),
     ("job_result", "The job's result in another form"),
+    ("job_result_geojson", "The result as GeoJSON"),
+    ("job_result_png", "The result as a PNG picture"),
+    ("job_result_csv", "A path job's waypoint table"),
+    ("job_result_gpx", "A path job's GPX track"),
+    ("job_result_kml", "A path job's KML track"),
+    ("job_result_f32", "A reachability job's raw cost raster"),
+    ("job_result_geotiff", "A reachability job's cost GeoTIFF"),
     (
         "job_path",
         "The path to a cell of a reachability job's raster",

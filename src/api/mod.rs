@@ -3,6 +3,7 @@
 
 pub mod auth;
 pub mod error;
+pub mod generators;
 pub mod limit;
 pub mod links;
 pub mod router;

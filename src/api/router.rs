@@ -2,7 +2,9 @@
 
 use super::auth::authenticate;
 use super::error::ApiError;
-use super::routes::{health, jobs, layers, metrics, reach, results, simulate, terrains, validate};
+use super::routes::{
+    downloads, health, jobs, layers, metrics, reach, results, simulate, terrains, validate,
+};
 use super::state::AppState;
 use crate::jobs::Problem;
 use axum::Router;
@@ -33,6 +35,13 @@ use utoipa_swagger_ui::{Config, SwaggerUi};
         (name = "simulate", description = "Driving a supplied path with the rover model"),
         (name = "health", description = "Liveness, readiness and metrics")
     ),
+    // Query parameters' enums, which the path attributes refer to but do not collect.
+    components(schemas(
+        results::ResultFormat,
+        results::NativeCrs,
+        layers::LayerFormat,
+        crate::terrain::io::Resample
+    )),
     modifiers(&BearerAuth)
 )]
 struct ApiDoc;
@@ -75,6 +84,13 @@ fn v1_router() -> OpenApiRouter<AppState> {
         .routes(routes!(simulate::simulate_path))
         .routes(routes!(validate::validate_path))
         .routes(routes!(results::job_result))
+        .routes(routes!(downloads::job_result_geojson))
+        .routes(routes!(downloads::job_result_png))
+        .routes(routes!(downloads::job_result_csv))
+        .routes(routes!(downloads::job_result_gpx))
+        .routes(routes!(downloads::job_result_kml))
+        .routes(routes!(downloads::job_result_f32))
+        .routes(routes!(downloads::job_result_geotiff))
         .routes(routes!(reach::job_path))
         .routes(routes!(results::render_terrain))
         .routes(routes!(results::render_world_file))
@@ -93,13 +109,13 @@ fn api_router() -> OpenApiRouter<AppState> {
 }
 
 /// The OpenAPI document as served at `/openapi.json` and committed in `openapi/`,
-/// with the links between its operations.
+/// with the links between its operations, in the shapes client generators read.
 pub fn openapi_json() -> String {
     let (_, mut doc) = api_router().split_for_parts();
     super::links::add(&mut doc);
-    let s = doc
-        .to_pretty_json()
-        .expect("the OpenAPI document serializes");
+    let mut doc = serde_json::to_value(&doc).expect("the OpenAPI document serializes");
+    super::generators::adapt(&mut doc);
+    let s = serde_json::to_string_pretty(&doc).expect("a JSON value serializes");
     // utoipa 5 writes a link's `operationId` in snake case, which no client
     // reads; no schema of ours has a property of that name.
     let mut s = s.replace("\"operation_id\": ", "\"operationId\": ");

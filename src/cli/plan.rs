@@ -214,7 +214,8 @@ pub fn plan(args: PlanArgs) -> ExitCode {
             };
             write_output(args.out.as_deref(), &bytes)
         }
-        Err(p) if p.kind() == "no-path" => problem_exit(&p, 3),
+        // No path found: none exists, or a sampling planner's budget ran out first.
+        Err(p) if matches!(p.kind(), "no-path" | "budget-exhausted") => problem_exit(&p, 3),
         Err(p) if p.status >= 500 => problem_exit(&p, 1),
         Err(p)
             if matches!(

@@ -136,6 +136,12 @@ impl From<PlanError> for Problem {
                 no_path: report,
                 ..Self::new("no-path", "No path exists", 422, detail)
             },
+            PlanError::BudgetExhausted { detail, .. } => Self::new(
+                "budget-exhausted",
+                "The planner's budget ran out before it found a path",
+                422,
+                detail,
+            ),
             PlanError::Stopped { reason, expanded } => match reason {
                 StopReason::Cancelled => {
                     Self::cancelled(&format!("cancelled after {expanded} expansions"))

@@ -15,6 +15,8 @@ fn default_waypoints() -> usize {
 
 /// A planning job (`POST /v1/jobs`, `POST /v1/plan`, `rover-planner plan`).
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[schema(example = json!({"terrain": {"generator": "thesis"},
+    "start": {"x": 2.0, "y": 2.0}, "goal": {"x": 48.0, "y": 48.0}}))]
 pub struct JobRequest {
     /// The ground: a stored terrain `{"id"}`, an inline grid, or a generator.
     pub terrain: TerrainSpec,

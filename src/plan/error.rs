@@ -19,6 +19,9 @@ pub enum PlanError {
         /// planners; sampling planners explain themselves in `detail`).
         report: Option<Box<NoPathReport>>,
     },
+    /// A sampling planner used its whole iteration budget without reaching the
+    /// goal: not a proof that no path exists, which only a complete search gives.
+    BudgetExhausted { detail: String, iterations: u64 },
     /// The search stopped before it finished.
     Stopped { reason: StopReason, expanded: u64 },
 }
@@ -30,7 +33,9 @@ impl std::fmt::Display for PlanError {
                 let all: Vec<String> = errs.iter().map(ToString::to_string).collect();
                 write!(f, "invalid request: {}", all.join("; "))
             }
-            PlanError::NoPath { detail, .. } => f.write_str(detail),
+            PlanError::NoPath { detail, .. } | PlanError::BudgetExhausted { detail, .. } => {
+                f.write_str(detail)
+            }
             PlanError::Stopped { reason, expanded } => {
                 write!(f, "stopped ({reason:?}) after {expanded} expansions")
             }

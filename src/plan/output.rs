@@ -16,8 +16,10 @@ use utoipa::ToSchema;
 /// The path itself.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct PathOut {
-    /// Grid cells `[row, col]` from start to goal.
-    pub cells: Vec<[usize; 2]>,
+    /// Grid planners only: the grid cells `[row, col]` from start to goal
+    /// (sampling and SE(2) paths run between cells, and have none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cells: Option<Vec<[usize; 2]>>,
     /// The same path as `[x, y, z]` in metres.
     pub points: Vec<[f64; 3]>,
     /// Sum of the objective's move costs (`cost.model`: `reference-v1` by default;
@@ -38,6 +40,13 @@ pub struct PathOut {
     pub optimal: bool,
     /// Proven bound: cost <= bound x optimal; absent when no bound is known.
     pub suboptimality_bound: Option<f64>,
+}
+
+impl PathOut {
+    /// The grid cells of the path, empty for a planner that has none.
+    pub fn grid_cells(&self) -> &[[usize; 2]] {
+        self.cells.as_deref().unwrap_or_default()
+    }
 }
 
 /// A resolved endpoint.
@@ -86,8 +95,9 @@ pub struct PlanStats {
     pub plan_ms: f64,
     /// The algorithm that planned the path.
     pub algorithm: Algorithm,
-    /// Grid connectivity used, 4 or 8.
-    pub connectivity: u8,
+    /// Grid planners only: the grid connectivity used, 4 or 8.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub connectivity: Option<u8>,
     /// The grid search ran from both ends at once (`planner.bidirectional`, where
     /// it applies).
     #[serde(default)]
@@ -166,8 +176,8 @@ pub fn endpoint_point(
 pub struct Draft {
     /// The path as a polyline on the ground, start to goal.
     pub points: Vec<[f64; 3]>,
-    /// Grid cells of the path (grid planners; empty for the others).
-    pub cells: Vec<[usize; 2]>,
+    /// Grid cells of the path (grid planners; `None` for the others).
+    pub cells: Option<Vec<[usize; 2]>>,
     pub cost: f64,
     pub optimal: bool,
     pub suboptimality_bound: Option<f64>,
@@ -175,7 +185,8 @@ pub struct Draft {
     pub goal: Endpoint,
     pub expanded: u64,
     pub algorithm: Algorithm,
-    pub connectivity: u8,
+    /// Grid planners only.
+    pub connectivity: Option<u8>,
     pub bidirectional: bool,
     pub extras: Extras,
 }

@@ -150,6 +150,8 @@ fn format_name(f: FileFormat) -> &'static str {
 /// inline as `{"format", "data_base64", ...}`.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 #[serde(untagged)]
+#[schema(example = json!({"generator": "fractal", "rows": 64, "cols": 64,
+    "cell_size": 0.5, "seed": 7}))]
 pub enum TerrainSpec {
     /// A stored terrain by id.
     Stored(TerrainRef),

@@ -346,7 +346,7 @@ impl<'a> Checker<'a> {
             out.path.cost,
             out.path.length_m
         );
-        assert!(out.path.cells.is_empty());
+        assert!(out.path.cells.is_none());
         assert!(!out.path.optimal);
         fig
     }

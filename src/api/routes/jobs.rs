@@ -1,6 +1,6 @@
 //! `/v1/jobs` and `/v1/plan`: submit, read, list, stream and cancel planning jobs.
 
-use super::{blocking, read_body, require_json};
+use super::{Params, blocking, read_body, require_json};
 use crate::api::auth::Owner;
 use crate::api::error::{ApiError, ApiResult};
 use crate::api::state::AppState;
@@ -8,8 +8,7 @@ use crate::jobs::job::JobPage;
 use crate::jobs::{DecodeError, JobRequest, JobStatus, JobView, Problem, Submitted};
 use axum::Json;
 use axum::body::Body;
-use axum::extract::rejection::QueryRejection;
-use axum::extract::{Extension, Path, Query, State};
+use axum::extract::{Extension, Path, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{IntoResponse, Response};
@@ -29,20 +28,6 @@ pub fn decode(headers: &HeaderMap, body: &[u8]) -> ApiResult<JobRequest> {
             DecodeError::Invalid(errs) => Problem::invalid(errs),
         })
     })
-}
-
-/// A query string that does not decode is a 422 naming the parameter.
-fn query_problem(e: QueryRejection) -> ApiError {
-    let text = e.body_text();
-    let field = text
-        .split('`')
-        .nth(1)
-        .filter(|_| text.contains("field"))
-        .unwrap_or("query")
-        .to_string();
-    ApiError(Problem::invalid(vec![crate::field::FieldError::new(
-        field, text,
-    )]))
 }
 
 fn parse_id(id: &str) -> ApiResult<Uuid> {
@@ -182,11 +167,10 @@ pub struct PlanQuery {
 pub async fn plan_sync(
     State(state): State<AppState>,
     Extension(owner): Extension<Owner>,
-    q: Result<Query<PlanQuery>, QueryRejection>,
+    Params(q): Params<PlanQuery>,
     headers: HeaderMap,
     body: Body,
 ) -> ApiResult<Response> {
-    let Query(q) = q.map_err(query_problem)?;
     let wait = Duration::from_millis(q.wait_ms.unwrap_or(10_000).min(60_000));
     let s = submit(&state, &owner, &headers, body).await?;
     let id = parse_id(&s.view.id)?;
@@ -251,9 +235,8 @@ pub struct ListQuery {
 pub async fn list_jobs(
     State(state): State<AppState>,
     Extension(owner): Extension<Owner>,
-    q: Result<Query<ListQuery>, QueryRejection>,
+    Params(q): Params<ListQuery>,
 ) -> ApiResult<Json<JobPage>> {
-    let Query(q) = q.map_err(query_problem)?;
     let size = q.page_size.unwrap_or(50).clamp(1, 500);
     let svc = state.service.clone();
     blocking(move || svc.list(&owner.0, q.status, size, q.page_token.as_deref()))

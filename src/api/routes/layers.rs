@@ -18,11 +18,13 @@ use axum::extract::{Extension, Path, State};
 use axum::http::{HeaderMap, HeaderName, HeaderValue, StatusCode, Uri, header};
 use axum::response::{IntoResponse, Response};
 
-/// The forms a layer is downloaded in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum LayerFormat {
+/// The forms a layer is downloaded in (`tif` and `tiff` name `geotiff` too).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum LayerFormat {
     F32,
     Asc,
+    #[serde(alias = "tif", alias = "tiff")]
     GeoTiff,
 }
 
@@ -42,7 +44,7 @@ enum LayerFormat {
     params(
         ("id" = String, Path, description = "Terrain id"),
         ("layer" = String, Path, description = "height | slope | step | roughness | normals, or the name of an uploaded layer"),
-        ("format" = Option<String>, Query, description = "f32 (default), asc, or geotiff (float32, DEFLATE, with the terrain's georeference and CRS as GeoKeys; not for normals)"),
+        ("format" = Option<LayerFormat>, Query, description = "f32 (default), asc, or geotiff (float32, DEFLATE, with the terrain's georeference and CRS as GeoKeys; not for normals)"),
         ("window" = Option<usize>, Query, description = "Roughness window in cells: odd, 3..=31 (default 3)")),
     responses(
         (status = 200, description = "The layer", content(("application/octet-stream"), ("application/x-esri-ascii-grid"), ("image/tiff")),
@@ -51,7 +53,9 @@ enum LayerFormat {
                 ("X-Terrain-X0" = f64), ("X-Terrain-Y0" = f64),
                 ("X-Terrain-Bands" = usize, description = "Values per cell: 3 for normals, else 1"))),
         (status = 404, description = "Unknown terrain or layer", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Bad format or window", body = Problem, content_type = "application/problem+json")))]
+        (status = 401, description = "Missing or wrong API key", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Bad format or window", body = Problem, content_type = "application/problem+json")),
+    security(("bearer" = [])))]
 pub async fn get_layer(
     State(state): State<AppState>,
     Extension(owner): Extension<Owner>,
@@ -63,17 +67,15 @@ pub async fn get_layer(
     let mut window = None;
     for (k, v) in query_pairs(&uri)? {
         match k.as_str() {
-            "format" => match v.as_str() {
-                "f32" => kind = LayerFormat::F32,
-                "asc" => kind = LayerFormat::Asc,
-                "geotiff" | "tif" | "tiff" => kind = LayerFormat::GeoTiff,
-                _ => {
-                    return Err(ApiError(Problem::invalid(vec![FieldError::new(
-                        "format",
-                        format!("`{v}` is not a layer format; use f32, asc or geotiff"),
-                    )])));
-                }
-            },
+            "format" => {
+                kind =
+                    serde_json::from_value(serde_json::Value::String(v.clone())).map_err(|_| {
+                        ApiError(Problem::invalid(vec![FieldError::new(
+                            "format",
+                            format!("`{v}` is not a layer format; use f32, asc or geotiff"),
+                        )]))
+                    })?
+            }
             "window" if layer == "roughness" => {
                 let w = v
                     .parse::<usize>()
@@ -184,7 +186,8 @@ pub async fn get_layer(
 
 /// Upload a hazard or cost layer for a stored terrain.
 ///
-/// The body is a raster in any terrain format, by `Content-Type`: a GeoTIFF of any
+/// The body is a raster in any terrain format, named by the `format` parameter or
+/// else by `Content-Type` (as for `POST /v1/terrains`): a GeoTIFF of any
 /// resolution, extent and CRS (reprojected and resampled onto the terrain's cells:
 /// each cell centre is carried into the layer's CRS and sampled there), an ESRI
 /// ASCII grid (in the terrain's frame), a 16-bit PNG or raw f32 (on the terrain's
@@ -197,7 +200,8 @@ pub async fn get_layer(
     params(
         ("id" = String, Path, description = "Terrain id"),
         ("layer" = String, Path, description = "Layer name: 1 to 64 of a-z, 0-9, _ and -, not a built-in layer's"),
-        ("resample" = Option<String>, Query, description = "`bilinear` (default) or `nearest` (for class maps), where the upload is not on the terrain's grid"),
+        ("format" = Option<crate::terrain::io::FileFormat>, Query, description = "The file's format, whatever its Content-Type says (a generated client sends every file as application/octet-stream); without it, the Content-Type names it"),
+        ("resample" = Option<crate::terrain::io::Resample>, Query, description = "`bilinear` (default) or `nearest` (for class maps), where the upload is not on the terrain's grid"),
         ("outside" = Option<String>, Query, description = "Value of cells the upload does not cover: `nan` (default: blocked where weighted) or a number >= 0"),
         ("crs" = Option<String>, Query, description = "The upload's CRS, overriding a GeoTIFF's keys (EPSG, IAU, PROJ or WKT)"),
         ("rows" = Option<usize>, Query, description = "Raw f32: rows (default the terrain's)"),
@@ -208,16 +212,18 @@ pub async fn get_layer(
         ("z_scale" = Option<f64>, Query, description = "PNG: value per grey level (default 1)"),
         ("z_offset" = Option<f64>, Query, description = "PNG: value of grey level 0 (default 0)"),
         ("nodata" = Option<f64>, Query, description = "PNG: grey level, raw f32: value, that means NaN (blocked)")),
-    request_body(description = "The layer raster, in the format its Content-Type names", content(
-        ("image/tiff"), ("application/x-esri-ascii-grid"), ("text/plain"), ("image/png"), ("application/octet-stream"))),
+    request_body(description = "The layer raster, in the format `format` names (or else its Content-Type: image/tiff, image/png, text/plain or application/x-esri-ascii-grid; application/octet-stream is raw f32)", content(
+        ("application/octet-stream"))),
     responses(
         (status = 201, description = "Created", body = LayerInfo),
         (status = 200, description = "Replaced", body = LayerInfo),
         (status = 400, description = "Malformed or truncated file", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "Missing or wrong API key", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "Unknown terrain", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Over max_terrain_body_bytes or max_cells", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Not a raster format", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Bad name, negative values, no overlap with the terrain, too many layers", body = Problem, content_type = "application/problem+json")))]
+        (status = 422, description = "Bad name, negative values, no overlap with the terrain, too many layers", body = Problem, content_type = "application/problem+json")),
+    security(("bearer" = [])))]
 pub async fn put_layer(
     State(state): State<AppState>,
     Extension(owner): Extension<Owner>,
@@ -226,10 +232,11 @@ pub async fn put_layer(
     uri: Uri,
     body: Body,
 ) -> ApiResult<Response> {
-    let format = upload_format(&headers)?;
+    let mut pairs = query_pairs(&uri)?;
+    let format = upload_format(&headers, &mut pairs)?;
     crate::jobs::service::check_layer_name(&layer)
         .map_err(|e| ApiError(Problem::invalid(vec![e])))?;
-    let options = LayerOptions::from_pairs(format, &query_pairs(&uri)?)
+    let options = LayerOptions::from_pairs(format, &pairs)
         .map_err(|e| ApiError(Problem::invalid(vec![e])))?;
     let body =
         read_body_limited(body, state.max_terrain_body_bytes, "max_terrain_body_bytes").await?;
@@ -251,8 +258,10 @@ pub async fn put_layer(
         ("layer" = String, Path, description = "Uploaded layer name")),
     responses(
         (status = 204, description = "Deleted"),
+        (status = 401, description = "Missing or wrong API key", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "Unknown terrain or layer", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "A built-in layer, which cannot be deleted", body = Problem, content_type = "application/problem+json")))]
+        (status = 422, description = "A built-in layer, which cannot be deleted", body = Problem, content_type = "application/problem+json")),
+    security(("bearer" = [])))]
 pub async fn delete_layer(
     State(state): State<AppState>,
     Extension(owner): Extension<Owner>,

@@ -1,5 +1,6 @@
 //! One controller per resource.
 
+pub mod downloads;
 pub mod health;
 pub mod jobs;
 pub mod layers;
@@ -12,7 +13,35 @@ pub mod validate;
 
 use crate::api::error::{ApiError, ApiResult};
 use crate::jobs::Problem;
+use axum::extract::{FromRequestParts, Query};
+use axum::http::request::Parts;
 use axum::http::{HeaderMap, header};
+use serde::de::DeserializeOwned;
+
+/// The query string as `T`, like axum's `Query`, but a string that does not decode
+/// (a bad number, a parameter given twice) is a problem+json 422 naming the
+/// parameter instead of a plain-text 400.
+pub struct Params<T>(pub T);
+
+impl<T: DeserializeOwned, S: Send + Sync> FromRequestParts<S> for Params<T> {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, _: &S) -> Result<Self, ApiError> {
+        let Query(q) = Query::<T>::try_from_uri(&parts.uri).map_err(|e| {
+            let text = e.body_text();
+            let field = text
+                .split('`')
+                .nth(1)
+                .filter(|_| text.contains("field"))
+                .unwrap_or("query")
+                .to_string();
+            ApiError(Problem::invalid(vec![crate::field::FieldError::new(
+                field, text,
+            )]))
+        })?;
+        Ok(Params(q))
+    }
+}
 
 /// Requires a JSON body (415 otherwise): a curl without `-H` sends a form type.
 pub fn require_json(headers: &HeaderMap) -> ApiResult<()> {

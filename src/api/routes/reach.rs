@@ -2,7 +2,7 @@
 //! (GeoJSON), and the path to any cell (`/v1/jobs/{id}/path`), read from what the
 //! job stored, with no new search.
 
-use super::blocking;
+use super::{Params, blocking};
 use crate::api::auth::Owner;
 use crate::api::error::{ApiError, ApiResult};
 use crate::api::state::AppState;
@@ -15,7 +15,7 @@ use crate::render::isochrone::{CostField, isochrones};
 use crate::rover::SimulationSettings;
 use crate::terrain::io;
 use axum::Json;
-use axum::extract::{Extension, Path, Query, State};
+use axum::extract::{Extension, Path, State};
 use axum::http::{HeaderValue, header};
 use axum::response::{IntoResponse, Response};
 use serde::Deserialize;
@@ -110,18 +110,25 @@ pub async fn raster_result(
 #[into_params(parameter_in = Query)]
 pub struct PathQuery {
     /// Cell row of the target (with `col`).
+    #[param(value_type = Option<usize>)]
     pub row: Option<String>,
     /// Cell column of the target (with `row`).
+    #[param(value_type = Option<usize>)]
     pub col: Option<String>,
     /// Target x, m in the terrain's CRS (with `y`; the nearest cell centre).
+    #[param(value_type = Option<f64>)]
     pub x: Option<String>,
     /// Target y, m (with `x`).
+    #[param(value_type = Option<f64>)]
     pub y: Option<String>,
     /// Target longitude, degrees (with `lat`; terrains with a CRS).
+    #[param(value_type = Option<f64>)]
     pub lon: Option<String>,
     /// Target latitude, degrees (with `lon`).
+    #[param(value_type = Option<f64>)]
     pub lat: Option<String>,
     /// `true` to drive the path with the rover simulation (default settings).
+    #[param(value_type = Option<bool>)]
     pub simulate: Option<String>,
 }
 
@@ -192,7 +199,7 @@ pub async fn job_path(
     State(state): State<AppState>,
     Extension(owner): Extension<Owner>,
     Path(id): Path<String>,
-    Query(q): Query<PathQuery>,
+    Params(q): Params<PathQuery>,
 ) -> ApiResult<Json<JobResult>> {
     let uuid = Uuid::parse_str(&id).map_err(|_| ApiError(Problem::not_found("job", &id)))?;
     let (to, field) = target(&q).map_err(|e| ApiError(Problem::invalid(vec![e])))?;

@@ -1,8 +1,8 @@
 //! Result files: a finished job's plan as JSON, GeoJSON, CSV or a PNG map, and a
 //! stored terrain's map. The formats themselves live in `render` and `plan`.
 
-use super::blocking;
 use super::reach::{self, Kind, RasterForm};
+use super::{Params, blocking};
 use crate::api::auth::Owner;
 use crate::api::error::{ApiError, ApiResult};
 use crate::api::state::AppState;
@@ -11,16 +11,17 @@ use crate::jobs::Problem;
 use crate::jobs::job::JobResult;
 use crate::plan::trajectory::waypoints_csv;
 use crate::render::{self, MapOptions, Overlay};
-use axum::extract::{Extension, Path, Query, State};
+use axum::extract::{Extension, Path, State};
 use axum::http::{HeaderValue, header};
 use axum::response::{IntoResponse, Response};
 use serde::Deserialize;
-use utoipa::IntoParams;
+use utoipa::{IntoParams, ToSchema};
 use uuid::Uuid;
 
-/// The forms a result can take.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Format {
+/// The forms a result can take (the `format` query parameter's values).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum ResultFormat {
     Json,
     GeoJson,
     Csv,
@@ -31,27 +32,40 @@ enum Format {
     GeoTiff,
 }
 
-impl Format {
+impl ResultFormat {
     fn parse(s: Option<&str>) -> ApiResult<Self> {
-        Ok(match s.unwrap_or("json") {
-            "json" => Format::Json,
-            "geojson" => Format::GeoJson,
-            "csv" => Format::Csv,
-            "png" => Format::Png,
-            "gpx" => Format::Gpx,
-            "kml" => Format::Kml,
-            "f32" => Format::F32,
-            "geotiff" => Format::GeoTiff,
-            other => {
-                return Err(ApiError(Problem::invalid(vec![FieldError::new(
-                    "format",
-                    format!(
-                        "must be one of json, geojson, csv, png, gpx, kml, f32, geotiff (got {other:?})"
-                    ),
-                )])));
-            }
+        let Some(s) = s else {
+            return Ok(ResultFormat::Json);
+        };
+        serde_json::from_value(serde_json::Value::String(s.into())).map_err(|_| {
+            ApiError(Problem::invalid(vec![FieldError::new(
+                "format",
+                format!(
+                    "must be one of json, geojson, csv, png, gpx, kml, f32, geotiff (got {s:?})"
+                ),
+            )]))
         })
     }
+}
+
+/// The `crs` query parameter's one value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum NativeCrs {
+    /// The terrain's own coordinates, with a top-level `crs` member naming them.
+    Native,
+}
+
+/// A GeoJSON FeatureCollection (RFC 7946), outlined: a path job's path, waypoints,
+/// start and goal, or a reachability job's isochrone polygons (see `format`).
+#[derive(ToSchema)]
+#[allow(dead_code)] // documents a body that `render::geojson` writes
+pub struct GeoJsonFeatureCollection {
+    /// `FeatureCollection`.
+    #[schema(rename = "type")]
+    kind: String,
+    /// The features, each a GeoJSON Feature.
+    features: Vec<serde_json::Value>,
 }
 
 #[derive(Debug, Deserialize, IntoParams)]
@@ -63,12 +77,17 @@ pub struct ResultQuery {
     /// `kml` (WGS 84 track; Earth CRSs only, 422 otherwise). A `reachability`
     /// job's: `json`, `f32` (little-endian, row 0 = south first, NaN where
     /// unreached), `geotiff` (float32, the terrain's CRS), `png` (with a colour bar)
-    /// and `geojson` (its isochrones as polygons); a `matrix` job's: `json`.
+    /// and `geojson` (its isochrones as polygons); a `matrix` job's: `json`. Each
+    /// form has an operation of its own too (`result.geojson`, ...), with one
+    /// response type, for generated clients.
+    #[param(value_type = Option<ResultFormat>)]
     pub format: Option<String>,
     /// For `geojson`: `native` writes the terrain's own CRS coordinates with a
     /// top-level `crs` member naming it, instead of WGS 84 lon/lat.
+    #[param(value_type = Option<NativeCrs>)]
     pub crs: Option<String>,
     /// For `png`: draw cells as traversable or not at this slope, degrees in [0, 90].
+    #[param(value_type = Option<f64>)]
     pub max_slope_deg: Option<String>,
     /// For a reachability job's `geojson` and `png`: isochrone thresholds to draw
     /// instead of the job's, comma-separated, in the cost model's unit (up to 32,
@@ -102,6 +121,7 @@ fn parse_thresholds(s: Option<&str>) -> ApiResult<Option<Vec<f64>>> {
 pub struct RenderQuery {
     /// Draw cells as traversable or not at this slope, degrees in [0, 90]; without
     /// it, a continuous slope ramp (0 to 45 degrees).
+    #[param(value_type = Option<f64>)]
     pub max_slope_deg: Option<String>,
 }
 
@@ -132,7 +152,11 @@ fn with_type(body: impl IntoResponse, content_type: &'static str) -> Response {
 #[utoipa::path(get, path = "/v1/jobs/{id}/result", tag = "jobs",
     params(("id" = String, Path, description = "Job id"), ResultQuery),
     responses(
-        (status = 200, description = "The result: application/json, application/geo+json, text/csv, image/png, application/gpx+xml, application/vnd.google-earth.kml+xml, application/octet-stream (f32) or image/tiff"),
+        (status = 200, description = "The result in the form `format` names", content(
+            (crate::jobs::job::JobOutput = "application/json"),
+            (GeoJsonFeatureCollection = "application/geo+json"),
+            ("text/csv"), ("image/png"), ("application/gpx+xml"),
+            ("application/vnd.google-earth.kml+xml"), ("application/octet-stream"), ("image/tiff"))),
         (status = 401, body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job for this caller, or (png) its terrain is no longer held", body = Problem, content_type = "application/problem+json"),
         (status = 409, description = "The job is queued or running (`not-finished`), or failed or was cancelled (`no-result`)", body = Problem, content_type = "application/problem+json"),
@@ -142,10 +166,35 @@ pub async fn job_result(
     State(state): State<AppState>,
     Extension(owner): Extension<Owner>,
     Path(id): Path<String>,
-    Query(q): Query<ResultQuery>,
+    Params(q): Params<ResultQuery>,
+) -> ApiResult<Response> {
+    let format = ResultFormat::parse(q.format.as_deref())?;
+    let options = DownloadQuery {
+        crs: q.crs,
+        max_slope_deg: q.max_slope_deg,
+        isochrones: q.isochrones,
+    };
+    answer(state, owner, id, format, options).await
+}
+
+/// The options of the result's forms, read by every result operation (each form
+/// uses its own; the others are ignored).
+#[derive(Debug, Default, Deserialize)]
+pub struct DownloadQuery {
+    crs: Option<String>,
+    max_slope_deg: Option<String>,
+    isochrones: Option<String>,
+}
+
+/// A finished job's result in `format`.
+pub(super) async fn answer(
+    state: AppState,
+    owner: Owner,
+    id: String,
+    format: ResultFormat,
+    q: DownloadQuery,
 ) -> ApiResult<Response> {
     let uuid = Uuid::parse_str(&id).map_err(|_| ApiError(Problem::not_found("job", &id)))?;
-    let format = Format::parse(q.format.as_deref())?;
     let native = match q.crs.as_deref() {
         None => false,
         Some("native") => true,
@@ -169,31 +218,33 @@ pub async fn job_result(
         )])))
     };
     match (kind, format) {
-        (_, Format::Json) => {}
+        (_, ResultFormat::Json) => {}
         (Kind::Reachability, f) => {
             let form = match f {
-                Format::F32 => RasterForm::F32,
-                Format::GeoTiff => RasterForm::GeoTiff,
-                Format::Png => RasterForm::Png,
-                Format::GeoJson => RasterForm::GeoJson,
+                ResultFormat::F32 => RasterForm::F32,
+                ResultFormat::GeoTiff => RasterForm::GeoTiff,
+                ResultFormat::Png => RasterForm::Png,
+                ResultFormat::GeoJson => RasterForm::GeoJson,
                 _ => return wrong("json, f32, geotiff, png or geojson (a reachability job)"),
             };
             return reach::raster_result(state, (view, raw), form, native, thresholds).await;
         }
         (Kind::Matrix, _) => return wrong("json (a matrix job)"),
-        (Kind::Path, Format::F32 | Format::GeoTiff) => {
+        (Kind::Path, ResultFormat::F32 | ResultFormat::GeoTiff) => {
             return wrong("json, geojson, csv, png, gpx or kml (a path job)");
         }
         (Kind::Path, _) => {}
     }
-    if format == Format::Json {
+    if format == ResultFormat::Json {
         return Ok(with_type(raw.get().to_string(), "application/json"));
     }
     let result: JobResult = serde_json::from_str(raw.get())
         .map_err(|e| ApiError(Problem::internal(format!("stored result unreadable: {e}"))))?;
     match format {
-        Format::Json | Format::F32 | Format::GeoTiff => unreachable!("answered above"),
-        Format::GeoJson => {
+        ResultFormat::Json | ResultFormat::F32 | ResultFormat::GeoTiff => {
+            unreachable!("answered above")
+        }
+        ResultFormat::GeoJson => {
             let fc = render::geojson::plan_feature_collection(
                 &result.plan,
                 Some(&view.terrain_id),
@@ -203,8 +254,8 @@ pub async fn job_result(
             .map_err(|m| ApiError(Problem::invalid(vec![FieldError::new("format", m)])))?;
             Ok(with_type(fc.to_string(), "application/geo+json"))
         }
-        Format::Gpx | Format::Kml => {
-            let (bytes, media) = if format == Format::Gpx {
+        ResultFormat::Gpx | ResultFormat::Kml => {
+            let (bytes, media) = if format == ResultFormat::Gpx {
                 (
                     render::geo::gpx(&result.plan, result.crs.as_ref()),
                     "application/gpx+xml",
@@ -219,11 +270,11 @@ pub async fn job_result(
                 .map_err(|m| ApiError(Problem::invalid(vec![FieldError::new("format", m)])))?;
             Ok(with_type(bytes, media))
         }
-        Format::Csv => Ok(with_type(
+        ResultFormat::Csv => Ok(with_type(
             waypoints_csv(&result.plan.waypoints),
             "text/csv; charset=utf-8",
         )),
-        Format::Png => {
+        ResultFormat::Png => {
             let terrain = state
                 .service
                 .terrain_grid(&view.terrain_id)
@@ -279,7 +330,7 @@ pub async fn render_terrain(
     State(state): State<AppState>,
     Extension(owner): Extension<Owner>,
     Path(id): Path<String>,
-    Query(q): Query<RenderQuery>,
+    Params(q): Params<RenderQuery>,
 ) -> ApiResult<Response> {
     let limit = parse_limit(q.max_slope_deg.as_deref())?;
     let svc = state.service.clone();

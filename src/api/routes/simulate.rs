@@ -25,7 +25,8 @@ use axum::http::HeaderMap;
         (status = 408, description = "Body too slow", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid request", body = Problem, content_type = "application/problem+json")))]
+        (status = 422, description = "Invalid request", body = Problem, content_type = "application/problem+json")),
+    security(("bearer" = [])))]
 pub async fn simulate_path(
     State(state): State<AppState>,
     Extension(owner): Extension<Owner>,

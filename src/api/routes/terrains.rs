@@ -8,7 +8,7 @@ use crate::api::state::AppState;
 use crate::field::FieldError;
 use crate::jobs::Problem;
 use crate::jobs::terrains::TerrainInfo;
-use crate::terrain::io::{self, Format, ImportOptions};
+use crate::terrain::io::{self, FileFormat, Format, ImportOptions};
 use axum::Json;
 use axum::body::Body;
 use axum::extract::{Extension, Path, Query, State};
@@ -27,8 +27,24 @@ fn unsupported_type(ct: &str) -> ApiError {
     ))
 }
 
-/// The format an upload's `Content-Type` names (415 if none we read).
-pub(super) fn upload_format(headers: &HeaderMap) -> ApiResult<Format> {
+/// The format of an upload: the `format` query parameter's where given (taken out
+/// of `pairs`; a generated client sends every file as application/octet-stream),
+/// else the one its `Content-Type` names (415 if none we read).
+pub(super) fn upload_format(
+    headers: &HeaderMap,
+    pairs: &mut Vec<(String, String)>,
+) -> ApiResult<Format> {
+    if let Some(at) = pairs.iter().position(|(k, _)| k == "format") {
+        let (_, v) = pairs.remove(at);
+        let file: FileFormat = serde_json::from_value(serde_json::Value::String(v.clone()))
+            .map_err(|_| {
+                ApiError(Problem::invalid(vec![FieldError::new(
+                    "format",
+                    format!("`{v}` is not a file format; use asc, geotiff, png16 or f32"),
+                )]))
+            })?;
+        return Ok(file.format());
+    }
     let ct = headers
         .get(header::CONTENT_TYPE)
         .and_then(|v| v.to_str().ok())
@@ -81,17 +97,21 @@ fn precheck_raw(o: &ImportOptions, headers: &HeaderMap, max_cells: usize) -> Api
 
 /// Store a terrain.
 ///
-/// The body's `Content-Type` picks the format: a JSON grid or generator, an ESRI
+/// The `format` parameter, or else the body's `Content-Type`, picks the format: a
+/// JSON grid or generator (`application/json`), an ESRI
 /// ASCII grid, a single-band GeoTIFF, a 16-bit greyscale PNG (with `cell_size`,
 /// `z_scale`, `z_offset`) or raw little-endian f32 with row 0 = south first (with
 /// `rows`, `cols`, `cell_size`). Every format ends in the same orientation. The id
 /// is derived from the content: the same terrain again gives the same id (201 the
 /// first time, 200 after). A header that declares more cells than the limit is
-/// refused before the data is decoded.
+/// refused before the data is decoded. Without `format`, `text/plain` and
+/// `application/x-esri-ascii-grid` name an ESRI grid, `image/tiff` a GeoTIFF,
+/// `image/png` a PNG and `application/octet-stream` raw f32.
 #[utoipa::path(post, path = "/v1/terrains", tag = "terrains",
     params(
+        ("format" = Option<FileFormat>, Query, description = "The file's format, whatever its Content-Type says (a generated client sends every file as application/octet-stream); without it, the Content-Type names it"),
         ("cell_size" = Option<f64>, Query, description = "Metres per cell (PNG, raw f32; GeoTIFF without georeferencing; with `resample`, the target cell)"),
-        ("resample" = Option<String>, Query, description = "GeoTIFF: `bilinear` or `nearest` resamples to square cells of `cell_size` (default: the smaller pixel side); without it, non-square pixels are refused (422)"),
+        ("resample" = Option<io::Resample>, Query, description = "GeoTIFF: `bilinear` or `nearest` resamples to square cells of `cell_size` (default: the smaller pixel side); without it, non-square pixels are refused (422)"),
         ("rows" = Option<usize>, Query, description = "Raw f32: rows"),
         ("cols" = Option<usize>, Query, description = "Raw f32: columns"),
         ("z_scale" = Option<f64>, Query, description = "PNG: metres per grey level (default 1)"),
@@ -100,12 +120,8 @@ fn precheck_raw(o: &ImportOptions, headers: &HeaderMap, max_cells: usize) -> Api
         ("x0" = Option<f64>, Query, description = "x of the south-west cell centre (default 0)"),
         ("y0" = Option<f64>, Query, description = "y of the south-west cell centre (default 0)"),
         ("crs" = Option<String>, Query, description = "Coordinate system of x/y: `EPSG:n`, an IAU code (`IAU_2015:49910`), a PROJ string or WKT (an ESRI .prj); overrides a GeoTIFF's GeoKeys. Geographic systems (degrees) are resampled onto a local transverse Mercator in metres")),
-    request_body(description = "The terrain, in the format its Content-Type names", content(
+    request_body(description = "The terrain: a JSON description, or a file in the format `format` (or else its Content-Type) names", content(
         (crate::terrain::TerrainSpec = "application/json"),
-        ("text/plain"),
-        ("application/x-esri-ascii-grid"),
-        ("image/tiff"),
-        ("image/png"),
         ("application/octet-stream"))),
     responses(
         (status = 201, body = TerrainInfo, headers(("Location" = String))),
@@ -115,7 +131,8 @@ fn precheck_raw(o: &ImportOptions, headers: &HeaderMap, max_cells: usize) -> Api
         (status = 408, description = "Body too slow", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Over max_terrain_body_bytes or max_cells", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Not a terrain format, or a variant not read (several bands, ...)", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Unusable values or geometry (rotated, non-square, inf, bad parameter)", body = Problem, content_type = "application/problem+json")))]
+        (status = 422, description = "Unusable values or geometry (rotated, non-square, inf, bad parameter)", body = Problem, content_type = "application/problem+json")),
+    security(("bearer" = [])))]
 pub async fn create_terrain(
     State(state): State<AppState>,
     Extension(owner): Extension<Owner>,
@@ -123,9 +140,10 @@ pub async fn create_terrain(
     uri: Uri,
     body: Body,
 ) -> ApiResult<Response> {
-    let format = upload_format(&headers)?;
+    let mut pairs = query_pairs(&uri)?;
+    let format = upload_format(&headers, &mut pairs)?;
     // Parameters first: a typo or an impossible size is refused before the upload.
-    let options = ImportOptions::from_pairs(format, &query_pairs(&uri)?)
+    let options = ImportOptions::from_pairs(format, &pairs)
         .map_err(|e| ApiError(Problem::invalid(vec![e])))?;
     let max_cells = state.service.config().max_cells;
     if format == Format::F32 {
@@ -160,7 +178,11 @@ pub async fn create_terrain(
 /// roughness summaries, and the share traversable at the default limits.
 #[utoipa::path(get, path = "/v1/terrains/{id}", tag = "terrains",
     params(("id" = String, Path, description = "Terrain id")),
-    responses((status = 200, body = TerrainInfo), (status = 404, body = Problem, content_type = "application/problem+json")))]
+    responses(
+        (status = 200, body = TerrainInfo),
+        (status = 401, description = "Missing or wrong API key", body = Problem, content_type = "application/problem+json"),
+        (status = 404, body = Problem, content_type = "application/problem+json")),
+    security(("bearer" = [])))]
 pub async fn get_terrain(
     State(state): State<AppState>,
     Extension(owner): Extension<Owner>,
@@ -176,7 +198,11 @@ pub async fn get_terrain(
 /// running on it finish on their copy.
 #[utoipa::path(delete, path = "/v1/terrains/{id}", tag = "terrains",
     params(("id" = String, Path, description = "Terrain id")),
-    responses((status = 204, description = "Deleted"), (status = 404, body = Problem, content_type = "application/problem+json")))]
+    responses(
+        (status = 204, description = "Deleted"),
+        (status = 401, description = "Missing or wrong API key", body = Problem, content_type = "application/problem+json"),
+        (status = 404, body = Problem, content_type = "application/problem+json")),
+    security(("bearer" = [])))]
 pub async fn delete_terrain(
     State(state): State<AppState>,
     Extension(owner): Extension<Owner>,

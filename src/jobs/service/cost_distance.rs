@@ -29,7 +29,7 @@ fn stats(p: &GridSetup, expanded: u64, t0: Instant) -> PlanStats {
         expanded,
         plan_ms: t0.elapsed().as_secs_f64() * 1e3,
         algorithm: Algorithm::Dijkstra,
-        connectivity: p.connectivity.neighbours(),
+        connectivity: Some(p.connectivity.neighbours()),
         bidirectional: false,
     }
 }

@@ -132,7 +132,7 @@ impl Service {
         let plan_req = req.plan_request();
         let search = RasterSearch {
             algorithm: result.stats.algorithm,
-            connectivity: if result.stats.connectivity == 4 {
+            connectivity: if result.stats.connectivity == Some(4) {
                 Connectivity::Four
             } else {
                 Connectivity::Eight

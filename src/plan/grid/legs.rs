@@ -102,7 +102,7 @@ pub fn solve(
     let goal = *cells.last().expect("a path has cells");
     let draft = Draft {
         points,
-        cells: cells.iter().map(|&(r, c)| [r, c]).collect(),
+        cells: Some(cells.iter().map(|&(r, c)| [r, c]).collect()),
         cost: if applied {
             smoothing.as_ref().map_or(cost, |r| r.cost_after)
         } else {
@@ -115,7 +115,7 @@ pub fn solve(
         goal: endpoint_at(terrain, goal),
         expanded,
         algorithm: setup.algorithm,
-        connectivity: setup.connectivity.neighbours(),
+        connectivity: Some(setup.connectivity.neighbours()),
         bidirectional,
         extras: Extras {
             legs,

@@ -39,7 +39,7 @@ pub fn path_output(
     let last = *cells.last().unwrap_or(&first);
     let mut out = Draft {
         points,
-        cells: cells.iter().map(|&(r, c)| [r, c]).collect(),
+        cells: Some(cells.iter().map(|&(r, c)| [r, c]).collect()),
         cost,
         optimal: true,
         suboptimality_bound: Some(1.0),
@@ -47,7 +47,7 @@ pub fn path_output(
         goal: endpoint_at(terrain, last),
         expanded: 0,
         algorithm: search.algorithm,
-        connectivity: search.connectivity.neighbours(),
+        connectivity: Some(search.connectivity.neighbours()),
         bidirectional: false,
         extras: Extras::default(),
     }

@@ -88,7 +88,7 @@ impl Poses {
         found.release();
         Draft {
             points: self.points(),
-            cells: Vec::new(),
+            cells: None,
             cost: replay.plain_cost,
             optimal: false,
             suboptimality_bound: None,
@@ -96,7 +96,7 @@ impl Poses {
             goal,
             expanded,
             algorithm: Algorithm::HybridAstar,
-            connectivity: 8,
+            connectivity: None,
             bidirectional: false,
             extras: Extras {
                 poses: Some(self.0),

@@ -90,7 +90,7 @@ pub fn solve(
     };
     let draft = Draft {
         points: densified,
-        cells: Vec::new(),
+        cells: None,
         cost: sm.cost,
         optimal: false,
         suboptimality_bound: None,
@@ -98,7 +98,7 @@ pub fn solve(
         goal: endpoint_at(terrain, setup.goal),
         expanded: res.iterations,
         algorithm: params.algorithm,
-        connectivity: setup.connectivity,
+        connectivity: None,
         bidirectional: false,
         extras: Extras {
             sampling: Some(stats),
@@ -179,20 +179,30 @@ fn failure(setup: &SamplingSetup, params: &SamplingParams, res: &LoopResult) -> 
             } else {
                 String::new()
             };
-            PlanError::NoPath {
-                detail: format!(
-                    "{} found no path from start ({},{}) to goal ({},{}) within {} iterations (seed {}, tree of {} nodes){why}{guide}",
-                    algorithm_name(params.algorithm),
-                    setup.start.0,
-                    setup.start.1,
-                    setup.goal.0,
-                    setup.goal.1,
-                    res.iterations,
-                    params.seed,
-                    res.tree_size,
-                ),
-                expanded: res.iterations,
-                report: None,
+            let detail = format!(
+                "{} found no path from start ({},{}) to goal ({},{}) within {} iterations (seed {}, tree of {} nodes){why}{guide}",
+                algorithm_name(params.algorithm),
+                setup.start.0,
+                setup.start.1,
+                setup.goal.0,
+                setup.goal.1,
+                res.iterations,
+                params.seed,
+                res.tree_size,
+            );
+            // Without its grid guide Theta*-RRT knows there is no path (the grid
+            // search is complete); otherwise the budget ran out.
+            if guide.is_empty() {
+                PlanError::BudgetExhausted {
+                    detail,
+                    iterations: res.iterations,
+                }
+            } else {
+                PlanError::NoPath {
+                    detail,
+                    expanded: res.iterations,
+                    report: None,
+                }
             }
         }
     }

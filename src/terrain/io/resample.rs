@@ -3,7 +3,8 @@
 use super::error::{ImportError, shape};
 
 /// How heights are taken at the centres of resampled cells.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "lowercase")]
 pub enum Resample {
     /// The nearest source sample.
     Nearest,
