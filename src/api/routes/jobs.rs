@@ -265,12 +265,31 @@ pub async fn cancel_job(
         .ok_or_else(|| ApiError(Problem::not_found("job", &id)))
 }
 
+/// One Server-Sent Event of a job's stream, as the `text/event-stream` schema
+/// describes each event (the field names of the SSE format).
+#[derive(ToSchema)]
+#[allow(dead_code)] // documents what `job_events` writes
+pub struct JobEvent {
+    /// The event's name: always `job`.
+    event: JobEventName,
+    /// The job view without its result, as JSON text (a `JobView`).
+    data: String,
+}
+
+/// The name of a job stream's events.
+#[derive(ToSchema)]
+#[serde(rename_all = "lowercase")]
+#[allow(dead_code)]
+pub enum JobEventName {
+    Job,
+}
+
 /// Stream a job's status changes and progress as Server-Sent Events (`event: job`,
 /// data = the job view without its result); the stream ends after the final state.
 #[utoipa::path(get, path = "/v1/jobs/{id}/events", tag = "jobs",
     params(("id" = String, Path, description = "Job id")),
     responses(
-        (status = 200, description = "text/event-stream of job views", content_type = "text/event-stream", body = String),
+        (status = 200, description = "text/event-stream of job views, one event per change", content_type = "text/event-stream", body = JobEvent),
         (status = 401, body = Problem, content_type = "application/problem+json"),
         (status = 404, body = Problem, content_type = "application/problem+json")),
     security(("bearer" = [])))]
