@@ -2,7 +2,7 @@
 //! upload, download and delete the hazard and cost layers an operator lays on it.
 
 use super::terrains::{query_pairs, upload_format};
-use super::{blocking, read_body_limited};
+use super::{blocking, closed_value, read_body_limited};
 use crate::api::auth::Owner;
 use crate::api::error::{ApiError, ApiResult};
 use crate::api::state::AppState;
@@ -67,15 +67,7 @@ pub async fn get_layer(
     let mut window = None;
     for (k, v) in query_pairs(&uri)? {
         match k.as_str() {
-            "format" => {
-                kind =
-                    serde_json::from_value(serde_json::Value::String(v.clone())).map_err(|_| {
-                        ApiError(Problem::invalid(vec![FieldError::new(
-                            "format",
-                            format!("`{v}` is not a layer format; use f32, asc or geotiff"),
-                        )]))
-                    })?
-            }
+            "format" => kind = closed_value("format", &v, "f32, asc, geotiff")?,
             "window" if layer == "roughness" => {
                 let w = v
                     .parse::<usize>()

@@ -18,6 +18,17 @@ use axum::http::request::Parts;
 use axum::http::{HeaderMap, header};
 use serde::de::DeserializeOwned;
 
+/// A query value of one of a closed set (a serde enum, as the OpenAPI document
+/// lists it), or a 422 naming `field` and what it takes.
+pub fn closed_value<T: DeserializeOwned>(field: &str, v: &str, takes: &str) -> ApiResult<T> {
+    serde_json::from_value(serde_json::Value::String(v.to_string())).map_err(|_| {
+        ApiError(Problem::invalid(vec![crate::field::FieldError::new(
+            field,
+            format!("`{v}` is not one of {takes}"),
+        )]))
+    })
+}
+
 /// The query string as `T`, like axum's `Query`, but a string that does not decode
 /// (a bad number, a parameter given twice) is a problem+json 422 naming the
 /// parameter instead of a plain-text 400.

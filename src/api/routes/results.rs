@@ -2,7 +2,7 @@
 //! stored terrain's map. The formats themselves live in `render` and `plan`.
 
 use super::reach::{self, Kind, RasterForm};
-use super::{Params, blocking};
+use super::{Params, blocking, closed_value};
 use crate::api::auth::Owner;
 use crate::api::error::{ApiError, ApiResult};
 use crate::api::state::AppState;
@@ -37,14 +37,11 @@ impl ResultFormat {
         let Some(s) = s else {
             return Ok(ResultFormat::Json);
         };
-        serde_json::from_value(serde_json::Value::String(s.into())).map_err(|_| {
-            ApiError(Problem::invalid(vec![FieldError::new(
-                "format",
-                format!(
-                    "must be one of json, geojson, csv, png, gpx, kml, f32, geotiff (got {s:?})"
-                ),
-            )]))
-        })
+        closed_value(
+            "format",
+            s,
+            "json, geojson, csv, png, gpx, kml, f32, geotiff",
+        )
     }
 }
 

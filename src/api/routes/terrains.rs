@@ -1,7 +1,7 @@
 //! `/v1/terrains`: store a terrain once (from any file a ground station holds, or a
 //! generator), describe it, delete it (its layers are in `layers.rs`).
 
-use super::{blocking, read_body_limited};
+use super::{blocking, closed_value, read_body_limited};
 use crate::api::auth::Owner;
 use crate::api::error::{ApiError, ApiResult};
 use crate::api::state::AppState;
@@ -36,13 +36,7 @@ pub(super) fn upload_format(
 ) -> ApiResult<Format> {
     if let Some(at) = pairs.iter().position(|(k, _)| k == "format") {
         let (_, v) = pairs.remove(at);
-        let file: FileFormat = serde_json::from_value(serde_json::Value::String(v.clone()))
-            .map_err(|_| {
-                ApiError(Problem::invalid(vec![FieldError::new(
-                    "format",
-                    format!("`{v}` is not a file format; use asc, geotiff, png16 or f32"),
-                )]))
-            })?;
+        let file: FileFormat = closed_value("format", &v, "asc, geotiff, png16, f32")?;
         return Ok(file.format());
     }
     let ct = headers
