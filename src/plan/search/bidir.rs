@@ -31,7 +31,7 @@ use super::queue::{BucketQueue, KeyedList, RadixQueue};
 use super::report::{Outcome, Report};
 use super::space::{SearchSpace, Visit, each_bit, mask8, prefetch};
 use super::store::Book;
-use super::words::{CLOSED_BIT, Words, improves, mark, rec_g};
+use super::words::{CLOSED_BIT, Words, atomic, improves, mark, rec_g};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
@@ -47,15 +47,6 @@ pub const ROUND: usize = 4096;
 
 /// A meeting count that says the other side has gone (it panicked).
 const GONE: u64 = u64::MAX;
-
-/// A search's cost words as atomics, so the other side's thread may read them (at
-/// the meetings, when this one does not write). Same size and bits as `u64` (and here the same alignment); the exclusive
-/// borrow keeps out any plain access while the atomic view lives.
-fn atomic(words: &mut [u64]) -> &[AtomicU64] {
-    const { assert!(std::mem::align_of::<AtomicU64>() == std::mem::align_of::<u64>()) };
-    // SAFETY: see above.
-    unsafe { &*(words as *mut [u64] as *const [AtomicU64]) }
-}
 
 /// A side's cost of `s` at a meeting (infinity where it has none yet). A zero word
 /// is an unreached state: each side's origin is its first pop, closed (a nonzero

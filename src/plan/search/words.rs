@@ -1,7 +1,9 @@
 //! The dense layout's cost words: one `u64` per state holding its cost and its
 //! closed flag, kept between searches in per-thread spares of which only the
-//! written pages are cleared. Shared by the engine's dense store and the two-sided
-//! search, which writes the same words from two threads.
+//! written pages are cleared. Shared by the engine's dense store, the two-sided
+//! search, which writes the same words from two threads, and the parallel settle.
+
+use std::sync::atomic::{AtomicU8, AtomicU64};
 
 /// A search's cost words, from and back to a per-thread spare. A large search's
 /// array is tens of MB: a fresh one is faulted in page by page and unmapped again
@@ -175,6 +177,24 @@ pub(super) fn improves(w: u64, g: f64) -> bool {
 #[inline(always)]
 pub(super) fn rec_g(w: u64) -> f64 {
     f64::from_bits(w & !CLOSED_BIT)
+}
+
+/// A search's cost words as atomics, for searches whose threads share them (the
+/// two sides of `bidir` read each other's; `parallel`'s threads write one array).
+/// Same size and bits as `u64` (and here the same alignment); the exclusive borrow
+/// keeps out any plain access while the atomic view lives. `AtomicU64::from_mut_slice`
+/// would say the same without `unsafe`, but is not stable.
+pub(super) fn atomic(words: &mut [u64]) -> &[AtomicU64] {
+    const { assert!(std::mem::align_of::<AtomicU64>() == std::mem::align_of::<u64>()) };
+    // SAFETY: see above.
+    unsafe { &*(words as *mut [u64] as *const [AtomicU64]) }
+}
+
+/// Bytes as atomics, as [`atomic`]: `AtomicU8` has the size, alignment and bits of
+/// `u8` on every target.
+pub(super) fn atomic_bytes(bytes: &mut [u8]) -> &[AtomicU8] {
+    // SAFETY: see above.
+    unsafe { &*(bytes as *mut [u8] as *const [AtomicU8]) }
 }
 
 #[cfg(test)]
