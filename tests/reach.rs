@@ -8,9 +8,14 @@ mod oracle_support;
 
 use oracle_support::*;
 use proptest::prelude::*;
-use rover_planner::plan::grid::reach::{Until, cost_to_come, path_to};
+use rover_planner::plan::grid::GridSpace;
+use rover_planner::plan::grid::reach::{
+    CostRaster, SOURCE, UNREACHED, Until, cost_to_come, from_offset, path_to,
+};
+use rover_planner::plan::grid::setup::GridSetup;
 use rover_planner::plan::objective::CostParameters;
 use rover_planner::plan::prepare::Prepared;
+use rover_planner::plan::search::SearchSpace;
 use rover_planner::plan::{
     self, Budget, Constraints, CostModel, CostSpec, Location, PlanRequest, PlannerSpec,
 };
@@ -139,7 +144,7 @@ proptest! {
         let Prepared::Grid(setup) = plan::prepare(&t, &req).unwrap() else {
             panic!("a grid setup")
         };
-        let until = Until { max_cost: bound, settled: Vec::new() };
+        let until = Until { max_cost: bound, ..Until::default() };
         let got = cost_to_come(&t, &setup, &sources, &until, &Budget::default()).unwrap();
         // The path to the farthest reached cell, walked back with no new search:
         // legal moves only (the oracle's list), from a source, summing to its cost.
@@ -223,7 +228,190 @@ proptest! {
     }
 }
 
-/// A cost-distance search under way stops within 100 ms of a cancel, saying so.
+/// The case's first passable cell (its start where that is) and the passable ones
+/// of `extra` (taken modulo the size): `None` where no cell is passable.
+fn sources_of(c: &Case, extra: &[(usize, usize)]) -> Option<Vec<(usize, usize)>> {
+    let cell = |i: usize| (i / c.cols, i % c.cols);
+    let mut all = std::iter::once(c.start).chain((0..c.rows * c.cols).map(cell));
+    let mut sources = vec![all.find(|&s| passable(c, s))?];
+    sources.extend(
+        extra
+            .iter()
+            .map(|&(r, q)| (r % c.rows, q % c.cols))
+            .filter(|&s| passable(c, s)),
+    );
+    Some(sources)
+}
+
+/// Bit for bit the same rasters.
+fn same(a: &CostRaster, b: &CostRaster) -> bool {
+    a.cost
+        .iter()
+        .map(|x| x.to_bits())
+        .eq(b.cost.iter().map(|x| x.to_bits()))
+        && a.from == b.from
+        && a.expanded == b.expanded
+}
+
+/// Under `reference-v1` (no zones, so the search's costs are the raster's, but
+/// for a source's 0 where the search had the least positive f64, which adding a
+/// move absorbs), each reached cell's code names the first move, in the planner's
+/// order, from a reached neighbour whose cost plus the move's exact cost is the
+/// cell's, bit for bit; a source says SOURCE, an unreached cell UNREACHED.
+fn codes_follow_the_rule(
+    t: &Terrain,
+    setup: &GridSetup,
+    got: &CostRaster,
+    sources: &[(usize, usize)],
+) -> Result<(), TestCaseError> {
+    let space = GridSpace::new(t, setup);
+    let cols = got.cols;
+    for v in 0..got.cost.len() {
+        let (code, g) = (got.from[v], got.cost[v]);
+        if !g.is_finite() {
+            prop_assert_eq!(code, UNREACHED);
+            continue;
+        }
+        if code == SOURCE {
+            prop_assert!(
+                sources.contains(&(v / cols, v % cols)),
+                "cell {} says SOURCE",
+                v
+            );
+            continue;
+        }
+        let (dr, dc) = from_offset(code).expect("a move's code");
+        let u = ((v / cols) as isize + dr) as usize * cols + ((v % cols) as isize + dc) as usize;
+        let mut first = None;
+        space.expand(v as u32, &(), &mut |j, step, ()| {
+            if first.is_none() && got.cost[j as usize] + step == g {
+                first = Some(j as usize);
+            }
+        });
+        prop_assert_eq!(first, Some(u), "cell {} cost {} code {}", v, g, code);
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 150, ..ProptestConfig::default() })]
+
+    /// The parallel settle gives the same raster on 1, 2, 3 and 4 threads, bit for
+    /// bit (costs, predecessor codes, expansions), the oracle's costs, and codes by
+    /// its rule (checked exactly under `reference-v1`). `energy-v1` runs on one
+    /// thread whatever is asked, and must be unaffected by the setting.
+    #[test]
+    fn cost_to_come_is_the_same_on_any_number_of_threads(
+        c in prop_oneof![case_in(2..12), rolling_case_in(3..40)],
+        model in prop_oneof![
+            2 => Just(CostModel::ReferenceV1), 2 => Just(CostModel::TimeV1), 1 => Just(CostModel::EnergyV1)
+        ],
+        extra in prop::collection::vec((0usize..100, 0usize..100), 0..3),
+        bound in prop::option::of(0.5f64..30.0),
+    ) {
+        let params = CostParameters::default();
+        let Some(sources) = sources_of(&c, &extra) else { return Ok(()) };
+        let n = c.rows * c.cols;
+        let cost = base(model, &c, &params);
+        let edges: Vec<(usize, usize, f64)> =
+            moves(&c).iter().map(|m| (m.0, m.1, cost(m))).collect();
+        let mut want = vec![f64::INFINITY; n];
+        for &(r, q) in &sources {
+            for (w, d) in want.iter_mut().zip(within(n, &edges, r * c.cols + q, bound)) {
+                *w = w.min(d);
+            }
+        }
+        let t = Terrain::new(Grid::new(c.rows, c.cols, c.s, [1.0, 2.0], c.z.clone()).unwrap());
+        let req = request(&c, model, &params, sources[0], sources[0]);
+        let Prepared::Grid(setup) = plan::prepare(&t, &req).unwrap() else {
+            panic!("a grid setup")
+        };
+        let run = |threads| {
+            let until = Until { max_cost: bound, threads, ..Until::default() };
+            cost_to_come(&t, &setup, &sources, &until, &Budget::default()).unwrap()
+        };
+        let one = run(1);
+        for threads in 2..=4 {
+            prop_assert!(same(&one, &run(threads)), "{model:?}: {threads} threads differ from one");
+        }
+        for (v, (&w, &g)) in want.iter().zip(&one.cost).enumerate() {
+            let w = if bound.is_some_and(|b| w > b) { f64::INFINITY } else { w };
+            prop_assert!(
+                (w.is_infinite() && g.is_infinite())
+                    || (g - w).abs() <= 1e-9 * w.abs().max(1.0),
+                "{model:?} cell {v}: {g} vs oracle {w} (sources {sources:?})"
+            );
+        }
+        if model == CostModel::ReferenceV1 {
+            codes_follow_the_rule(&t, &setup, &one, &sources)?;
+        }
+    }
+}
+
+/// On a raster large enough that the threads share most buckets, with holes, a
+/// bound and several sources: the same raster on 1 to 4 threads, codes by the rule.
+#[test]
+fn a_larger_raster_is_the_same_on_any_number_of_threads() {
+    let (rows, cols) = (301, 257);
+    let z: Vec<f64> = (0..rows * cols)
+        .map(|i| {
+            let (x, y) = ((i % cols) as f64, (i / cols) as f64);
+            // Holes where a hash of the cell falls low: about 3 %.
+            if (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 58 == 0 {
+                return f64::NAN;
+            }
+            1.5 * (x * 0.07).sin() * (y * 0.05).cos() + 0.04 * (x * 0.9 + y * 1.3).sin()
+        })
+        .collect();
+    let t = Terrain::new(Grid::new(rows, cols, 0.5, [0.0, 0.0], z).unwrap());
+    let sources = [(150, 128), (10, 10), (290, 250)];
+    let sources: Vec<_> = sources
+        .into_iter()
+        .filter(|&(r, c)| {
+            t.layers.slope_deg(r * cols + c) <= 30.0 && !t.grid.heights()[r * cols + c].is_nan()
+        })
+        .collect();
+    assert!(!sources.is_empty());
+    for model in [CostModel::ReferenceV1, CostModel::TimeV1] {
+        for bound in [None, Some(40.0)] {
+            let req = PlanRequest {
+                start: Some(Location::cell(sources[0].0 as i64, sources[0].1 as i64)),
+                goal: Some(Location::cell(sources[0].0 as i64, sources[0].1 as i64)),
+                cost: CostSpec {
+                    model,
+                    ..CostSpec::default()
+                },
+                waypoints: 30,
+                ..PlanRequest::default()
+            };
+            let Prepared::Grid(setup) = plan::prepare(&t, &req).unwrap() else {
+                panic!("a grid setup")
+            };
+            let run = |threads| {
+                let until = Until {
+                    max_cost: bound,
+                    threads,
+                    ..Until::default()
+                };
+                cost_to_come(&t, &setup, &sources, &until, &Budget::default()).unwrap()
+            };
+            let one = run(1);
+            assert!(one.cost.iter().filter(|c| c.is_finite()).count() > 1000);
+            for threads in 2..=4 {
+                assert!(
+                    same(&one, &run(threads)),
+                    "{model:?} {bound:?}: {threads} threads differ"
+                );
+            }
+            if model == CostModel::ReferenceV1 {
+                codes_follow_the_rule(&t, &setup, &one, &sources).unwrap();
+            }
+        }
+    }
+}
+
+/// A cost-distance search under way stops within 100 ms of a cancel, saying so,
+/// on the default threads, one, and more than the machine may have.
 #[test]
 fn a_running_cost_distance_search_stops_soon_after_cancel() {
     use rover_planner::plan::StopReason;
@@ -242,20 +430,29 @@ fn a_running_cost_distance_search_stops_soon_after_cancel() {
     let Prepared::Grid(setup) = plan::prepare(&t, &req).unwrap() else {
         panic!("a grid setup")
     };
-    let budget = Budget::default();
-    let (cancel, progress) = (budget.cancel.clone(), budget.progress.clone());
-    let canceller = std::thread::spawn(move || {
-        while progress.get() == 0 {
-            std::thread::sleep(Duration::from_millis(1));
-        }
-        let at = Instant::now();
-        cancel.cancel();
-        at
-    });
-    let res = cost_to_come(&t, &setup, &[(0, 0)], &Until::default(), &budget);
-    let stopped_at = Instant::now();
-    let cancelled_at = canceller.join().unwrap();
-    assert_eq!(res.err(), Some(StopReason::Cancelled));
-    let took = stopped_at.duration_since(cancelled_at);
-    assert!(took < Duration::from_millis(100), "{took:?}");
+    for threads in [0, 1, 3] {
+        let budget = Budget::default();
+        let (cancel, progress) = (budget.cancel.clone(), budget.progress.clone());
+        let canceller = std::thread::spawn(move || {
+            while progress.get() == 0 {
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            let at = Instant::now();
+            cancel.cancel();
+            at
+        });
+        let until = Until {
+            threads,
+            ..Until::default()
+        };
+        let res = cost_to_come(&t, &setup, &[(0, 0)], &until, &budget);
+        let stopped_at = Instant::now();
+        let cancelled_at = canceller.join().unwrap();
+        assert_eq!(res.err(), Some(StopReason::Cancelled), "{threads} threads");
+        let took = stopped_at.duration_since(cancelled_at);
+        assert!(
+            took < Duration::from_millis(100),
+            "{threads} threads: {took:?}"
+        );
+    }
 }

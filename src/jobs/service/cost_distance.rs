@@ -53,7 +53,7 @@ pub(super) fn reachability(
     let from = sources(p);
     let until = Until {
         max_cost,
-        settled: Vec::new(),
+        ..Until::default()
     };
     let raster = cost_to_come(terrain, p, &from, &until, budget).map_err(stopped)?;
     let g = &terrain.grid;

@@ -46,6 +46,7 @@ pub fn matrix(
     let until = Until {
         max_cost: None,
         settled: targets.to_vec(),
+        ..Until::default()
     };
     for &s in sources {
         let raster = cost_to_come(terrain, p, &[s], &until, budget)?;

@@ -20,6 +20,7 @@ use crate::plan::cost::MOVES;
 use crate::plan::request::Algorithm;
 use crate::plan::search::{self, Budget, Outcome, SearchSpace, Settings, StopReason, Visit};
 use crate::terrain::Terrain;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// The cost-to-come of every cell (row 0 = south), `INFINITY` where no source
 /// reaches it (or beyond `max_cost`), and per cell the move its cheapest path
@@ -62,6 +63,11 @@ pub struct Until {
     pub max_cost: Option<f64>,
     /// Stop once all of these are settled (a matrix's targets); empty: never.
     pub settled: Vec<(usize, usize)>,
+    /// Threads a search without targets under a symmetric model (`reference-v1`,
+    /// `time-v1`, no zones) settles each bucket on
+    /// ([`search::parallel`]); 0: [`search::default_threads`]. The result is the
+    /// same on any number. Other searches run on the calling thread alone.
+    pub threads: usize,
 }
 
 /// The grid joined to a virtual state (index `cells`) with an edge to each source
@@ -75,8 +81,9 @@ struct Sources<'a, O: MoveCost> {
     edges: Vec<(u32, f64)>,
     /// Per cell, whether it is a target still to settle (empty without targets).
     targets: Vec<bool>,
-    /// Targets not yet settled: the search is over at 0.
-    left: std::cell::Cell<usize>,
+    /// Targets not yet settled: the search is over at 0 (atomic only so that the
+    /// space may be shared by the parallel settle, which has no targets).
+    left: AtomicUsize,
     /// No cell whose search cost is above this is wanted.
     cutoff: f64,
     /// With a bound under a model with a potential (`energy-v1`): per cell, the
@@ -164,8 +171,7 @@ impl<O: MoveCost> SearchSpace for Sources<'_, O> {
     /// Called once per settled state: counts the targets down.
     fn is_goal(&self, state: u32) -> bool {
         if self.targets.get(state as usize) == Some(&true) {
-            self.left.set(self.left.get() - 1);
-            return self.left.get() == 0;
+            return self.left.fetch_sub(1, Ordering::Relaxed) == 1;
         }
         false
     }
@@ -222,6 +228,12 @@ impl<O: MoveCost> SearchSpace for Sources<'_, O> {
     fn settle_width(&self) -> Option<f64> {
         let w = 0.5 * self.least;
         (self.targets.is_empty() && w > 0.0 && w.is_finite()).then_some(w)
+    }
+
+    /// A grid move's code seen from its other end: the opposite offset.
+    #[inline(always)]
+    fn reversed(&self, code: u8) -> u8 {
+        if code < 25 { 24 - code } else { code }
     }
 
     #[inline(always)]
@@ -345,7 +357,7 @@ fn reach_with<O: MoveCost>(
         cells: n as u32,
         edges,
         targets,
-        left: std::cell::Cell::new(left),
+        left: AtomicUsize::new(left),
         cutoff,
         bound,
         cols: grid.cols(),
@@ -354,7 +366,17 @@ fn reach_with<O: MoveCost>(
         weight: 1.0,
         consistent: true,
     };
-    let report = search::best_first(&space, n as u32, SOURCE, settings, budget);
+    // Bucket by bucket on several threads where the space allows (see `Until`).
+    let parallel = O::SYMMETRIC && space.settle_width().is_some();
+    let report = if parallel {
+        let threads = match until.threads {
+            0 => search::default_threads(),
+            t => t,
+        };
+        search::settle_all(&space, n as u32, SOURCE, threads, budget)
+    } else {
+        search::best_first(&space, n as u32, SOURCE, settings, budget)
+    };
     // The last target to settle ends the search before it is marked closed.
     let last = match &report.outcome {
         Outcome::Stopped(reason) => return Err(*reason),

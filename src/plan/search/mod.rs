@@ -10,13 +10,15 @@
 //! The files, each using only those before it: `space` (what a node type
 //! implements), `budget` (limits and cancellation), `words` (the dense layout's
 //! cost words), `store` (per-state bookkeeping, dense or sparse), `report` (what a
-//! search hands back), `queue` (open lists), `settle` (the bucket list of a raster-wide Dijkstra), `engine` ([`best_first`]) and `bidir`
-//! (the same A* from both ends). This file only names their public items here, so
+//! search hands back), `queue` (open lists), `settle` (the bucket list of a raster-wide Dijkstra), `engine` ([`best_first`]),
+//! `parallel` (that Dijkstra with each bucket settled on several threads) and
+//! `bidir` (the same A* from both ends). This file only names their public items here, so
 //! `plan::search::X` is the one path callers use.
 
 pub mod bidir;
 mod budget;
 mod engine;
+pub mod parallel;
 pub mod queue;
 mod report;
 pub mod settle;
@@ -26,6 +28,7 @@ mod words;
 
 pub use budget::{Budget, CancelToken, Progress, StopReason};
 pub use engine::{Settings, best_first};
+pub use parallel::{default_threads, settle_all};
 pub use report::{Outcome, Report};
 pub(crate) use space::{EveryMove, mask8, prefetch};
 pub use space::{SearchSpace, Visit};

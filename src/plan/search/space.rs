@@ -103,6 +103,14 @@ pub trait SearchSpace {
     fn settle_width(&self) -> Option<f64> {
         None
     }
+
+    /// For the parallel settle ([`parallel`](super::parallel)) of a reversible
+    /// space: the payload a state keeps when its cost comes over the reverse of a
+    /// move that [`SearchSpace::expand`] offers it with payload `p`. Default: `p`.
+    #[inline(always)]
+    fn reversed(&self, p: Self::Payload) -> Self::Payload {
+        p
+    }
 }
 
 /// What a search does with the moves out of a state ([`SearchSpace::expand_into`]).
