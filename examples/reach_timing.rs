@@ -6,7 +6,9 @@
 //! cargo run --release --example reach_timing -- '{"generator":"fractal","rows":2048,"cols":2048,"cell_size":0.5,"seed":7}' [OUT_DIR]
 //!
 //! `RUNS=n` (default 5) repeats the search and reports the fastest (wall clock,
-//! and apart the least process CPU time, which a loaded machine moves less). With OUT_DIR it
+//! and apart the least process CPU time, which a loaded machine moves less).
+//! `THREADS=n` sets the search's threads (`Until::threads`; default 0, the
+//! machine's). With OUT_DIR it
 //! writes there, raw little-endian f64, row-major (row 0 = south):
 //! - `meta.json`: rows, cols, cell_size, the source cell, the move order;
 //! - `cell_costs.f64`: per cell, the cost surface MCP takes, `cell_size * (1 + k (1 -
@@ -93,6 +95,14 @@ fn main() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(5);
+    let threads: usize = std::env::var("THREADS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0);
+    let until = Until {
+        threads,
+        ..Until::default()
+    };
     let (mut best, mut best_cpu, mut out) = (f64::INFINITY, f64::INFINITY, None);
     for _ in 0..runs.max(1) {
         let (t0, c0) = (Instant::now(), cpu_s());
@@ -100,7 +110,7 @@ fn main() {
             &terrain,
             &setup,
             &[src],
-            &Until::default(),
+            &until,
             &Budget::default(),
         )
         .expect("no budget to run out");
@@ -111,7 +121,7 @@ fn main() {
     let r = out.expect("one run");
     let reached = r.cost.iter().filter(|c| c.is_finite()).count();
     println!(
-        "reach_s {best:.6} cpu_s {best_cpu:.6} rows {rows} cols {cols} source {} {} expanded {} reached {reached}",
+        "reach_s {best:.6} cpu_s {best_cpu:.6} threads {threads} rows {rows} cols {cols} source {} {} expanded {} reached {reached}",
         src.0, src.1, r.expanded
     );
     let Some(dir) = args.get(2) else { return };

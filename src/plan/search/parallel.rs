@@ -337,7 +337,6 @@ impl<S: SearchSpace<Payload = u8> + Sync> Crew<'_, S> {
         if S::PRUNES && self.space.pruned(s, g) {
             return false;
         }
-        let here = self.payload[s as usize].load(Ordering::Relaxed);
         let mut v = Settle {
             crew: self,
             ring,
@@ -345,7 +344,9 @@ impl<S: SearchSpace<Payload = u8> + Sync> Crew<'_, S> {
             g,
             from: None,
         };
-        self.space.expand_into(s, &here, &mut v);
+        // Its own payload is what this expansion finds; reading it would be a
+        // cache miss for nothing (the space's expansion does not look at it).
+        self.space.expand_into(s, &0, &mut v);
         let from = v.from;
         if !self.from_start(s, w) {
             debug_assert!(from.is_some(), "no predecessor of state {s}");
@@ -468,7 +469,8 @@ impl<S: SearchSpace<Payload = u8> + Sync> Visit<u8> for Start<'_, '_, S> {
 /// `start_payload`), on `threads` threads (this one and `threads - 1` scoped
 /// ones, fewer where they cannot be started): the report of [`super::best_first`]
 /// with the costs bit for bit, the payloads by the rule in the module's doc. A
-/// state costing more than [`SearchSpace::cost_cutoff`] is not expanded.
+/// state costing more than [`SearchSpace::cost_cutoff`] is not expanded. The
+/// space's expansions are handed payload 0, so they must not depend on it.
 pub fn settle_all<S: SearchSpace<Payload = u8> + Sync>(
     space: &S,
     start: u32,
