@@ -11,7 +11,8 @@
 //! implements), `budget` (limits and cancellation), `words` (the dense layout's
 //! cost words), `store` (per-state bookkeeping, dense or sparse), `report` (what a
 //! search hands back), `queue` (open lists), `settle` (the bucket list of a raster-wide Dijkstra), `engine` ([`best_first`]),
-//! `parallel` (that Dijkstra with each bucket settled on several threads) and
+//! `rings` and `parallel` (that Dijkstra with each bucket settled on several
+//! threads) and
 //! `bidir` (the same A* from both ends). This file only names their public items here, so
 //! `plan::search::X` is the one path callers use.
 
@@ -21,6 +22,7 @@ mod engine;
 pub mod parallel;
 pub mod queue;
 mod report;
+mod rings;
 pub mod settle;
 mod space;
 mod store;

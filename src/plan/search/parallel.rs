@@ -22,13 +22,15 @@
 //! count are the same on any number of threads, one included.
 
 use super::budget::{Budget, StopReason};
-use super::queue::{LAST_BUCKET, next_set_bucket};
+use super::queue::LAST_BUCKET;
 use super::report::{Outcome, Report};
+use super::rings::{Barrier, Breaker, NONE, Ring};
 use super::space::{SearchSpace, Visit, each_bit, mask8, prefetch};
 use super::store::Book;
 use super::words::{CLOSED_BIT, Words, atomic, atomic_bytes, improves, mark, rec_g};
-use std::sync::RwLock;
 use std::sync::atomic::{AtomicBool, AtomicU8, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Mutex, RwLock};
+use std::time::{Duration, Instant};
 
 /// The most threads a search takes unless told otherwise: past that the states of
 /// a bucket are too few to share (a Dijkstra front is a ring of cells).
@@ -42,150 +44,72 @@ pub fn default_threads() -> usize {
         .min(MAX_DEFAULT_THREADS)
 }
 
-/// Buckets in a thread's ring: keys up to this many buckets above the current one
-/// are filed directly (a grid move costs a few).
-const RING: usize = 1 << 8;
-
 /// States a thread takes from a list at a time: few enough that the threads end
 /// a bucket together, enough that the shared cursor is rarely contended.
 const CHUNK: usize = 64;
-
-/// Spins at a barrier before each wait yields the core (the machine may be
-/// shared, and the thread being waited for descheduled).
-const SPINS: u32 = 1 << 10;
-
-/// No bucket: a thread's ring is empty.
-const NONE: u64 = u64::MAX;
 
 /// A value on a cache line of its own (two, for the adjacent-line prefetcher).
 #[repr(align(128))]
 struct Padded<T>(T);
 
-/// A barrier that spins before it yields, and that a thread which panics breaks
-/// (so the others stop instead of waiting forever).
-struct Barrier {
-    arrived: AtomicUsize,
-    round: AtomicUsize,
-    /// Threads taking part (less the ones that could not be started).
-    parties: AtomicUsize,
-    broken: AtomicBool,
+/// Buckets over which thread 0 weighs its waits at the barriers.
+const WINDOW: u32 = 64;
+
+/// Thread 0's watch on the barriers: where it spends most of a window waiting
+/// although the buckets were large enough to share, the other threads are not
+/// getting a core (the machine is busy with other work), and every bucket waits
+/// for them: they retire, and thread 0 goes on alone, as fast as one thread goes.
+struct Watch {
+    on: bool,
+    /// Tests only: retire after this many buckets whatever the waits.
+    force: Option<u32>,
+    buckets: u32,
+    /// States of the window's buckets (as thread 0 estimates them: its own
+    /// list's times the threads), the time waited, and when the window began.
+    states: usize,
+    waited: Duration,
+    since: Instant,
 }
 
-impl Barrier {
-    fn new(parties: usize) -> Self {
+impl Watch {
+    fn new(on: bool, force: Option<u32>) -> Self {
         Self {
-            arrived: AtomicUsize::new(0),
-            round: AtomicUsize::new(0),
-            parties: AtomicUsize::new(parties),
-            broken: AtomicBool::new(false),
+            on,
+            force,
+            buckets: 0,
+            states: 0,
+            waited: Duration::ZERO,
+            since: Instant::now(),
         }
     }
 
-    /// Waits for every party; false where the barrier is broken.
-    fn wait(&self) -> bool {
-        let round = self.round.load(Ordering::Acquire);
-        if self.arrived.fetch_add(1, Ordering::AcqRel) + 1 == self.parties.load(Ordering::Acquire) {
-            self.arrived.store(0, Ordering::Relaxed);
-            self.round.store(round + 1, Ordering::Release);
-        } else {
-            let mut spins = 0;
-            while self.round.load(Ordering::Acquire) == round {
-                if self.broken.load(Ordering::Relaxed) {
-                    return false;
-                }
-                if spins < SPINS {
-                    spins += 1;
-                    std::hint::spin_loop();
-                } else {
-                    std::thread::yield_now();
-                }
-            }
+    /// The barrier's wait, timed.
+    fn wait(&mut self, barrier: &Barrier) -> bool {
+        if !self.on {
+            return barrier.wait();
         }
-        !self.broken.load(Ordering::Relaxed)
-    }
-}
-
-/// Breaks the barrier if its thread unwinds.
-struct Breaker<'a>(&'a Barrier);
-
-impl Drop for Breaker<'_> {
-    fn drop(&mut self) {
-        if std::thread::panicking() {
-            self.0.broken.store(true, Ordering::Relaxed);
-        }
-    }
-}
-
-/// One thread's queued states by bucket: buckets `from .. from + RING` at their
-/// bucket modulo the ring, later ones in an overflow list.
-struct Ring {
-    slots: Vec<Vec<u32>>,
-    bits: [u64; RING / 64],
-    overflow: Vec<(u64, u32)>,
-    overflow_min: u64,
-    /// The current bucket: nothing queued here is below it.
-    from: u64,
-}
-
-impl Ring {
-    fn new() -> Self {
-        Self {
-            slots: (0..RING).map(|_| Vec::new()).collect(),
-            bits: [0; RING / 64],
-            overflow: Vec::new(),
-            overflow_min: NONE,
-            from: 0,
-        }
+        let t0 = Instant::now();
+        let ok = barrier.wait();
+        self.waited += t0.elapsed();
+        ok
     }
 
-    #[inline(always)]
-    fn file(&mut self, b: u64, state: u32) {
-        debug_assert!(b >= self.from);
-        if b - self.from >= RING as u64 {
-            self.overflow.push((b, state));
-            self.overflow_min = self.overflow_min.min(b);
-            return;
+    /// At a window's end: whether to go on alone (else a new window begins).
+    fn alone(&mut self) -> bool {
+        if !self.on {
+            return false;
         }
-        let slot = (b as usize) & (RING - 1);
-        self.slots[slot].push(state);
-        self.bits[slot / 64] |= 1 << (slot % 64);
-    }
-
-    /// The first bucket with states queued here ([`NONE`] if none).
-    fn first(&self) -> u64 {
-        let here = (self.from as usize) & (RING - 1);
-        let ring = if self.bits[here / 64] >> (here % 64) & 1 != 0 {
-            Some(self.from)
-        } else {
-            next_set_bucket(&self.bits, self.from)
-        };
-        ring.unwrap_or(NONE).min(self.overflow_min)
-    }
-
-    /// Makes `b` (no later than [`Ring::first`]) current and swaps its states into
-    /// `into` (empty), which leaves its allocation to the ring.
-    fn take(&mut self, b: u64, into: &mut Vec<u32>) {
-        debug_assert!(b >= self.from && b <= self.first() && into.is_empty());
-        self.from = b;
-        let slot = (b as usize) & (RING - 1);
-        if self.bits[slot / 64] >> (slot % 64) & 1 != 0 {
-            std::mem::swap(into, &mut self.slots[slot]);
-            self.bits[slot / 64] &= !(1 << (slot % 64));
+        self.buckets += 1;
+        if self.force.is_some_and(|f| self.buckets >= f) {
+            return true;
         }
-        if self.overflow_min == b {
-            let mut rest = std::mem::take(&mut self.overflow);
-            self.overflow_min = NONE;
-            for (kb, state) in rest.drain(..) {
-                if kb == b {
-                    into.push(state);
-                } else {
-                    self.file(kb, state);
-                }
-            }
-            if self.overflow.is_empty() {
-                self.overflow = rest;
-            }
+        if self.buckets < WINDOW || self.force.is_some() {
+            return false;
         }
+        let shared = self.states >= WINDOW as usize * 4 * CHUNK;
+        let waiting = self.waited.as_secs_f64() > 0.5 * self.since.elapsed().as_secs_f64();
+        *self = Self::new(true, None);
+        shared && waiting
     }
 }
 
@@ -210,6 +134,11 @@ struct Crew<'a, S> {
     /// Why the search stops ([`stop_code`]); 0 to go on.
     stop: AtomicU8,
     expanded: AtomicU64,
+    /// Set by thread 0 for the helpers to hand their rings over and leave.
+    retire: AtomicBool,
+    handoff: Mutex<Vec<(u64, u32)>>,
+    /// Tests only: thread 0 goes on alone after this many buckets.
+    force_alone: Option<u32>,
 }
 
 fn stop_code(r: StopReason) -> u8 {
@@ -247,30 +176,45 @@ impl<S: SearchSpace<Payload = u8> + Sync> Crew<'_, S> {
         let _breaker = Breaker(&self.barrier);
         let threads = self.lists.len();
         let mut mine = 0;
+        let mut watch = Watch::new(threads > 1 && t == 0, self.force_alone);
         loop {
             self.next[t].0.store(ring.first(), Ordering::Relaxed);
             if t == 0 {
                 self.poll();
+                if watch.alone() {
+                    self.retire.store(true, Ordering::Relaxed);
+                }
             }
             // Everyone's next bucket and the stop are agreed here; each thread
             // reads them before the next barrier, and nothing writes them until
             // every thread is past it.
-            if !self.barrier.wait() || self.stop.load(Ordering::Relaxed) != 0 {
+            if !watch.wait(&self.barrier) || self.stop.load(Ordering::Relaxed) != 0 {
                 break;
+            }
+            if self.retire.load(Ordering::Relaxed) {
+                if t != 0 {
+                    self.hand_over(t, ring);
+                    return mine;
+                }
+                self.take_over(ring);
+                watch = Watch::new(false, None);
+                continue;
             }
             let b = self.next.iter().map(|n| n.0.load(Ordering::Relaxed)).min();
             let Some(b) = b.filter(|&b| b != NONE) else {
                 break;
             };
-            {
+            let states = {
                 let mut list = self.lists[t].write().unwrap_or_else(|e| e.into_inner());
                 list.clear();
                 ring.take(b, &mut list);
-            }
+                list.len()
+            };
             self.cursors[t].0.store(0, Ordering::Relaxed);
-            if !self.barrier.wait() {
+            if !watch.wait(&self.barrier) {
                 break;
             }
+            watch.states += states * threads;
             let before = mine;
             for k in 0..threads {
                 let owner = (t + k) % threads;
@@ -292,6 +236,30 @@ impl<S: SearchSpace<Payload = u8> + Sync> Crew<'_, S> {
             self.expanded.fetch_add(mine - before, Ordering::Relaxed);
         }
         mine
+    }
+
+    /// A helper's last act: its ring to thread 0, then the barrier thread 0 waits
+    /// at for all of them.
+    fn hand_over(&self, t: usize, ring: &mut Ring) {
+        self.next[t].0.store(NONE, Ordering::Relaxed);
+        self.lists[t]
+            .write()
+            .unwrap_or_else(|e| e.into_inner())
+            .clear();
+        ring.drain_into(&mut self.handoff.lock().unwrap_or_else(|e| e.into_inner()));
+        self.barrier.wait();
+    }
+
+    /// Thread 0 goes on alone: it waits for the helpers' rings and files their
+    /// states in its own (all at or after the current bucket).
+    fn take_over(&self, ring: &mut Ring) {
+        self.barrier.wait();
+        self.barrier.parties.store(1, Ordering::Release);
+        self.retire.store(false, Ordering::Relaxed);
+        let mut handed = self.handoff.lock().unwrap_or_else(|e| e.into_inner());
+        for (b, s) in handed.drain(..) {
+            ring.file(b, s);
+        }
     }
 
     /// Publishes the progress and decides whether to stop (thread 0, between
@@ -478,6 +446,18 @@ pub fn settle_all<S: SearchSpace<Payload = u8> + Sync>(
     threads: usize,
     budget: &Budget,
 ) -> Report<u8> {
+    settle_all_on(space, start, start_payload, threads, budget, None)
+}
+
+/// [`settle_all`], with the helpers retiring after `force_alone` buckets if given.
+fn settle_all_on<S: SearchSpace<Payload = u8> + Sync>(
+    space: &S,
+    start: u32,
+    start_payload: u8,
+    threads: usize,
+    budget: &Budget,
+    force_alone: Option<u32>,
+) -> Report<u8> {
     assert!(
         S::REVERSIBLE && !S::SPARSE,
         "the parallel settle needs a reversible dense space"
@@ -510,6 +490,9 @@ pub fn settle_all<S: SearchSpace<Payload = u8> + Sync>(
             cursors: (0..threads).map(|_| Padded(AtomicUsize::new(0))).collect(),
             stop: AtomicU8::new(0),
             expanded: AtomicU64::new(0),
+            retire: AtomicBool::new(false),
+            handoff: Mutex::new(Vec::new()),
+            force_alone,
         };
         // The start, closed at cost 0 and expanded here (the engine's first pop).
         crew.words[start as usize].store(CLOSED_BIT, Ordering::Relaxed);
@@ -575,5 +558,131 @@ pub fn settle_all<S: SearchSpace<Payload = u8> + Sync>(
             payload,
             start,
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::search::{Settings, best_first};
+
+    /// The eight moves, straight first; `OPPOSITE[m]` is the reverse of `m`.
+    const MOVES: [(isize, isize); 8] = [
+        (0, 1),
+        (1, 0),
+        (0, -1),
+        (-1, 0),
+        (1, 1),
+        (1, -1),
+        (-1, 1),
+        (-1, -1),
+    ];
+    const OPPOSITE: [u8; 8] = [2, 3, 0, 1, 7, 6, 5, 4];
+
+    /// A lattice whose move a -> b costs `len * (1 + w[a] + w[b])`, the same bits
+    /// both ways; a NaN weight is a hole. Payload: the move's index.
+    struct Lattice {
+        rows: usize,
+        cols: usize,
+        w: Vec<f64>,
+    }
+
+    impl SearchSpace for Lattice {
+        type Payload = u8;
+        fn num_states(&self) -> usize {
+            self.rows * self.cols
+        }
+        fn heuristic(&self, _: u32, _: &u8) -> f64 {
+            0.0
+        }
+        fn is_goal(&self, _: u32) -> bool {
+            false
+        }
+        fn expand(&self, s: u32, _: &u8, emit: &mut impl FnMut(u32, f64, u8)) {
+            let (r, c) = (s as usize / self.cols, s as usize % self.cols);
+            for (m, &(dr, dc)) in MOVES.iter().enumerate() {
+                let (nr, nc) = (r as isize + dr, c as isize + dc);
+                if nr < 0 || nc < 0 || nr as usize >= self.rows || nc as usize >= self.cols {
+                    continue;
+                }
+                let j = nr as usize * self.cols + nc as usize;
+                let len = if m < 4 { 1.0 } else { std::f64::consts::SQRT_2 };
+                let step = len * (1.0 + (self.w[s as usize] + self.w[j]));
+                if step.is_finite() {
+                    emit(j as u32, step, m as u8);
+                }
+            }
+        }
+        const REVERSIBLE: bool = true;
+        fn settle_width(&self) -> Option<f64> {
+            Some(0.5)
+        }
+        fn reversed(&self, m: u8) -> u8 {
+            OPPOSITE[m as usize]
+        }
+    }
+
+    fn lattice(rows: usize, cols: usize, seed: u64) -> Lattice {
+        let mut x = seed;
+        let w = (0..rows * cols)
+            .map(|_| {
+                x = x
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let u = (x >> 11) as f64 / (1u64 << 53) as f64;
+                if u < 0.05 { f64::NAN } else { 3.0 * u }
+            })
+            .collect();
+        Lattice { rows, cols, w }
+    }
+
+    /// Costs, payloads and the expansion count of every state.
+    fn raster(r: &Report<u8>, n: usize) -> (Vec<u64>, Vec<Option<u8>>, u64) {
+        let costs = (0..n as u32).map(|s| r.g(s).to_bits()).collect();
+        let payloads = (0..n as u32).map(|s| r.payload(s)).collect();
+        (costs, payloads, r.expanded)
+    }
+
+    /// On 1 to 4 threads, and with the helpers retiring part way: the costs of the
+    /// ordered search bit for bit, the same payloads, each by the rule (the first
+    /// move, in the space's order, from a settled neighbour that gives the cost).
+    #[test]
+    fn any_threads_and_a_retirement_give_the_ordered_costs_and_the_same_payloads() {
+        let b = Budget::default();
+        for seed in 1..6 {
+            let space = lattice(61, 47, seed);
+            let n = space.num_states();
+            let start = (n / 2) as u32;
+            if space.w[start as usize].is_nan() {
+                continue;
+            }
+            let ordered = best_first(&space, start, 9, Settings::default(), &b);
+            let one = raster(&settle_all(&space, start, 9, 1, &b), n);
+            for s in 0..n as u32 {
+                assert_eq!(
+                    one.0[s as usize],
+                    ordered.g(s).to_bits(),
+                    "seed {seed} state {s}"
+                );
+            }
+            for (threads, alone) in [(2, None), (3, None), (4, None), (2, Some(3)), (3, Some(40))] {
+                let r = settle_all_on(&space, start, 9, threads, &b, alone);
+                assert!(
+                    raster(&r, n) == one,
+                    "seed {seed}: {threads} threads, alone {alone:?}"
+                );
+            }
+            for s in (0..n as u32).filter(|&s| s != start && one.1[s as usize].is_some()) {
+                let g = f64::from_bits(one.0[s as usize]);
+                let mut first = None;
+                space.expand(s, &0, &mut |j, step, m| {
+                    let gj = f64::from_bits(one.0[j as usize]);
+                    if first.is_none() && (j == start || gj > 0.0) && gj + step == g {
+                        first = Some(OPPOSITE[m as usize]);
+                    }
+                });
+                assert_eq!(first, one.1[s as usize], "seed {seed} state {s}");
+            }
+        }
     }
 }
