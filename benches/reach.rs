@@ -7,6 +7,9 @@
 //!
 //! cargo bench --bench reach
 //!
+//! `rover_planner_cost_to_come` runs on the default threads (the machine's, at
+//! most 4), `_1_thread` on one.
+//!
 //! Exactness is checked before anything is timed: at 256^2 every cell against an
 //! independent Dijkstra below (a binary heap over the move costs recomputed from
 //! the layers, as `benches/grid_planners.rs`'s peer does), and at each timed size a
@@ -51,10 +54,19 @@ fn setup(t: &Terrain) -> ((usize, usize), GridSetup) {
     }
 }
 
-fn raster(t: &Terrain, p: &GridSetup, s: (usize, usize)) -> Vec<f64> {
-    cost_to_come(t, p, &[s], &Until::default(), &Budget::default())
+/// The raster on `threads` threads (0: the default, the machine's).
+fn raster_on(t: &Terrain, p: &GridSetup, s: (usize, usize), threads: usize) -> Vec<f64> {
+    let until = Until {
+        threads,
+        ..Until::default()
+    };
+    cost_to_come(t, p, &[s], &until, &Budget::default())
         .expect("no budget to run out")
         .cost
+}
+
+fn raster(t: &Terrain, p: &GridSetup, s: (usize, usize)) -> Vec<f64> {
+    raster_on(t, p, s, 0)
 }
 
 /// Plain Dijkstra over `reference-v1`'s moves: 8-connected, 30 deg, no corner
@@ -160,6 +172,9 @@ fn bench(c: &mut Criterion) {
             .measurement_time(Duration::from_secs(if n > 1024 { 15 } else { 5 }));
         g.bench_function("rover_planner_cost_to_come", |b| {
             b.iter(|| black_box(raster(&t, &p, s)))
+        });
+        g.bench_function("rover_planner_cost_to_come_1_thread", |b| {
+            b.iter(|| black_box(raster_on(&t, &p, s, 1)))
         });
         g.finish();
     }

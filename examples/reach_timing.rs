@@ -106,14 +106,8 @@ fn main() {
     let (mut best, mut best_cpu, mut out) = (f64::INFINITY, f64::INFINITY, None);
     for _ in 0..runs.max(1) {
         let (t0, c0) = (Instant::now(), cpu_s());
-        let r = cost_to_come(
-            &terrain,
-            &setup,
-            &[src],
-            &until,
-            &Budget::default(),
-        )
-        .expect("no budget to run out");
+        let r = cost_to_come(&terrain, &setup, &[src], &until, &Budget::default())
+            .expect("no budget to run out");
         best = best.min(t0.elapsed().as_secs_f64());
         best_cpu = best_cpu.min(cpu_s() - c0);
         out = Some(r);

@@ -316,7 +316,7 @@ impl<S: SearchSpace<Payload = u8> + Sync> Crew<'_, S> {
         // cache miss for nothing (the space's expansion does not look at it).
         self.space.expand_into(s, &0, &mut v);
         let from = v.from;
-        if !self.from_start(s, w) {
+        if !self.given_by_start(s, w) {
             debug_assert!(from.is_some(), "no predecessor of state {s}");
             if let Some(p) = from {
                 self.payload[s as usize].store(p, Ordering::Relaxed);
@@ -327,7 +327,7 @@ impl<S: SearchSpace<Payload = u8> + Sync> Crew<'_, S> {
 
     /// Whether the start's own move gives `s` its cost (word `w`).
     #[inline(always)]
-    fn from_start(&self, s: u32, w: u64) -> bool {
+    fn given_by_start(&self, s: u32, w: u64) -> bool {
         w <= self.start_max
             && self
                 .by_start
