@@ -55,7 +55,13 @@ struct Padded<T>(T);
 /// Buckets over which thread 0 weighs its waits at the barriers.
 const WINDOW: u32 = 64;
 
-/// Thread 0's watch on the barriers: where it spends most of a window waiting
+/// The share of a window's time thread 0 may wait at the barriers before the
+/// helpers retire. With the cores to itself it should wait little (a bucket's
+/// last chunk, a few per cent by estimate, not measured); at 0.5 a compile on the
+/// other core left two threads some 15 % slower than one on this 2-core box.
+const MOST_WAITING: f64 = 0.25;
+
+/// Thread 0's watch on the barriers: where it spends much of a window waiting
 /// although the buckets were large enough to share, the other threads are not
 /// getting a core (the machine is busy with other work), and every bucket waits
 /// for them: they retire, and thread 0 goes on alone, as fast as one thread goes.
@@ -107,7 +113,7 @@ impl Watch {
             return false;
         }
         let shared = self.states >= WINDOW as usize * 4 * CHUNK;
-        let waiting = self.waited.as_secs_f64() > 0.5 * self.since.elapsed().as_secs_f64();
+        let waiting = self.waited.as_secs_f64() > MOST_WAITING * self.since.elapsed().as_secs_f64();
         *self = Self::new(true, None);
         shared && waiting
     }
