@@ -26,6 +26,11 @@
 //! than the whole grid move into each of its cells). With a footprint, cells too
 //! near a closed one for a rover's nearest cell are left out too
 //! ([`super::footprint::core`]).
+//!
+//! Its moves are those SE(2) motion can make: a diagonal needs its four cells open
+//! (no corner cutting, as on the plain grid), and an orthogonal move an open square
+//! of four cells on one side of it ([`Reverse::square_beside`]), so a corridor one
+//! cell wide is closed here as it is to SE(2).
 
 use super::ground::{Ground, Limits};
 use crate::plan::search::{self, Budget, Outcome, Report, SearchSpace, Settings, StopReason};
@@ -97,6 +102,28 @@ impl Reverse<'_, '_> {
         (self.ground.rows * self.ground.cols) as u32
     }
 
+    /// Whether the orthogonal move from (r, c) by (dr, dc) has an open square of four
+    /// cells on one side or the other. A pose off the cell-centre lines is read
+    /// ([`Ground::probe`]) from the four cells around it, all of which must be open,
+    /// so SE(2) motion between two cells crosses such a square, and its nearest cell
+    /// changes only between two corners of one. A corridor one cell wide, which the
+    /// plain grid threads, is closed to it: without this rule the heuristic led the
+    /// SE(2) search into such corridors, where it flooded every heading of every cell
+    /// before it (the lidar DEM at 25 degrees: 1.18 M expansions instead of ~25 k).
+    #[inline]
+    fn square_beside(&self, r: isize, c: isize, dr: isize, dc: isize) -> bool {
+        let g = self.ground;
+        let (rows, cols) = (g.rows as isize, g.cols as isize);
+        let open = |r: isize, c: isize| {
+            r >= 0 && c >= 0 && r < rows && c < cols && g.passable((r * cols + c) as usize)
+        };
+        // The two cells beside the move on each side (across it: (dc, dr) rotated).
+        let (sr, sc) = (dc, dr);
+        [1, -1]
+            .into_iter()
+            .any(|k| open(r + k * sr, c + k * sc) && open(r + dr + k * sr, c + dc + k * sc))
+    }
+
     /// Whether a move may end in cell `j`.
     #[inline]
     fn enters(&self, j: usize) -> bool {
@@ -162,6 +189,9 @@ impl SearchSpace for Reverse<'_, '_> {
                 && !(ground.passable((i as isize + dc) as usize)
                     && ground.passable((i as isize + dr * cols) as usize))
             {
+                continue;
+            }
+            if !diagonal && !self.square_beside(r, c, dr, dc) {
                 continue;
             }
             let b = end(surf[j]);
@@ -452,5 +482,42 @@ mod tests {
         }
         assert!(exact_elsewhere >= 2, "{exact_elsewhere}");
         assert!(compared >= 5);
+    }
+
+    /// A wall three cells thick across flat ground, pierced by a corridor `width`
+    /// cells wide (the wall given as the ground's mask): the heuristic's distance
+    /// from one side to the other, along the corridor's first row.
+    fn through_corridor(width: usize) -> f64 {
+        let t = Terrain::new(Grid::from_fn(9, 11, 1.0, [0.0, 0.0], |_, _| 0.0).unwrap());
+        let mask: Vec<bool> = (0..9 * 11)
+            .map(|i| {
+                let (r, c) = (i / 11, i % 11);
+                !(4..7).contains(&c) || (4..4 + width).contains(&r)
+            })
+            .collect();
+        let limits = Limits {
+            max_slope_deg: 30.0,
+            max_step_m: None,
+            max_pitch_deg: 30.0,
+            max_roll_deg: 25.0,
+        };
+        let ground = Ground::with_mask(&t, limits, mask.into());
+        let (gx, gy) = t.grid.xy(4, 9);
+        let start = t.grid.index(4, 1) as u32;
+        let key = Key::new(&t.id, [gx, gy], 0.1, &limits, 1.0, start);
+        let d = Dist2d::new(key, &ground, [gx, gy], 0.1, 1.0, &Budget::default()).unwrap();
+        d.query(start)
+    }
+
+    #[test]
+    fn a_corridor_one_cell_wide_is_closed_and_two_wide_is_open() {
+        // One cell wide: the plain grid threads it along the row's centres, SE(2)
+        // cannot (a pose off the centre line reads the wall), nor may the heuristic.
+        let h = through_corridor(1);
+        assert!(h.is_infinite(), "{h}");
+        // Two wide: an open square beside every move along the first row; on flat
+        // ground a move costs its length, so 8 moves of 1 m.
+        let h = through_corridor(2);
+        assert!((h - 8.0).abs() <= 1e-9, "{h}");
     }
 }
