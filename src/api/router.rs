@@ -3,7 +3,7 @@
 use super::auth::authenticate;
 use super::error::ApiError;
 use super::routes::{
-    downloads, health, jobs, layers, metrics, reach, results, simulate, terrains, validate,
+    console, downloads, health, jobs, layers, metrics, reach, results, simulate, terrains, validate,
 };
 use super::state::AppState;
 use crate::jobs::Problem;
@@ -151,6 +151,7 @@ pub fn router(state: AppState) -> Router {
     };
     api.route("/openapi.json", get(openapi))
         .merge(SwaggerUi::new("/docs").config(Config::new(["/openapi.json"])))
+        .merge(console::router())
         .fallback(not_found)
         .layer(RequestBodyTimeoutLayer::new(state.body_timeout))
         .layer(axum::middleware::from_fn_with_state(
