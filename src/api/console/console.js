@@ -57,12 +57,13 @@ function showProblem(problem, what) {
   h.className = "errors-head";
   h.textContent = `${what}: ${problem.title || "error"}${problem.status ? ` (${problem.status})` : ""}`;
   box.append(h);
-  if (problem.detail) {
+  const errs = fieldErrors(problem);
+  // The detail of a one-field problem is often that field's message: say it once.
+  if (problem.detail && !errs.some((e) => e.message === problem.detail || problem.detail.endsWith(e.message))) {
     const d = document.createElement("p");
     d.textContent = problem.detail;
     box.append(d);
   }
-  const errs = fieldErrors(problem);
   if (errs.length) {
     const ul = document.createElement("ul");
     errs.forEach((e, i) => {
@@ -337,9 +338,17 @@ function listVia() {
   drawMarkers();
 }
 
+/** Where the last job put each point it was given (the cell it snapped to), by point. */
+const resolved = new WeakMap();
+
+/** Marks each point: where a job resolved it, else where it was clicked or typed in
+ * map metres (a lon/lat point that no job has resolved yet has no place on the map). */
 function drawMarkers() {
   const m = [];
-  const add = (p, kind, label) => p && p.frame === "map" && m.push({ kind, x: p.a, y: p.b, label });
+  const add = (p, kind, label) => {
+    const at = p && (resolved.get(p) || (p.frame === "map" ? { x: p.a, y: p.b } : null));
+    if (at) m.push({ kind, x: at.x, y: at.y, label });
+  };
   add(state.points.start, "start", "S");
   state.points.via.forEach((p, i) => add(p, "via", String(i + 1)));
   add(state.points.goal, "goal", "G");
@@ -451,6 +460,7 @@ async function plan(e) {
     return;
   }
   state.limit = Number($("max-slope").value);
+  state.planned = { id: view.id, start: state.points.start, goal: state.points.goal, via: [...state.points.via] };
   state.job = view.id;
   $("cancel").disabled = false;
   progress(view);
@@ -484,10 +494,13 @@ function showJob(job) {
     return;
   }
   map.setPath({ points: r.path.points, waypoints: r.waypoints });
-  const marks = [{ kind: "start", x: r.start.x, y: r.start.y, label: "S" }];
-  (r.legs || []).slice(0, -1).forEach((l, i) => marks.push({ kind: "via", x: l.to.x, y: l.to.y, label: String(i + 1) }));
-  marks.push({ kind: "goal", x: r.goal.x, y: r.goal.y, label: "G" });
-  map.setMarkers(marks);
+  const planned = state.planned && state.planned.id === job.id ? state.planned : null;
+  if (planned) {
+    if (planned.start) resolved.set(planned.start, r.start);
+    if (planned.goal) resolved.set(planned.goal, r.goal);
+    (r.legs || []).slice(0, -1).forEach((l, i) => planned.via[i] && resolved.set(planned.via[i], l.to));
+  }
+  drawMarkers();
   renderSummary($("summary"), r);
   renderVerdict($("verdict"), r);
   renderTable($("waypoints").tBodies[0], r.waypoints);
