@@ -127,12 +127,13 @@ try {
   check(await page.isChecked("#simulate"), "simulation is on by default");
   await page.click("#plan");
   const rows = page.locator("#waypoints tbody tr");
-  await Promise.race([
-    rows.nth(29).waitFor({ timeout: 90000 }),
-    page.waitForSelector("#errors:not([hidden])", { timeout: 90000 }).then(async () => {
-      throw new Error(`the plan failed: ${await page.textContent("#errors")}`);
-    }),
-  ]);
+  // Either the table fills or the page shows a problem; one wait for both.
+  await page.waitForFunction(
+    () => document.querySelectorAll("#waypoints tbody tr").length > 0 || !document.getElementById("errors").hidden,
+    null,
+    { timeout: 90000 },
+  );
+  if (await page.isVisible("#errors")) throw new Error(`the plan failed: ${await page.textContent("#errors")}`);
   check((await rows.count()) === 30, "the waypoint table has 30 rows");
   const pts = (await page.getAttribute("#overlay polyline.path", "points")).trim().split(/\s+/);
   check(pts.length >= 2, `the path is drawn over the map (${pts.length} points)`);

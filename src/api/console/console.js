@@ -199,6 +199,7 @@ async function upload() {
   if (format === "png16") {
     if ($("cell-size").value) q.set("cell_size", $("cell-size").value);
     if ($("z-scale").value) q.set("z_scale", $("z-scale").value);
+    if ($("z-offset").value) q.set("z_offset", $("z-offset").value);
   }
   say("terrain-info", `Uploading ${file.name} (${(file.size / 1e6).toFixed(1)} MB)…`);
   try {
