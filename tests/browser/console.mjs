@@ -160,6 +160,9 @@ try {
   const first = await page.textContent("#waypoints tbody tr:first-child td:nth-child(5)");
   check(Math.abs(Number(first) - job.result.waypoints[0].z) < 0.01, "the table's first z is the result's");
 
+  await page.hover("#waypoints tbody tr:nth-child(10)");
+  check((await page.locator("#overlay circle.wp-hi").count()) === 1, "the waypoint under the pointer is ringed on the map");
+  await page.mouse.move(0, 0);
   if (shot) {
     await page.evaluate(() => document.querySelector(".controls").scrollTo(0, 0));
     mkdirSync(dirname(shot), { recursive: true });

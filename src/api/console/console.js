@@ -577,6 +577,13 @@ function initResults() {
   grid();
   $("algorithm").addEventListener("change", grid);
   $("plan-form").addEventListener("submit", plan);
+  // The waypoint under the pointer is ringed on the map.
+  const body = $("waypoints").tBodies[0];
+  body.addEventListener("mouseover", (e) => {
+    const tr = e.target.closest("tr");
+    if (tr) map.highlight(tr.sectionRowIndex);
+  });
+  body.addEventListener("mouseleave", () => map.highlight(null));
   window.addEventListener("resize", () => drawProfile($("profile"), state.waypoints, state.limit));
 }
 

@@ -42,6 +42,7 @@ export class MapView {
     this.markers = [];
     this.path = null;
     this.cursor = null;
+    this.highlighted = null;
     root.addEventListener("click", (e) => this.click(e));
     root.addEventListener("mousemove", (e) => this.hover(e));
     root.addEventListener("keydown", (e) => this.key(e));
@@ -174,6 +175,12 @@ export class MapView {
     this.draw();
   }
 
+  /** Rings waypoint `i` (or none for null), as the table row under the pointer asks. */
+  highlight(i) {
+    this.highlighted = i;
+    this.draw();
+  }
+
   el(name, attrs, parent) {
     const e = document.createElementNS(this.ns, name);
     for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, String(v));
@@ -190,10 +197,11 @@ export class MapView {
       const pts = this.path.points.map((p) => px(p[0], p[1]).map((v) => v.toFixed(2)).join(",")).join(" ");
       this.el("polyline", { class: "path-halo", points: pts, "stroke-width": 5 * k });
       this.el("polyline", { class: "path", points: pts, "stroke-width": 2.5 * k, "data-points": this.path.points.length });
-      for (const w of this.path.waypoints) {
+      this.path.waypoints.forEach((w, i) => {
         const [cx, cy] = px(w.x, w.y);
         this.el("circle", { class: "wp", cx, cy, r: 2.5 * k, "stroke-width": 1.2 * k });
-      }
+        if (i === this.highlighted) this.el("circle", { class: "wp-hi", cx, cy, r: 7 * k, "stroke-width": 2.5 * k });
+      });
     }
     for (const m of this.markers) {
       const [cx, cy] = px(m.x, m.y);
