@@ -8,10 +8,15 @@
 //! the straight-line distance as its heuristic (consistent, since every move costs at
 //! least its horizontal length), like Nav2's obstacle heuristic: it settles the
 //! cells between goal and start instead of every cell closer to the goal than the
-//! start. A settled (closed) cell's distance is exact. For a cell it did not settle,
-//! consistency gives a lower bound: every such cell has d + h >= C*, the start's
-//! distance, so d >= C* - h (and d >= 0). When the start is not reachable the search
-//! runs dry, and every cell it did not settle is unreachable (infinite).
+//! start. Having settled the start at C*, it goes on to settle every cell whose
+//! d + h is at most F = (1 + [`SLACK`]) C*, and expands none beyond. A settled
+//! (closed) cell's distance is exact. For a cell it did not settle, consistency
+//! gives a lower bound: every such cell has d + h > F, so d > F - h (and d >= 0).
+//! SE(2) poses near the straight line rarely stray that far; a bound of C* - h
+//! instead, as the search had when it stopped at the start, left the SE(2) search
+//! twice the expansions on the lidar DEM at 25 degrees (85.8 k, 42.9 k with every
+//! cell exact). When the start is not reachable the search runs dry, and every cell
+//! it did not settle is unreachable (infinite).
 //!
 //! A settled distance's last bits depend on the order cells were settled in, which
 //! depends on the start; keying the cache by the start cell too keeps a repeated
@@ -87,7 +92,14 @@ pub struct Reverse<'g, 'a> {
     seeds: Vec<u32>,
     target: u32,
     start: (f64, f64),
+    /// F once the start is settled (infinite before): states above it are pruned.
+    limit: std::cell::Cell<f64>,
 }
+
+/// How far past the start's distance C* the search settles cells (F = (1 + SLACK)
+/// C*): above the SE(2) path's cost over the grid's (turn penalties included) in the
+/// cases measured, so that SE(2) states rarely read the weaker bound.
+pub const SLACK: f64 = 0.25;
 
 impl Reverse<'_, '_> {
     /// Straight-line distance from cell `i` to the target (start) cell, metres.
@@ -150,8 +162,20 @@ impl SearchSpace for Reverse<'_, '_> {
         }
     }
 
-    fn is_goal(&self, state: u32) -> bool {
-        state == self.target
+    fn is_goal(&self, _: u32) -> bool {
+        false
+    }
+
+    const PRUNES: bool = true;
+
+    /// Settling the start sets F; beyond that, a state whose d + h exceeds F is
+    /// settled (its distance is exact) but not expanded, and the open list drains.
+    fn pruned(&self, state: u32, g: f64) -> bool {
+        if state == self.target {
+            self.limit.set(g * (1.0 + SLACK));
+            return false;
+        }
+        state != self.source() && g + self.to_start(state as usize) > self.limit.get()
     }
 
     fn expand(&self, state: u32, _: &(), emit: &mut impl FnMut(u32, f64, ())) {
@@ -216,6 +240,9 @@ pub struct Dist2d {
     report: Report<()>,
     /// The start cell's distance (infinite when it is not reachable).
     bound: f64,
+    /// F: every cell not settled has d + h > F (infinite when the start is not
+    /// reachable).
+    limit: f64,
     /// Cells settled.
     pub settled: u64,
     /// Start cell (row, col) and cell size, for the straight-line bound.
@@ -285,6 +312,7 @@ impl Dist2d {
             seeds,
             target: key.start,
             start: ((start / ground.cols) as f64, (start % ground.cols) as f64),
+            limit: std::cell::Cell::new(f64::INFINITY),
         };
         let source = space.source();
         // A budget of its own, so the engine's published progress stays the SE(2)
@@ -297,9 +325,9 @@ impl Dist2d {
         };
         let report = search::best_first(&space, source, (), Settings::default(), &own);
         let bound = match &report.outcome {
-            Outcome::Found { cost, .. } => *cost,
-            Outcome::Exhausted => f64::INFINITY,
             Outcome::Stopped(reason) => return Err(*reason),
+            _ if report.closed(key.start) => report.g(key.start),
+            _ => f64::INFINITY,
         };
         // The virtual source is closed too; it is no cell.
         let settled = report.closed_count().saturating_sub(1) as u64;
@@ -313,6 +341,7 @@ impl Dist2d {
             mask: ground.mask().clone(),
             report,
             bound,
+            limit: space.limit.get(),
             settled,
         })
     }
@@ -338,7 +367,7 @@ impl Dist2d {
             // The start's own distance, or not reachable from the goal region.
             return self.bound;
         }
-        (self.bound - self.to_start(cell as usize)).max(0.0)
+        (self.limit - self.to_start(cell as usize)).max(0.0)
     }
 
     /// Straight-line distance from cell `i` to the start cell, metres.
