@@ -49,6 +49,7 @@ async fn each_form_has_its_own_operation_with_the_same_bytes() {
         ),
         (&path_job, "result.csv", "csv", "text/csv"),
         (&path_job, "result.png", "png", "image/png"),
+        (&path_job, "result.svg", "svg", "image/svg+xml"),
         (
             &reach_job,
             "result.geojson",
@@ -56,6 +57,7 @@ async fn each_form_has_its_own_operation_with_the_same_bytes() {
             "application/geo+json",
         ),
         (&reach_job, "result.png", "png", "image/png"),
+        (&reach_job, "result.svg", "svg", "image/svg+xml"),
         (&reach_job, "result.f32", "f32", "application/octet-stream"),
         (&reach_job, "result.tif", "geotiff", "image/tiff"),
     ] {

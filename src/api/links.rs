@@ -6,13 +6,14 @@ use utoipa::openapi::link::LinkBuilder;
 use utoipa::openapi::{OpenApi, RefOr};
 
 /// Operations that take a job's id, from `POST /v1/jobs` and `POST /v1/plan`.
-const JOB_OPS: [(&str, &str); 12] = [
+const JOB_OPS: [(&str, &str); 13] = [
     ("get_job", "Read the job"),
     ("cancel_job", "Cancel the job"),
     ("job_events", "Follow the job's progress"),
     ("job_result", "The job's result in another form"),
     ("job_result_geojson", "The result as GeoJSON"),
     ("job_result_png", "The result as a PNG picture"),
+    ("job_result_svg", "The result as an SVG picture"),
     ("job_result_csv", "A path job's waypoint table"),
     ("job_result_gpx", "A path job's GPX track"),
     ("job_result_kml", "A path job's KML track"),
@@ -25,10 +26,11 @@ const JOB_OPS: [(&str, &str); 12] = [
 ];
 
 /// Operations that take a terrain's id (and, for layers, a layer name).
-const TERRAIN_OPS: [(&str, &str, Option<&str>); 7] = [
+const TERRAIN_OPS: [(&str, &str, Option<&str>); 8] = [
     ("get_terrain", "Read the terrain", None),
     ("delete_terrain", "Delete the terrain", None),
     ("render_terrain", "The terrain's map", None),
+    ("render_terrain_svg", "The terrain's map as SVG", None),
     ("render_world_file", "The map's world file", None),
     ("get_layer", "A built-in layer", Some("slope")),
     ("put_layer", "Upload a hazard layer", Some("hazard")),

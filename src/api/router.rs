@@ -39,6 +39,7 @@ use utoipa_swagger_ui::{Config, SwaggerUi};
     components(schemas(
         results::ResultFormat,
         results::NativeCrs,
+        results::MapColour,
         layers::LayerFormat,
         crate::terrain::io::Resample
     )),
@@ -86,6 +87,7 @@ fn v1_router() -> OpenApiRouter<AppState> {
         .routes(routes!(results::job_result))
         .routes(routes!(downloads::job_result_geojson))
         .routes(routes!(downloads::job_result_png))
+        .routes(routes!(downloads::job_result_svg))
         .routes(routes!(downloads::job_result_csv))
         .routes(routes!(downloads::job_result_gpx))
         .routes(routes!(downloads::job_result_kml))
@@ -93,6 +95,7 @@ fn v1_router() -> OpenApiRouter<AppState> {
         .routes(routes!(downloads::job_result_geotiff))
         .routes(routes!(reach::job_path))
         .routes(routes!(results::render_terrain))
+        .routes(routes!(results::render_terrain_svg))
         .routes(routes!(results::render_world_file))
 }
 

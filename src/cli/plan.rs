@@ -26,6 +26,7 @@ pub enum OutFormat {
     Geojson,
     Csv,
     Png,
+    Svg,
 }
 
 #[derive(Args)]
@@ -33,7 +34,8 @@ pub struct PlanArgs {
     /// Job request JSON file, or `-` for standard input.
     #[arg(long)]
     request: String,
-    /// Output form: the result JSON, GeoJSON, the waypoint CSV or a PNG map.
+    /// Output form: the result JSON, GeoJSON, the waypoint CSV, or the result
+    /// figure (map, legend, profile, simulation traces) as PNG or SVG.
     #[arg(long, value_enum, default_value = "json")]
     format: OutFormat,
     /// GeoJSON in the terrain's own CRS (with a `crs` member) instead of WGS 84.
@@ -197,7 +199,7 @@ pub fn plan(args: PlanArgs) -> ExitCode {
                 (OutFormat::Csv, Some(out)) => {
                     crate::plan::trajectory::waypoints_csv(&out.plan.waypoints).into_bytes()
                 }
-                (OutFormat::Png, Some(out)) => {
+                (OutFormat::Png | OutFormat::Svg, Some(out)) => {
                     // run_once owns its terrain; rebuilding it (it built once already) is
                     // cheaper than widening the service API for one CLI path.
                     let grid = match req.terrain.build(args.limits.max_cells) {
@@ -208,8 +210,21 @@ pub fn plan(args: PlanArgs) -> ExitCode {
                         }
                     };
                     let t = crate::terrain::Terrain::new(grid);
-                    let overlay = crate::render::Overlay::of(&out.plan);
-                    crate::render::map_png(&t, Some(&overlay), &Default::default())
+                    let plan_req = req.plan_request();
+                    let (keep_out, zones) = crate::plan::zones::drawn_shapes(&t, &plan_req);
+                    let overlay = crate::render::Overlay {
+                        keep_out: &keep_out,
+                        zones: &zones,
+                        slope_limit: Some(plan_req.constraints.max_slope_deg),
+                        simulation: out.simulation.as_ref(),
+                        ..crate::render::Overlay::of(&out.plan)
+                    };
+                    let opts = Default::default();
+                    if args.format == OutFormat::Png {
+                        crate::render::map_png(&t, Some(&overlay), &opts)
+                    } else {
+                        crate::render::map_svg(&t, Some(&overlay), &opts).into_bytes()
+                    }
                 }
             };
             write_output(args.out.as_deref(), &bytes)

@@ -43,7 +43,7 @@ pub struct ImportArgs {
 pub struct RenderArgs {
     #[command(flatten)]
     terrain: TerrainArgs,
-    /// Where to write the PNG.
+    /// Where to write the map: SVG when the name ends in `.svg`, else PNG.
     #[arg(long)]
     out: PathBuf,
     /// Draw cells as traversable or not at this slope, degrees.
@@ -152,9 +152,14 @@ pub fn terrain(cmd: TerrainCommand) -> ExitCode {
         TerrainCommand::Render(r) => {
             let opts = crate::render::MapOptions {
                 max_slope_deg: r.max_slope_deg,
+                ..Default::default()
             };
-            let png = crate::render::map_png(&t, None, &opts);
-            write_output(Some(&r.out), &png)
+            let bytes = if r.out.extension().is_some_and(|e| e == "svg") {
+                crate::render::map_svg(&t, None, &opts).into_bytes()
+            } else {
+                crate::render::map_png(&t, None, &opts)
+            };
+            write_output(Some(&r.out), &bytes)
         }
     }
 }

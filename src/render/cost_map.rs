@@ -1,12 +1,19 @@
-//! A cost-to-come raster as a PNG: reachable cells on a perceptual ramp,
-//! unreachable ones grey (or hillshaded), the isochrones as thin black lines and
-//! a colour bar with a tick at each threshold. Same panel layout as the terrain
-//! maps (`Layout`), so their world file fits it too.
+//! A cost-to-come raster as a figure: reachable cells on a perceptual ramp,
+//! unreachable ones grey (or hillshaded), the isochrones as thin black lines, a
+//! colour bar in the cost model's unit with a line at each threshold, axes,
+//! north arrow, scale bar and legend. Same map panel as the terrain maps
+//! (`Layout`), so their world file fits it too.
 
+use super::frame::{self, Image, Scene};
+use super::furniture::{self, Placement, Symbol};
 use super::isochrone::CostField;
-use super::raster::{Canvas, Rgb};
-use super::{BAR_W, Layout, MARGIN};
+use super::layout::Layout;
+use super::raster::Rgb;
+use super::shade::{sample_index, sun};
+use super::ticks;
 use crate::terrain::Terrain;
+use plotters::coord::Shift;
+use plotters::prelude::*;
 
 /// Unreachable cells when no terrain is given (a grey the ramp never takes).
 pub const UNREACHABLE: Rgb = [150, 150, 150];
@@ -50,70 +57,161 @@ pub fn ramp_top(field: &CostField, thresholds: &[f64]) -> f64 {
     if top > 0.0 { top } else { 1.0 }
 }
 
+/// What a cost map shows besides the field.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct CostMapOptions<'a> {
+    /// Unreachable cells are lit like the terrain maps when this terrain has
+    /// the raster's size (another size is ignored).
+    pub hillshade: Option<&'a Terrain>,
+    /// The cost model's unit (`m`, `Wh`, `s`), for the colour bar and legend.
+    pub unit: &'a str,
+    /// The CRS's name, when the raster has one.
+    pub crs: Option<&'a str>,
+}
+
 /// The cost map as PNG bytes (deterministic). A cell's colour is `ramp(cost /
 /// ramp_top)`, costs above the top at its end; unreachable cells are
-/// [`UNREACHABLE`], or lit like the terrain maps when `hillshade` is a terrain of
-/// the raster's size (another size is ignored). A pixel is black where its cell
-/// is within a threshold and the pixel beside it (4-neighbours, in the panel) is
-/// not, so the lines are one pixel wide however the raster is scaled.
-pub fn cost_png(field: &CostField, thresholds: &[f64], hillshade: Option<&Terrain>) -> Vec<u8> {
-    let (rows, cols) = (field.rows, field.cols);
-    let layout = Layout::new(rows, cols, false);
-    let mut canvas = Canvas::new(layout.width, layout.height, [255, 255, 255]);
-    let top = ramp_top(field, thresholds);
-    let mut ts: Vec<f64> = thresholds
-        .iter()
-        .copied()
-        .filter(|t| t.is_finite())
-        .collect();
-    ts.sort_by(f64::total_cmp);
-    let terrain = hillshade.filter(|t| t.grid.rows() == rows && t.grid.cols() == cols);
-    if rows > 0 && cols > 0 {
+/// [`UNREACHABLE`], or lit when `hillshade` is given. A pixel is black where its
+/// cell is within a threshold and the pixel beside it (4-neighbours, in the
+/// panel) is not, so the lines are one pixel wide however the raster is scaled.
+pub fn cost_png(field: &CostField, thresholds: &[f64], opts: &CostMapOptions) -> Vec<u8> {
+    frame::png(&CostScene::new(field, thresholds, opts))
+}
+
+/// The same figure as [`cost_png`] as an SVG document.
+pub fn cost_svg(field: &CostField, thresholds: &[f64], opts: &CostMapOptions) -> String {
+    frame::svg(&CostScene::new(field, thresholds, opts))
+}
+
+struct CostScene {
+    layout: Layout,
+    place: Placement,
+    top: f64,
+    thresholds: Vec<f64>,
+    unit: String,
+    images: Vec<Image>,
+}
+
+impl CostScene {
+    fn new(field: &CostField, thresholds: &[f64], opts: &CostMapOptions) -> Self {
+        let (rows, cols) = (field.rows, field.cols);
+        let layout = Layout::with_legend(rows, cols);
+        let top = ramp_top(field, thresholds);
+        let mut ts: Vec<f64> = thresholds
+            .iter()
+            .copied()
+            .filter(|t| t.is_finite())
+            .collect();
+        ts.sort_by(f64::total_cmp);
+        let terrain = opts
+            .hillshade
+            .filter(|t| t.grid.rows() == rows && t.grid.cols() == cols);
         let (w, h) = (layout.map_w, layout.map_h);
-        let col_of: Vec<usize> = (0..w)
-            .map(|px| (((px as f64 + 0.5) * cols as f64 / w as f64) as usize).min(cols - 1))
-            .collect();
-        // Image rows run from the top; grid row 0 is the south edge.
-        let row_of: Vec<usize> = (0..h)
-            .map(|py| {
-                let from_bottom = ((h - 1 - py) as f64 + 0.5) * rows as f64 / h as f64;
-                (from_bottom as usize).min(rows - 1)
-            })
-            .collect();
-        let cost = |px: usize, py: usize| {
-            let c = field.cost.get(row_of[py] * cols + col_of[px]).copied();
-            c.filter(|c| c.is_finite())
-        };
-        // How many thresholds lie below a pixel's cost (all for unreachable):
-        // a line separates two pixels exactly when their counts differ.
-        let band: Vec<usize> = (0..h * w)
-            .map(|k| match cost(k % w, k / w) {
-                Some(c) => ts.partition_point(|&t| t < c),
-                None => ts.len(),
-            })
-            .collect();
-        for py in 0..h {
-            for px in 0..w {
-                let b = band[py * w + px];
-                let higher = |x: usize, y: usize| band[y * w + x] > b;
-                let line = (px > 0 && higher(px - 1, py))
-                    || (px + 1 < w && higher(px + 1, py))
-                    || (py > 0 && higher(px, py - 1))
-                    || (py + 1 < h && higher(px, py + 1));
-                let colour = if line {
-                    ISOLINE
-                } else {
-                    match cost(px, py) {
-                        Some(c) => ramp(c / top),
-                        None => unreachable(terrain, row_of[py] * cols + col_of[px]),
-                    }
-                };
-                canvas.set(layout.map_x + px, layout.map_y + py, colour);
+        let mut rgb = vec![0u8; w * h * 3];
+        if rows > 0 && cols > 0 && field.cost.len() >= rows * cols {
+            let col_of = sample_index(w, cols);
+            // Image rows run from the top; grid row 0 is the south edge.
+            let mut row_of = sample_index(h, rows);
+            row_of.reverse();
+            let cost = |px: usize, py: usize| {
+                let c = field.cost[row_of[py] * cols + col_of[px]];
+                Some(c).filter(|c| c.is_finite())
+            };
+            // How many thresholds lie below a pixel's cost (all for unreachable):
+            // a line separates two pixels exactly when their counts differ.
+            let band: Vec<usize> = (0..h * w)
+                .map(|k| match cost(k % w, k / w) {
+                    Some(c) => ts.partition_point(|&t| t < c),
+                    None => ts.len(),
+                })
+                .collect();
+            for py in 0..h {
+                for px in 0..w {
+                    let b = band[py * w + px];
+                    let higher = |x: usize, y: usize| band[y * w + x] > b;
+                    let line = (px > 0 && higher(px - 1, py))
+                        || (px + 1 < w && higher(px + 1, py))
+                        || (py > 0 && higher(px, py - 1))
+                        || (py + 1 < h && higher(px, py + 1));
+                    let colour = if line {
+                        ISOLINE
+                    } else {
+                        match cost(px, py) {
+                            Some(c) => ramp(c / top),
+                            None => unreachable(terrain, row_of[py] * cols + col_of[px]),
+                        }
+                    };
+                    let o = (py * w + px) * 3;
+                    rgb[o..o + 3].copy_from_slice(&colour);
+                }
             }
+        } else {
+            rgb = UNREACHABLE.repeat(w * h);
+        }
+        let map = Image {
+            x: layout.map_x,
+            y: layout.map_y,
+            w,
+            h,
+            rgb,
+        };
+        let bar = furniture::bar_image(&layout, (0.0, top), &|v| ramp(v / top));
+        Self {
+            layout,
+            place: Placement {
+                rows,
+                cols,
+                cell: field.cell_size,
+                origin: field.origin,
+                crs: opts.crs.map(str::to_string),
+            },
+            top,
+            thresholds: ts,
+            unit: opts.unit.to_string(),
+            images: vec![map, bar],
         }
     }
-    draw_bar(&mut canvas, &layout, &ts, top);
-    canvas.to_png()
+}
+
+impl Scene for CostScene {
+    fn size(&self) -> (usize, usize) {
+        (self.layout.width, self.layout.height)
+    }
+
+    fn images(&self) -> &[Image] {
+        &self.images
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let l = &self.layout;
+        furniture::title(root, l, "Cost to reach from the sources")?;
+        furniture::axes(root, l, &self.place)?;
+        let bar_ticks = ticks::within(0.0, self.top, ticks::nice_step(self.top, 6));
+        let unit = if self.unit.is_empty() {
+            "cost"
+        } else {
+            &self.unit
+        };
+        furniture::bar(
+            root,
+            l,
+            (0.0, self.top),
+            &bar_ticks,
+            &self.thresholds,
+            &format!("Cost to reach ({unit})"),
+        )?;
+        furniture::north_arrow(root, l)?;
+        furniture::scale_bar(root, l, &self.place)?;
+        let mut entries = vec![(Symbol::Area(UNREACHABLE, 1.0), "not reached".to_string())];
+        if !self.thresholds.is_empty() {
+            let list: Vec<String> = self.thresholds.iter().map(|t| ticks::short(*t)).collect();
+            entries.push((
+                Symbol::Line(ISOLINE),
+                format!("isochrones at {} {unit}", list.join(", ")),
+            ));
+        }
+        furniture::legend(root, l, &entries)
+    }
 }
 
 /// Grey, lit from the north-west like the terrain maps when there is a terrain.
@@ -121,30 +219,12 @@ fn unreachable(terrain: Option<&Terrain>, i: usize) -> Rgb {
     let Some(t) = terrain else {
         return UNREACHABLE;
     };
-    let n = t.layers.normal(i);
-    let lit = super::sun(n);
+    let lit = sun(t.layers.normal(i));
     if !lit.is_finite() {
         return UNREACHABLE;
     }
     let v = (200.0 * (0.45 + 0.55 * lit.max(0.0))).round() as u8;
     [v, v, v]
-}
-
-/// The ramp from 0 (bottom) to `top`, with a full-width tick at each threshold
-/// in range.
-fn draw_bar(canvas: &mut Canvas, layout: &Layout, ts: &[f64], top: f64) {
-    let x0 = layout.map_x + layout.map_w + MARGIN;
-    let (y0, h) = (layout.map_y, layout.map_h);
-    let span = (h.max(2) - 1) as f64;
-    for py in 0..h {
-        let c = ramp((h - 1 - py) as f64 / span);
-        canvas.fill_rect(x0, y0 + py, BAR_W, 1, c);
-    }
-    for &t in ts.iter().filter(|&&t| (0.0..=top).contains(&t)) {
-        let py = y0 + h - 1 - ((t / top) * span).round() as usize;
-        canvas.fill_rect(x0, py, BAR_W, 1, ISOLINE);
-    }
-    canvas.rect_outline(x0, y0, BAR_W, h, ISOLINE);
 }
 
 #[cfg(test)]
@@ -199,22 +279,29 @@ mod tests {
     fn cells_take_the_ramp_or_grey_and_the_bytes_repeat() {
         let cost = cones();
         let ts = [10.0, 20.0, 40.0];
-        let bytes = cost_png(&field(&cost), &ts, None);
+        let bytes = cost_png(&field(&cost), &ts, &CostMapOptions::default());
         let png = decode(&bytes);
-        let l = Layout::new(32, 32, false);
+        let l = Layout::with_legend(32, 32);
         assert_eq!((png.0, png.1), (l.width, l.height));
         // (3, 4) has cost 5, far from the lines at 10 and 20; the ramp tops at 40.
         assert_eq!(pixel(&png, &l, 3, 4), ramp(5.0 / 40.0));
         assert_ne!(ramp(5.0 / 40.0), UNREACHABLE);
         assert_eq!(pixel(&png, &l, 24, 24), UNREACHABLE);
-        assert_eq!(bytes, cost_png(&field(&cost), &ts, None));
+        assert_eq!(
+            bytes,
+            cost_png(&field(&cost), &ts, &CostMapOptions::default())
+        );
     }
 
     #[test]
     fn isochrones_are_black_at_the_edge_of_the_cells_within() {
         let cost = cones();
-        let png = decode(&cost_png(&field(&cost), &[10.0], None));
-        let l = Layout::new(32, 32, false);
+        let png = decode(&cost_png(
+            &field(&cost),
+            &[10.0],
+            &CostMapOptions::default(),
+        ));
+        let l = Layout::with_legend(32, 32);
         let (w, _, buf) = &png;
         let at = |px: usize, py: usize| {
             let i = (py * w + px) * 3;
@@ -239,8 +326,15 @@ mod tests {
         let cost = cones();
         let g = Grid::from_fn(32, 32, 2.0, [1000.0, 500.0], |x, y| 0.3 * x + 0.1 * y).unwrap();
         let t = Terrain::new(g);
-        let png = decode(&cost_png(&field(&cost), &[10.0], Some(&t)));
-        let l = Layout::new(32, 32, false);
+        let png = decode(&cost_png(
+            &field(&cost),
+            &[10.0],
+            &CostMapOptions {
+                hillshade: Some(&t),
+                ..Default::default()
+            },
+        ));
+        let l = Layout::with_legend(32, 32);
         let c = pixel(&png, &l, 24, 24);
         assert!(c[0] == c[1] && c[1] == c[2] && c != UNREACHABLE, "{c:?}");
         assert_eq!(pixel(&png, &l, 3, 4), ramp(5.0 / 10.0));
@@ -255,12 +349,19 @@ mod tests {
             origin: [0.0, 0.0],
             cost: &[],
         };
-        assert!(decode(&cost_png(&empty, &[f64::NAN, -1.0], None)).0 > 0);
+        assert!(
+            decode(&cost_png(
+                &empty,
+                &[f64::NAN, -1.0],
+                &CostMapOptions::default()
+            ))
+            .0 > 0
+        );
         let short = CostField {
             rows: 4,
             cols: 4,
             ..empty
         };
-        assert!(decode(&cost_png(&short, &[], None)).0 > 0);
+        assert!(decode(&cost_png(&short, &[], &CostMapOptions::default())).0 > 0);
     }
 }

@@ -41,6 +41,7 @@ pub async fn job_result_geojson(
     params(
         ("id" = String, Path, description = "Job id"),
         ("max_slope_deg" = Option<f64>, Query, description = "A path job's map: draw cells as traversable or not at this slope, degrees in [0, 90]"),
+        ("colour" = Option<super::results::MapColour>, Query, description = "A path job's map: colour cells by `elevation` (default) or `slope`"),
         ("isochrones" = Option<String>, Query, description = "A reachability job's isochrone thresholds to draw instead of the job's, comma-separated, in the cost model's unit (up to 32, each positive)")),
     responses(
         (status = 200, description = "PNG picture", content_type = "image/png"),
@@ -56,6 +57,30 @@ pub async fn job_result_png(
     Params(q): Params<DownloadQuery>,
 ) -> ApiResult<Response> {
     answer(state, owner, id, ResultFormat::Png, q).await
+}
+
+/// The same figure as `result.png` as an SVG document (text as text, the cells
+/// as an embedded image): `result?format=svg`.
+#[utoipa::path(get, path = "/v1/jobs/{id}/result.svg", tag = "jobs",
+    params(
+        ("id" = String, Path, description = "Job id"),
+        ("max_slope_deg" = Option<f64>, Query, description = "A path job's map: draw cells as traversable or not at this slope, degrees in [0, 90]"),
+        ("colour" = Option<super::results::MapColour>, Query, description = "A path job's map: colour cells by `elevation` (default) or `slope`"),
+        ("isochrones" = Option<String>, Query, description = "A reachability job's isochrone thresholds to draw instead of the job's, comma-separated, in the cost model's unit (up to 32, each positive)")),
+    responses(
+        (status = 200, description = "SVG picture", content_type = "image/svg+xml"),
+        (status = 401, description = "Missing or wrong API key", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such job for this caller, or its terrain is no longer held", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Not finished, or no result", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "A matrix job, or a bad parameter", body = Problem, content_type = "application/problem+json")),
+    security(("bearer" = [])))]
+pub async fn job_result_svg(
+    State(state): State<AppState>,
+    Extension(owner): Extension<Owner>,
+    Path(id): Path<String>,
+    Params(q): Params<DownloadQuery>,
+) -> ApiResult<Response> {
+    answer(state, owner, id, ResultFormat::Svg, q).await
 }
 
 /// Declares one parameterless form's operation: path, operation, media type, what

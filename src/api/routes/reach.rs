@@ -10,7 +10,7 @@ use crate::field::FieldError;
 use crate::jobs::job::JobResult;
 use crate::jobs::{JobView, Problem};
 use crate::plan::Location;
-use crate::render::cost_map::cost_png;
+use crate::render::cost_map::{CostMapOptions, cost_png, cost_svg};
 use crate::render::isochrone::{CostField, isochrones};
 use crate::rover::SimulationSettings;
 use crate::terrain::io;
@@ -29,6 +29,7 @@ pub enum RasterForm {
     F32,
     GeoTiff,
     Png,
+    Svg,
     GeoJson,
 }
 
@@ -83,12 +84,21 @@ pub async fn raster_result(
                 .map_err(Problem::internal)?;
                 typed(bytes, "image/tiff")
             }
-            RasterForm::Png => {
+            RasterForm::Png | RasterForm::Svg => {
                 let terrain = svc.terrain_grid(&view.terrain_id);
-                typed(
-                    cost_png(&field, &thresholds, terrain.as_deref()),
-                    "image/png",
-                )
+                let opts = CostMapOptions {
+                    hillshade: terrain.as_deref(),
+                    unit: &r.unit,
+                    crs: result.crs.as_ref().map(|c| c.name.as_str()),
+                };
+                if form == RasterForm::Png {
+                    typed(cost_png(&field, &thresholds, &opts), "image/png")
+                } else {
+                    typed(
+                        cost_svg(&field, &thresholds, &opts).into_bytes(),
+                        "image/svg+xml",
+                    )
+                }
             }
             RasterForm::GeoJson => {
                 let fc = isochrones(

@@ -10,7 +10,8 @@ use crate::field::FieldError;
 use crate::jobs::Problem;
 use crate::jobs::job::JobResult;
 use crate::plan::trajectory::waypoints_csv;
-use crate::render::{self, MapOptions, Overlay};
+use crate::plan::zones::drawn_shapes;
+use crate::render::{self, Colour, MapOptions, Overlay};
 use axum::extract::{Extension, Path, State};
 use axum::http::{HeaderValue, header};
 use axum::response::{IntoResponse, Response};
@@ -26,6 +27,7 @@ pub enum ResultFormat {
     GeoJson,
     Csv,
     Png,
+    Svg,
     Gpx,
     Kml,
     F32,
@@ -40,7 +42,7 @@ impl ResultFormat {
         closed_value(
             "format",
             s,
-            "json, geojson, csv, png, gpx, kml, f32, geotiff",
+            "json, geojson, csv, png, svg, gpx, kml, f32, geotiff",
         )
     }
 }
@@ -70,11 +72,13 @@ pub struct GeoJsonFeatureCollection {
 pub struct ResultQuery {
     /// `json` (default, the result as in the job), `geojson` (FeatureCollection:
     /// RFC 7946 WGS 84 lon/lat when the terrain has an Earth CRS, else the terrain's
-    /// coordinates), `csv` (the waypoint table), `png` (map and profile), `gpx` or
+    /// coordinates), `csv` (the waypoint table), `png` or `svg` (the result figure:
+    /// map, legend, profile, and simulation traces when simulated), `gpx` or
     /// `kml` (WGS 84 track; Earth CRSs only, 422 otherwise). A `reachability`
     /// job's: `json`, `f32` (little-endian, row 0 = south first, NaN where
-    /// unreached), `geotiff` (float32, the terrain's CRS), `png` (with a colour bar)
-    /// and `geojson` (its isochrones as polygons); a `matrix` job's: `json`. Each
+    /// unreached), `geotiff` (float32, the terrain's CRS), `png` or `svg` (the cost
+    /// map with its colour bar) and `geojson` (its isochrones as polygons); a
+    /// `matrix` job's: `json`. Each
     /// form has an operation of its own too (`result.geojson`, ...), with one
     /// response type, for generated clients.
     #[param(value_type = Option<ResultFormat>)]
@@ -83,10 +87,15 @@ pub struct ResultQuery {
     /// top-level `crs` member naming it, instead of WGS 84 lon/lat.
     #[param(value_type = Option<NativeCrs>)]
     pub crs: Option<String>,
-    /// For `png`: draw cells as traversable or not at this slope, degrees in [0, 90].
+    /// For `png` and `svg`: draw cells as traversable or not at this slope,
+    /// degrees in [0, 90].
     #[param(value_type = Option<f64>)]
     pub max_slope_deg: Option<String>,
-    /// For a reachability job's `geojson` and `png`: isochrone thresholds to draw
+    /// For `png` and `svg`: colour cells by `elevation` (default, colour bar in m)
+    /// or `slope` (0 to 45 degrees); `max_slope_deg` overrides it.
+    #[param(value_type = Option<MapColour>)]
+    pub colour: Option<String>,
+    /// For a reachability job's `geojson`, `png` and `svg`: isochrone thresholds to draw
     /// instead of the job's, comma-separated, in the cost model's unit (up to 32,
     /// each positive).
     pub isochrones: Option<String>,
@@ -116,10 +125,39 @@ fn parse_thresholds(s: Option<&str>) -> ApiResult<Option<Vec<f64>>> {
 #[derive(Debug, Deserialize, IntoParams)]
 #[into_params(parameter_in = Query)]
 pub struct RenderQuery {
-    /// Draw cells as traversable or not at this slope, degrees in [0, 90]; without
-    /// it, a continuous slope ramp (0 to 45 degrees).
+    /// Draw cells as traversable or not at this slope, degrees in [0, 90]
+    /// (overrides `colour`).
     #[param(value_type = Option<f64>)]
     pub max_slope_deg: Option<String>,
+    /// `elevation` (default: a tint with its colour bar in m) or `slope` (a 0 to 45
+    /// degree ramp).
+    #[param(value_type = Option<MapColour>)]
+    pub colour: Option<String>,
+}
+
+/// What a map's colours show (the `colour` query parameter's values).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum MapColour {
+    /// Height, hillshaded; the colour bar in metres.
+    Elevation,
+    /// Slope, hillshaded; the colour bar in degrees (0 to 45).
+    Slope,
+}
+
+/// The map options of a query: the slope limit and the colouring, bad values named.
+fn map_options(max_slope_deg: Option<&str>, colour: Option<&str>) -> ApiResult<MapOptions> {
+    let colour = match colour {
+        None => Colour::Elevation,
+        Some(c) => match closed_value::<MapColour>("colour", c, "elevation, slope")? {
+            MapColour::Elevation => Colour::Elevation,
+            MapColour::Slope => Colour::Slope,
+        },
+    };
+    Ok(MapOptions {
+        max_slope_deg: parse_limit(max_slope_deg)?,
+        colour,
+    })
 }
 
 /// Parsed here rather than by the extractor so a bad value is a 422 naming the field.
@@ -143,16 +181,20 @@ fn with_type(body: impl IntoResponse, content_type: &'static str) -> Response {
 
 /// A finished job's result in one of several forms.
 ///
-/// `png` is the terrain's map (hillshade with slope colouring and a colour bar)
-/// with the path in red, start green, goal blue, waypoints as white rings, and an
-/// elevation (black) and slope (orange) profile along the path beneath it.
+/// `png` and `svg` are the result figure: the terrain's map (hillshaded, coloured
+/// by elevation, slope or slope classes, with axes in metres, a numbered colour
+/// bar, scale bar, north arrow and title) with the path in red, start green, goal
+/// blue, waypoints as white rings and the job's keep-out and penalty zones, a
+/// legend, the elevation (black) and slope (orange) profile against arc length
+/// with the job's slope limit dashed, and, when the job was simulated, the
+/// rover's speed, cross-track error, pitch and roll, and power against time.
 #[utoipa::path(get, path = "/v1/jobs/{id}/result", tag = "jobs",
     params(("id" = String, Path, description = "Job id"), ResultQuery),
     responses(
         (status = 200, description = "The result in the form `format` names", content(
             (crate::jobs::job::JobOutput = "application/json"),
             (GeoJsonFeatureCollection = "application/geo+json"),
-            ("text/csv"), ("image/png"), ("application/gpx+xml"),
+            ("text/csv"), ("image/png"), ("image/svg+xml"), ("application/gpx+xml"),
             ("application/vnd.google-earth.kml+xml"), ("application/octet-stream"), ("image/tiff"))),
         (status = 401, body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job for this caller, or (png) its terrain is no longer held", body = Problem, content_type = "application/problem+json"),
@@ -169,6 +211,7 @@ pub async fn job_result(
     let options = DownloadQuery {
         crs: q.crs,
         max_slope_deg: q.max_slope_deg,
+        colour: q.colour,
         isochrones: q.isochrones,
     };
     answer(state, owner, id, format, options).await
@@ -180,6 +223,7 @@ pub async fn job_result(
 pub struct DownloadQuery {
     crs: Option<String>,
     max_slope_deg: Option<String>,
+    colour: Option<String>,
     isochrones: Option<String>,
 }
 
@@ -204,7 +248,7 @@ pub(super) async fn answer(
             )])));
         }
     };
-    let limit = parse_limit(q.max_slope_deg.as_deref())?;
+    let opts = map_options(q.max_slope_deg.as_deref(), q.colour.as_deref())?;
     let thresholds = parse_thresholds(q.isochrones.as_deref())?;
     let (view, raw) = state.service.succeeded(&owner.0, &uuid)?;
     let kind = reach::kind_of(&view);
@@ -221,14 +265,15 @@ pub(super) async fn answer(
                 ResultFormat::F32 => RasterForm::F32,
                 ResultFormat::GeoTiff => RasterForm::GeoTiff,
                 ResultFormat::Png => RasterForm::Png,
+                ResultFormat::Svg => RasterForm::Svg,
                 ResultFormat::GeoJson => RasterForm::GeoJson,
-                _ => return wrong("json, f32, geotiff, png or geojson (a reachability job)"),
+                _ => return wrong("json, f32, geotiff, png, svg or geojson (a reachability job)"),
             };
             return reach::raster_result(state, (view, raw), form, native, thresholds).await;
         }
         (Kind::Matrix, _) => return wrong("json (a matrix job)"),
         (Kind::Path, ResultFormat::F32 | ResultFormat::GeoTiff) => {
-            return wrong("json, geojson, csv, png, gpx or kml (a path job)");
+            return wrong("json, geojson, csv, png, svg, gpx or kml (a path job)");
         }
         (Kind::Path, _) => {}
     }
@@ -271,26 +316,46 @@ pub(super) async fn answer(
             waypoints_csv(&result.plan.waypoints),
             "text/csv; charset=utf-8",
         )),
-        ResultFormat::Png => {
+        ResultFormat::Png | ResultFormat::Svg => {
             let terrain = state
                 .service
                 .terrain_grid(&view.terrain_id)
                 .ok_or_else(|| ApiError(Problem::not_found("terrain", &view.terrain_id)))?;
-            let png = blocking(move || {
-                let opts = MapOptions {
-                    max_slope_deg: limit,
+            let svc = state.service.clone();
+            let figure = blocking(move || {
+                let req = svc.stored_request(&view.id)?.plan_request();
+                let (keep_out, zones) = drawn_shapes(&terrain, &req);
+                let overlay = Overlay {
+                    keep_out: &keep_out,
+                    zones: &zones,
+                    slope_limit: Some(req.constraints.max_slope_deg),
+                    simulation: result.simulation.as_ref(),
+                    ..Overlay::of(&result.plan)
                 };
-                Ok(render::map_png(
-                    &terrain,
-                    Some(&Overlay::of(&result.plan)),
-                    &opts,
-                ))
+                Ok(figure(&terrain, Some(&overlay), &opts, format))
             })
             .await?;
-            Ok(with_type(png, "image/png"))
+            Ok(figure)
         }
     }
 }
+
+/// A map figure as a response in `format` (`png`, else `svg`).
+fn figure(
+    terrain: &crate::terrain::Terrain,
+    overlay: Option<&Overlay>,
+    opts: &MapOptions,
+    format: ResultFormat,
+) -> Response {
+    if format == ResultFormat::Png {
+        with_type(render::map_png(terrain, overlay, opts), "image/png")
+    } else {
+        with_type(render::map_svg(terrain, overlay, opts), SVG)
+    }
+}
+
+/// The SVG media type.
+pub const SVG: &str = "image/svg+xml";
 
 /// The world file (`.pgw`) of a terrain's map PNG, and of its jobs' PNGs: six lines
 /// that place the picture in the terrain's coordinates (its CRS is in
@@ -312,9 +377,10 @@ pub async fn render_world_file(
     Ok(with_type(text, "text/plain; charset=utf-8"))
 }
 
-/// A stored terrain's map: hillshade with slope colouring and a colour bar, or
-/// traversable / not-traversable classes at `max_slope_deg`. Row 0 (south) is at
-/// the bottom.
+/// A stored terrain's map as PNG: hillshaded, coloured by elevation (default),
+/// slope, or traversable / not-traversable classes at `max_slope_deg`, with axes
+/// in metres (easting and northing under a CRS), a numbered colour bar with its
+/// unit, scale bar, north arrow and title. Row 0 (south) is at the bottom.
 #[utoipa::path(get, path = "/v1/terrains/{id}/render.png", tag = "terrains",
     params(("id" = String, Path, description = "Terrain id"), RenderQuery),
     responses(
@@ -329,18 +395,44 @@ pub async fn render_terrain(
     Path(id): Path<String>,
     Params(q): Params<RenderQuery>,
 ) -> ApiResult<Response> {
-    let limit = parse_limit(q.max_slope_deg.as_deref())?;
+    render(state, owner, id, q, ResultFormat::Png).await
+}
+
+/// The same map as `render.png` as an SVG document (text as text, the cells as
+/// an embedded image).
+#[utoipa::path(get, path = "/v1/terrains/{id}/render.svg", tag = "terrains",
+    params(("id" = String, Path, description = "Terrain id"), RenderQuery),
+    responses(
+        (status = 200, description = "SVG map", content_type = "image/svg+xml"),
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 422, body = Problem, content_type = "application/problem+json")),
+    security(("bearer" = [])))]
+pub async fn render_terrain_svg(
+    State(state): State<AppState>,
+    Extension(owner): Extension<Owner>,
+    Path(id): Path<String>,
+    Params(q): Params<RenderQuery>,
+) -> ApiResult<Response> {
+    render(state, owner, id, q, ResultFormat::Svg).await
+}
+
+async fn render(
+    state: AppState,
+    owner: Owner,
+    id: String,
+    q: RenderQuery,
+    format: ResultFormat,
+) -> ApiResult<Response> {
+    let opts = map_options(q.max_slope_deg.as_deref(), q.colour.as_deref())?;
     let svc = state.service.clone();
-    let png = blocking(move || {
-        let terrain = svc.terrain_for(&owner.0, &id)?;
-        Ok(render::map_png(
-            &terrain,
+    blocking(move || {
+        Ok(figure(
+            &*svc.terrain_for(&owner.0, &id)?,
             None,
-            &MapOptions {
-                max_slope_deg: limit,
-            },
+            &opts,
+            format,
         ))
     })
-    .await?;
-    Ok(with_type(png, "image/png"))
+    .await
 }

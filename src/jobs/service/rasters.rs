@@ -50,6 +50,19 @@ impl Service {
         }
     }
 
+    /// The request job `id` was made from, as stored (its zones and limits draw
+    /// its figures).
+    pub fn stored_request(&self, id: &str) -> Result<JobRequest, Problem> {
+        let row = self
+            .inner
+            .store
+            .get(id)
+            .map_err(|e| Problem::internal(format!("the job cannot be read: {e}")))?
+            .ok_or_else(|| Problem::not_found("job", id))?;
+        JobRequest::from_json(row.request.as_bytes())
+            .map_err(|_| Problem::internal("the stored request no longer decodes"))
+    }
+
     /// A succeeded reachability job's result and raster; 409 `no-raster` for
     /// another task's job.
     pub fn job_raster(

@@ -191,6 +191,20 @@ fn shapes(
     (keep_out, zones)
 }
 
+/// The keep-out and penalty-zone polygons of a request in the terrain's frame,
+/// for drawing: geometry that does not parse is left out (a job that ran had
+/// none).
+pub fn drawn_shapes(terrain: &Terrain, req: &PlanRequest) -> (Vec<Polygon>, Vec<Polygon>) {
+    if terrain.grid.is_empty() {
+        return (Vec::new(), Vec::new());
+    }
+    let (keep_out, zones) = shapes(terrain, req, &mut Vec::new());
+    (
+        keep_out.into_iter().flatten().collect(),
+        zones.into_iter().flatten().collect(),
+    )
+}
+
 /// Builds the overlay of a request on a terrain, or `None` when it uses nothing.
 pub fn build(
     terrain: &Terrain,
