@@ -407,4 +407,18 @@ fn the_cli_writes_every_format_and_renders_terrain_files() {
     let img = decode_png(&std::fs::read(&tmap).unwrap());
     let l = Layout::new(N, N, false);
     assert_eq!((img.0, img.1), (l.width, l.height));
+    // SVG: the result figure from `plan`, the terrain's map from `render .svg`.
+    let svg = String::from_utf8(run(&["plan", "--request", req_s, "--format", "svg"])).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("Arc length along the path (m)"));
+    let tsvg = dir.path().join("terrain.svg");
+    run(&[
+        "terrain",
+        "render",
+        "--terrain",
+        t_s,
+        "--out",
+        tsvg.to_str().unwrap(),
+    ]);
+    let tsvg = std::fs::read_to_string(&tsvg).unwrap();
+    assert!(tsvg.contains("<svg") && tsvg.contains("Elevation (m)"));
 }

@@ -12,7 +12,8 @@ pub enum TerrainCommand {
     Import(ImportArgs),
     /// Print the terrain's stats (as `GET /v1/terrains/{id}` shows them) as JSON.
     Info(TerrainArgs),
-    /// Write a PNG map: hillshade with slope colouring, or classes at a limit.
+    /// Write a map figure (PNG, or SVG for `.svg`): hillshaded elevation with its
+    /// colour bar, or slope classes at a limit.
     Render(RenderArgs),
 }
 
