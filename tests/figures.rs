@@ -3,7 +3,8 @@
 //! (read back from the SVG's `<text>`) bracket the terrain's heights as computed
 //! here (and, for the real lidar DEM, as read from its raw f32 copy and stated in
 //! SOURCE.md), and the slope-limit line and simulation panels appear exactly
-//! when they should. Over HTTP: the SVG forms and their parameters.
+//! when they should. Over HTTP: the SVG forms and their parameters. And the
+//! CLI draws the same bytes with the font search paths pointed at nothing.
 
 mod common;
 mod terrain_support;
@@ -499,5 +500,42 @@ async fn the_svg_forms_over_http() {
     assert!(
         texts.iter().any(|t| t == "isochrones at 10, 25 m"),
         "{texts:?}"
+    );
+}
+
+#[test]
+fn the_figures_do_not_depend_on_the_machines_fonts() {
+    // The same map rendered by the CLI with the usual environment and with every
+    // place a font library looks for fonts pointed at nothing: the same bytes.
+    let bin = env!("CARGO_BIN_EXE_rover-planner");
+    let dir = tempfile::tempdir().unwrap();
+    let terrain = dir.path().join("t.json");
+    std::fs::write(&terrain, grid().to_string()).unwrap();
+    let render = |out: &str, bare: bool| {
+        let mut cmd = std::process::Command::new(bin);
+        cmd.args(["terrain", "render", "--terrain"])
+            .arg(&terrain)
+            .arg("--out")
+            .arg(dir.path().join(out));
+        if bare {
+            let none = dir.path().join("no-fonts");
+            cmd.env("FONTCONFIG_FILE", &none)
+                .env("FONTCONFIG_PATH", &none)
+                .env("XDG_DATA_DIRS", &none)
+                .env("XDG_DATA_HOME", &none)
+                .env("HOME", &none);
+        }
+        let st = cmd.status().unwrap();
+        assert!(st.success());
+        std::fs::read(dir.path().join(out)).unwrap()
+    };
+    let usual = render("a.png", false);
+    let bare = render("b.png", true);
+    assert_eq!(usual, bare);
+    let img = decode(&bare);
+    let l = Layout::new(48, 48, false);
+    assert!(
+        img.ink(l.bar_ticks) >= 20,
+        "no colour bar numbers without system fonts"
     );
 }
