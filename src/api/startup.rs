@@ -5,6 +5,7 @@ use super::router::router;
 use super::state::AppState;
 use crate::config::Settings;
 use crate::jobs::Service;
+use crate::jobs::service::host_name;
 use axum::serve::ListenerExt;
 use std::net::SocketAddr;
 use tokio::net::TcpListener;
@@ -19,13 +20,17 @@ impl Application {
     /// Opens the store (re-queuing unfinished jobs) and binds the listener; the
     /// server accepts once [`Application::run`] is awaited.
     pub async fn build(settings: &Settings) -> std::io::Result<Self> {
+        let listener = TcpListener::bind(&settings.addr).await?;
         let mut config = settings.service.clone();
         config.data_dir = Some(settings.data_dir.clone());
+        if config.node_name.is_empty() {
+            // The default node name: where this replica is reached.
+            config.node_name = format!("{}:{}", host_name(), listener.local_addr()?.port());
+        }
         let service = tokio::task::spawn_blocking(move || Service::new(config))
             .await
             .map_err(std::io::Error::other)?
             .map_err(std::io::Error::other)?;
-        let listener = TcpListener::bind(&settings.addr).await?;
         Ok(Self {
             listener,
             state: AppState {

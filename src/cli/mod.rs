@@ -1,13 +1,15 @@
-//! The command line: `serve`, `plan`, `terrain`, `openapi`. One file per command;
+//! The command line: `serve`, `migrate`, `plan`, `terrain`, `openapi`. One file per command;
 //! the options and helpers they share in [`common`].
 
 mod common;
+mod migrate;
 mod plan;
 mod serve;
 mod terrain;
 
 use crate::api::openapi_json;
 use clap::{Parser, Subcommand};
+use migrate::{MigrateArgs, migrate};
 use plan::{PlanArgs, plan};
 use serve::{ServeArgs, serve};
 use std::process::ExitCode;
@@ -28,6 +30,8 @@ struct Cli {
 enum Command {
     /// Run the HTTP service.
     Serve(ServeArgs),
+    /// Apply the PostgreSQL store's missing migrations, then exit.
+    Migrate(MigrateArgs),
     /// Run one job request without a server and print its result JSON.
     Plan(PlanArgs),
     /// Inspect or render a terrain file offline.
@@ -42,6 +46,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Serve(args) => serve(args),
+        Command::Migrate(args) => migrate(args),
         Command::Plan(args) => plan(args),
         Command::Terrain(cmd) => terrain(cmd),
         Command::Openapi => {

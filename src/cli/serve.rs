@@ -13,9 +13,25 @@ pub struct ServeArgs {
     /// Address to listen on (port 0 picks a free port).
     #[arg(long, env = "ROVER_PLANNER_ADDR", default_value = "127.0.0.1:8080")]
     addr: String,
-    /// Directory for durable state.
+    /// Directory for durable state (the SQLite job store, unless --database-url
+    /// is given, and stored terrains and layers).
     #[arg(long, env = "ROVER_PLANNER_DATA_DIR", default_value = "./data")]
     data_dir: PathBuf,
+    /// PostgreSQL URL (`postgres://user[:password]@host[:port]/db`): keep jobs,
+    /// results and idempotency keys there instead of SQLite under --data-dir, so
+    /// that any number of replicas can share them. Missing migrations are applied
+    /// at start. See docs/scaling.md.
+    #[arg(long, env = "ROVER_PLANNER_DATABASE_URL", hide_env_values = true)]
+    database_url: Option<String>,
+    /// This replica's name in job views (`node`) and on its leases (default: the
+    /// host name and the port it listens on).
+    #[arg(long, env = "ROVER_PLANNER_NODE_NAME")]
+    node_name: Option<String>,
+    /// With --database-url: how long a claimed job's lease lasts, milliseconds.
+    /// It is renewed every third of that while the job runs; a job whose replica
+    /// died runs again on another this long after the last renewal.
+    #[arg(long, env = "ROVER_PLANNER_LEASE_MS", default_value_t = 10_000, value_parser = clap::value_parser!(u64).range(300..))]
+    lease_ms: u64,
     /// Planner worker threads (default: number of cores).
     #[arg(long, env = "ROVER_PLANNER_WORKERS")]
     workers: Option<usize>,
@@ -112,6 +128,9 @@ pub fn serve(args: ServeArgs) -> ExitCode {
     service.max_wal_bytes = args.max_wal_bytes;
     service.max_layers_per_terrain = args.max_layers_per_terrain;
     service.data_dir = Some(args.data_dir.clone());
+    service.database_url = args.database_url.clone();
+    service.node_name = args.node_name.clone().unwrap_or_default();
+    service.lease = Duration::from_millis(args.lease_ms);
     let settings = Settings {
         addr: args.addr.clone(),
         data_dir: args.data_dir.clone(),

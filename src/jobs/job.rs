@@ -122,6 +122,10 @@ pub struct JobView {
     pub progress: JobProgress,
     /// The terrain the job runs on.
     pub terrain_id: String,
+    /// The replica (`--node-name`) that runs or ran the job; absent while it is
+    /// queued.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub node: Option<String>,
     /// When the job must be finished (RFC 3339), if it has a deadline.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub deadline_at: Option<String>,

@@ -1,7 +1,7 @@
 //! The service's limits and sizes, with their defaults (`config` reads them from
 //! the command line and environment).
 
-use crate::jobs::store::DEFAULT_MAX_WAL_BYTES;
+use crate::jobs::store::sqlite::DEFAULT_MAX_WAL_BYTES;
 use crate::jobs::terrains::DEFAULT_CACHE_BYTES;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -29,7 +29,16 @@ pub struct ServiceConfig {
     /// Durable state: the job store and stored terrains (`<data_dir>/terrains`).
     /// `None` keeps everything in memory (tests, `plan`).
     pub data_dir: Option<PathBuf>,
-    /// Bound on the job store's write-ahead log, bytes (see `store::WalKeeper`).
+    /// A PostgreSQL URL: jobs live in that database, shared by every replica given
+    /// the same URL, instead of SQLite under `data_dir`.
+    pub database_url: Option<String>,
+    /// This replica's name in job views (`node`) and on the leases it holds;
+    /// empty: the host name and the port it listens on.
+    pub node_name: String,
+    /// How long a claimed job's lease lasts without renewal (PostgreSQL): a job
+    /// whose replica died runs again elsewhere this long after its last renewal.
+    pub lease: Duration,
+    /// Bound on the job store's write-ahead log, bytes (see `store::sqlite::WalKeeper`).
     pub max_wal_bytes: u64,
     /// Uploaded layers one owner may keep on one terrain.
     pub max_layers_per_terrain: usize,
@@ -47,6 +56,9 @@ impl Default for ServiceConfig {
             terrain_cache_bytes: DEFAULT_CACHE_BYTES,
             max_job_memory: DEFAULT_MAX_JOB_MEMORY,
             data_dir: None,
+            database_url: None,
+            node_name: String::new(),
+            lease: Duration::from_secs(10),
             max_wal_bytes: DEFAULT_MAX_WAL_BYTES,
             max_layers_per_terrain: 16,
         }

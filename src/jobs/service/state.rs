@@ -7,7 +7,7 @@ use super::tickets::Tickets;
 use crate::jobs::job::{JobStatus, Priority};
 use crate::jobs::metrics::{Metrics, StatusLabel};
 use crate::jobs::queue::FairQueue;
-use crate::jobs::store::{Final, Store};
+use crate::jobs::store::rows::{Final, JobStore, SharedQueue};
 use crate::jobs::terrain_owners::TerrainOwners;
 use crate::jobs::terrains::TerrainRegistry;
 use crate::plan::Budget;
@@ -16,7 +16,7 @@ use parking_lot::Mutex;
 use std::collections::{HashMap, HashSet};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, mpsc};
-use std::time::{SystemTime, UNIX_EPOCH};
+use std::time::{Instant, SystemTime, UNIX_EPOCH};
 use tokio::sync::Notify;
 use uuid::Uuid;
 
@@ -34,10 +34,23 @@ pub(super) struct Active {
     pub(super) done: Arc<Notify>,
 }
 
+/// What a replica over a shared store (PostgreSQL) keeps beside the store: jobs
+/// are claimed from the store's queue, not from [`Inner::queue`].
+pub(super) struct Replica {
+    pub(super) queue: Arc<dyn SharedQueue>,
+    /// The leases of the jobs running here, by job.
+    pub(super) leases: Mutex<HashMap<Uuid, String>>,
+    /// Jobs admitted here and made ready, so that a planner thread here that
+    /// claims one does not decode and prepare it again (most are claimed here).
+    pub(super) prepared: Mutex<lru::LruCache<Uuid, Arc<ReadyJob>>>,
+    /// Progress of jobs running on other replicas, as last heard.
+    pub(super) remote_progress: Mutex<HashMap<Uuid, (u64, Instant)>>,
+}
+
 /// What all clones of a [`Service`] share.
 pub(super) struct Inner {
     pub(super) config: ServiceConfig,
-    pub(super) store: Store,
+    pub(super) store: Arc<dyn JobStore>,
     pub(super) active: Mutex<HashMap<Uuid, Active>>,
     pub(super) queue: Mutex<FairQueue>,
     pub(super) pool: rayon::ThreadPool,
@@ -56,6 +69,8 @@ pub(super) struct Inner {
     pub(super) metrics: Metrics,
     /// Final states of run jobs, on their way to the committer thread.
     pub(super) finals: mpsc::Sender<(Uuid, Final)>,
+    /// `Some` over a shared store: this process is one replica of several.
+    pub(super) replica: Option<Replica>,
 }
 
 impl Drop for Inner {
@@ -73,6 +88,9 @@ impl Inner {
                 status: status.into(),
             })
             .inc();
+        if let Some(r) = &self.replica {
+            r.leases.lock().remove(id);
+        }
         if let Some(a) = self.active.lock().remove(id) {
             a.done.notify_waiters();
         }
@@ -98,6 +116,11 @@ impl Service {
 
     pub fn metrics(&self) -> &Metrics {
         &self.inner.metrics
+    }
+
+    /// This replica's name, as job views give it.
+    pub fn node_name(&self) -> &str {
+        &self.inner.config.node_name
     }
 
     /// Jobs waiting to run.

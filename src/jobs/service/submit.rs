@@ -7,7 +7,7 @@ use crate::field::FieldError;
 use crate::jobs::job::{JobStatus, JobView, Priority};
 use crate::jobs::problem::Problem;
 use crate::jobs::request::JobRequest;
-use crate::jobs::store::StoredJob;
+use crate::jobs::store::rows::StoredJob;
 use crate::plan::Budget;
 use crate::terrain::Terrain;
 use std::sync::Arc;
@@ -135,7 +135,7 @@ impl Service {
             ReadyJob::new(terrain, &layers, req, &self.inner.config)
                 .inspect_err(|_| m.reject("invalid"))?,
         );
-        if self.inner.queue.lock().is_full() {
+        if self.queue_is_full()? {
             m.reject("queue_full");
             return Err(Problem::queue_full(self.inner.config.queue_capacity, 1));
         }
@@ -161,6 +161,9 @@ impl Service {
             error: None,
             terrain_id: job.terrain.id.clone(),
             algorithm: algorithm_name(req),
+            node: None,
+            progress: None,
+            cancel_requested: false,
         };
         let idem =
             idempotency_key.map(|k| (k, guard.as_ref().map(|g| g.hash.as_str()).unwrap_or("")));
@@ -168,7 +171,12 @@ impl Service {
             .store
             .insert(&row, idem)
             .map_err(|e| Problem::internal(format!("cannot store the job: {e}")))?;
-        if !self.enqueue(id, &row, req.priority, job, false) {
+        if let Some(r) = &self.inner.replica {
+            // Committed is queued: whichever replica claims it first runs it; a
+            // planner thread here is woken (the others by the insert's notice).
+            r.prepared.lock().put(id, job);
+            self.inner.tickets.add();
+        } else if !self.enqueue(id, &row, req.priority, job, false) {
             // Lost the race for the last slot: the job was never acknowledged.
             let _ = self.inner.store.delete(&row.id);
             m.reject("queue_full");
@@ -182,6 +190,22 @@ impl Service {
             view,
             replayed: false,
         })
+    }
+
+    /// Whether the queue holds `--queue-capacity` jobs: this process's queue, or
+    /// over a shared store the jobs all replicas have waiting.
+    fn queue_is_full(&self) -> Result<bool, Problem> {
+        match &self.inner.replica {
+            None => Ok(self.inner.queue.lock().is_full()),
+            Some(r) => {
+                let queued = r
+                    .queue
+                    .queued()
+                    .map_err(|e| Problem::internal(format!("cannot count queued jobs: {e}")))?;
+                self.inner.metrics.queue_depth.set(queued);
+                Ok(queued >= self.inner.config.queue_capacity as i64)
+            }
+        }
     }
 
     fn idempotencyguard(&self, owner: &str, key: &str, body: &[u8]) -> Result<IdemGuard, Problem> {
@@ -220,6 +244,9 @@ impl Service {
     /// Cancels a queued job at once, or asks a running one to stop (it stops within
     /// one poll of its search, 1024 expansions); a finished job is left as it is.
     pub fn cancel(&self, owner: &str, id: &Uuid) -> Option<JobView> {
+        if self.inner.replica.is_some() {
+            return self.cancel_shared(owner, id);
+        }
         let queued_cancel = {
             let mut queue = self.inner.queue.lock();
             let active = self.inner.active.lock();

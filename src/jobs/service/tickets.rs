@@ -34,6 +34,20 @@ impl Tickets {
         true
     }
 
+    /// Blocks for a run or until `timeout` passes (taking the run if one came);
+    /// `false` once the service is gone.
+    pub(super) fn take_timeout(&self, timeout: std::time::Duration) -> bool {
+        let mut s = self.state.lock();
+        if s.0 == 0 && !s.1 {
+            let _ = self.ready.wait_for(&mut s, timeout);
+        }
+        if s.1 {
+            return false;
+        }
+        s.0 = s.0.saturating_sub(1);
+        true
+    }
+
     pub(super) fn close(&self) {
         self.state.lock().1 = true;
         self.ready.notify_all();

@@ -5,10 +5,13 @@ use super::state::{Active, Service};
 use crate::field::FieldError;
 use crate::jobs::job::{JobPage, JobProgress, JobStatus, JobView, Priority};
 use crate::jobs::problem::Problem;
-use crate::jobs::store::StoredJob;
+use crate::jobs::store::rows::StoredJob;
 use serde_json::value::RawValue;
 use std::time::{Duration, UNIX_EPOCH};
 use uuid::Uuid;
+
+/// How often [`Service::wait`] reads a job that runs on another replica.
+const REMOTE_POLL: Duration = Duration::from_millis(25);
 
 fn rfc3339(ms: i64) -> String {
     let t = UNIX_EPOCH + Duration::from_millis(ms.max(0) as u64);
@@ -16,8 +19,18 @@ fn rfc3339(ms: i64) -> String {
 }
 
 impl Service {
-    fn view_of_row(row: StoredJob, with_result: bool) -> JobView {
+    fn view_of_row(&self, row: StoredJob, with_result: bool) -> JobView {
         let status = JobStatus::parse(&row.status).unwrap_or(JobStatus::Failed);
+        // A job running on another replica: its progress as last heard from it
+        // (`LISTEN`), else as it last wrote it with its lease.
+        let remote = (status == JobStatus::Running)
+            .then(|| {
+                let r = self.inner.replica.as_ref()?;
+                let id = Uuid::parse_str(&row.id).ok()?;
+                r.remote_progress.lock().get(&id).map(|p| p.0)
+            })
+            .flatten()
+            .or_else(|| row.progress.map(|p| p.max(0) as u64));
         let result = if with_result {
             row.result.and_then(|r| RawValue::from_string(r).ok())
         } else {
@@ -41,6 +54,11 @@ impl Service {
             .and_then(|r| serde_json::from_str::<Skim>(r.get()).ok())
             .and_then(|v| v.stats)
             .map_or(0, |s| s.expanded);
+        let expanded = if status.is_final() {
+            expanded
+        } else {
+            remote.unwrap_or(0)
+        };
         JobView {
             id: row.id,
             status,
@@ -54,11 +72,12 @@ impl Service {
             terrain_id: row.terrain_id,
             result,
             error,
-            cancel_requested: false,
+            cancel_requested: row.cancel_requested && !status.is_final(),
+            node: row.node,
         }
     }
 
-    fn view_of_active(id: &Uuid, a: &Active) -> JobView {
+    fn view_of_active(&self, id: &Uuid, a: &Active) -> JobView {
         JobView {
             id: id.to_string(),
             status: a.status,
@@ -75,31 +94,43 @@ impl Service {
             result: None,
             error: None,
             cancel_requested: a.budget.cancel.is_cancelled(),
+            node: (a.status == JobStatus::Running).then(|| self.inner.config.node_name.clone()),
         }
     }
 
     /// A job as its owner sees it; another owner's job does not exist for them.
     pub fn get(&self, owner: &str, id: &Uuid) -> Option<JobView> {
         if let Some(a) = self.inner.active.lock().get(id) {
-            return (a.owner == owner).then(|| Self::view_of_active(id, a));
+            return (a.owner == owner).then(|| self.view_of_active(id, a));
         }
         let row = self.inner.store.get(&id.to_string()).ok().flatten()?;
-        (row.owner == owner).then(|| Self::view_of_row(row, true))
+        (row.owner == owner).then(|| self.view_of_row(row, true))
     }
 
     /// Waits until a job is finished or `wait` passes; returns its view either way.
     pub async fn wait(&self, owner: &str, id: &Uuid, wait: Duration) -> Option<JobView> {
-        let done = self.inner.active.lock().get(id).map(|a| a.done.clone());
-        if let Some(done) = done {
-            let notified = done.notified();
-            tokio::pin!(notified);
-            notified.as_mut().enable();
-            // Re-check after registering, so a finish in between is not missed.
-            if self.inner.active.lock().contains_key(id) {
-                let _ = tokio::time::timeout(wait, notified).await;
+        let end = tokio::time::Instant::now() + wait;
+        loop {
+            let done = self.inner.active.lock().get(id).map(|a| a.done.clone());
+            if let Some(done) = done {
+                let notified = done.notified();
+                tokio::pin!(notified);
+                notified.as_mut().enable();
+                // Re-check after registering, so a finish in between is not missed.
+                if self.inner.active.lock().contains_key(id) {
+                    let _ = tokio::time::timeout_at(end, notified).await;
+                }
+                return self.get(owner, id);
             }
+            let view = self.get(owner, id)?;
+            let now = tokio::time::Instant::now();
+            // Over a shared store a job not held here may run on another replica:
+            // read it again until it is done.
+            if self.inner.replica.is_none() || view.status.is_final() || now >= end {
+                return Some(view);
+            }
+            tokio::time::sleep(REMOTE_POLL.min(end - now)).await;
         }
-        self.get(owner, id)
     }
 
     /// An owner's jobs, oldest first, optionally by status; `page_token` continues.
@@ -144,8 +175,8 @@ impl Service {
                     .ok()
                     .and_then(|id| active.get(&id).map(|a| (id, a)))
                 {
-                    Some((id, a)) => Self::view_of_active(&id, a),
-                    None => Self::view_of_row(row, false),
+                    Some((id, a)) => self.view_of_active(&id, a),
+                    None => self.view_of_row(row, false),
                 }
             })
             .collect();

@@ -4,7 +4,7 @@
 
 use super::config::ServiceConfig;
 use super::run::ReadyJob;
-use super::state::{Inner, Service, now_ms};
+use super::state::{Inner, Replica, Service, now_ms};
 use super::tickets::Tickets;
 use crate::jobs::job::{JobStatus, Priority};
 use crate::jobs::layer_store::LayerStore;
@@ -12,7 +12,9 @@ use crate::jobs::metrics::{AlgorithmLabel, Metrics};
 use crate::jobs::problem::Problem;
 use crate::jobs::queue::FairQueue;
 use crate::jobs::request::JobRequest;
-use crate::jobs::store::{Final, Store};
+use crate::jobs::store::postgres::PgStore;
+use crate::jobs::store::rows::{Final, JobStore, SharedQueue, StoreResult, StoredJob};
+use crate::jobs::store::sqlite::SqliteStore;
 use crate::jobs::terrain_owners::TerrainOwners;
 use crate::jobs::terrains::{RegistryConfig, TerrainRegistry};
 use parking_lot::Mutex;
@@ -42,15 +44,44 @@ fn lower_priority() {
     }
 }
 
+/// The store the configuration names: PostgreSQL for `database_url` (its
+/// migrations applied first; it is also the queue replicas share), else SQLite
+/// in the data dir, else in memory.
+type Opened = (Arc<dyn JobStore>, Option<Arc<dyn SharedQueue>>);
+
+fn open_store(config: &ServiceConfig) -> StoreResult<Opened> {
+    Ok(match (&config.database_url, &config.data_dir) {
+        (Some(url), _) => {
+            let pg = Arc::new(PgStore::connect(url)?);
+            (pg.clone(), Some(pg))
+        }
+        (None, Some(dir)) => (
+            Arc::new(SqliteStore::open_with(dir, config.max_wal_bytes)?),
+            None,
+        ),
+        (None, None) => (Arc::new(SqliteStore::open_in_memory()?), None),
+    })
+}
+
+/// The host's name, for the default `--node-name`.
+pub fn host_name() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .ok()
+        .or_else(|| std::env::var("HOSTNAME").ok())
+        .map(|h| h.trim().to_string())
+        .filter(|h| !h.is_empty())
+        .unwrap_or_else(|| "localhost".into())
+}
+
 impl Service {
     /// Opens the store (if a data dir is configured) and re-queues the jobs that
     /// were queued or running when the process last stopped.
-    pub fn new(config: ServiceConfig) -> Result<Self, String> {
-        let store = match &config.data_dir {
-            Some(dir) => Store::open_with(dir, config.max_wal_bytes),
-            None => Store::open_in_memory(),
+    pub fn new(mut config: ServiceConfig) -> Result<Self, String> {
+        let (store, shared) =
+            open_store(&config).map_err(|e| format!("cannot open the job store: {e}"))?;
+        if config.node_name.is_empty() {
+            config.node_name = host_name();
         }
-        .map_err(|e| format!("cannot open the job store: {e}"))?;
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(config.workers.max(1))
             .thread_name(|i| format!("planner-{i}"))
@@ -81,11 +112,28 @@ impl Service {
                 draining: AtomicBool::new(false),
                 metrics: Metrics::default(),
                 finals,
+                replica: shared.map(|queue| Replica {
+                    queue,
+                    leases: Mutex::new(HashMap::new()),
+                    // Few: each holds its terrain, and one another replica claimed
+                    // is only dropped when pushed out.
+                    prepared: Mutex::new(lru::LruCache::new(
+                        NonZeroUsize::new(64).expect("64 > 0"),
+                    )),
+                    remote_progress: Mutex::new(HashMap::new()),
+                }),
             }),
         };
         svc.start_committer(to_commit);
+        let shared = svc.inner.replica.is_some();
         for _ in 0..svc.inner.pool.current_num_threads() {
             let (weak, tickets) = (Arc::downgrade(&svc.inner), tickets.clone());
+            if shared {
+                svc.inner
+                    .pool
+                    .spawn(move || Service::claim_loop(&weak, &tickets));
+                continue;
+            }
             svc.inner.pool.spawn(move || {
                 while tickets.take() {
                     let Some(inner) = weak.upgrade() else { return };
@@ -93,7 +141,13 @@ impl Service {
                 }
             });
         }
-        svc.recover();
+        if shared {
+            // Leases stand in for recovery: a job of a replica that died runs again
+            // once its lease runs out, on whichever replica claims it.
+            svc.start_replica()?;
+        } else {
+            svc.recover();
+        }
         svc.start_janitor();
         Ok(svc)
     }
@@ -108,14 +162,7 @@ impl Service {
             let Ok(id) = Uuid::parse_str(&row.id) else {
                 continue;
             };
-            let job = JobRequest::from_json(row.request.as_bytes())
-                .map_err(|_| Problem::internal("the stored request no longer decodes"))
-                .and_then(|req| {
-                    let terrain = self.resolve(&row.owner, &req.terrain)?;
-                    let layers = self.user_layers(&row.owner, &terrain, &req.cost)?;
-                    ReadyJob::new(terrain, &layers, &req, &self.inner.config)
-                });
-            match job {
+            match self.ready_from_row(&row) {
                 Ok(job) => {
                     let priority = Priority::from_level(row.priority);
                     self.enqueue(id, &row, priority, Arc::new(job), true);
@@ -134,6 +181,16 @@ impl Service {
                 }
             }
         }
+    }
+
+    /// A stored job made ready to run again (after a restart, or on the replica
+    /// that claimed it); an error when it no longer can be (a terrain that is gone).
+    pub(super) fn ready_from_row(&self, row: &StoredJob) -> Result<ReadyJob, Problem> {
+        let req = JobRequest::from_json(row.request.as_bytes())
+            .map_err(|_| Problem::internal("the stored request no longer decodes"))?;
+        let terrain = self.resolve(&row.owner, &req.terrain)?;
+        let layers = self.user_layers(&row.owner, &terrain, &req.cost)?;
+        ReadyJob::new(terrain, &layers, &req, &self.inner.config)
     }
 
     /// Commits the final states of run jobs, as many as have arrived in one
@@ -209,6 +266,12 @@ impl Service {
         }) else {
             return;
         };
+        self.run_job(id, None);
+    }
+
+    /// Runs a job that is `queued` in [`Inner::active`] and hands its final state
+    /// to the committer; `lease` is the one it was claimed under, if it was.
+    pub(super) fn run_job(&self, id: Uuid, lease: Option<String>) {
         let started = now_ms();
         let (job, budget, deadline_ms, created_ms, algorithm) = {
             let mut active = self.inner.active.lock();
@@ -277,6 +340,8 @@ impl Service {
             result,
             error,
             raster,
+            node: Some(self.inner.config.node_name.clone()),
+            lease,
         };
         m.running.dec();
         if let Err(mpsc::SendError((id, row))) = self.inner.finals.send((id, row)) {

@@ -1,47 +1,14 @@
-//! The durable job store: SQLite in WAL mode in the data dir. A job is committed here
-//! before its 202 is sent, so an accepted job survives a crash; on start, queued and
-//! interrupted jobs are read back and run again.
+//! The embedded job store: SQLite in WAL mode in the data dir, for one process. On
+//! start, queued and interrupted jobs are read back and run again.
 
-use super::cost_distance::StoredRaster;
+use super::rows::{Final, JobStore, StoreResult, StoredJob};
+use crate::jobs::cost_distance::StoredRaster;
 use parking_lot::Mutex;
 use rusqlite::{Connection, OptionalExtension, params};
 use std::path::Path;
 use std::sync::mpsc::RecvTimeoutError;
 
-/// One row of the `jobs` table.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StoredJob {
-    pub id: String,
-    pub owner: String,
-    pub status: String,
-    pub priority: i64,
-    /// Milliseconds since the Unix epoch.
-    pub created_ms: i64,
-    pub started_ms: Option<i64>,
-    pub finished_ms: Option<i64>,
-    /// Absolute deadline, ms since the epoch.
-    pub deadline_ms: Option<i64>,
-    pub request: String,
-    pub result: Option<String>,
-    pub error: Option<String>,
-    pub terrain_id: String,
-    pub algorithm: String,
-}
-
-/// A job's final state, as [`Store::finish_many`] commits it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Final {
-    pub id: String,
-    pub status: &'static str,
-    pub started_ms: Option<i64>,
-    pub finished_ms: i64,
-    pub result: Option<String>,
-    pub error: Option<String>,
-    /// A reachability job's raster, committed with its result.
-    pub raster: Option<StoredRaster>,
-}
-
-pub struct Store {
+pub struct SqliteStore {
     conn: Mutex<Connection>,
     /// Dropped with the store, which ends the checkpoint thread.
     _checkpoints: Option<std::sync::mpsc::Sender<()>>,
@@ -68,7 +35,7 @@ fn io_error(what: &dyn std::fmt::Display, e: std::io::Error) -> rusqlite::Error 
 }
 
 /// Runs one checkpoint in `mode`: (busy, frames in the WAL, frames copied back).
-fn checkpoint(c: &Connection, mode: &str) -> StoreResult<(i64, i64, i64)> {
+fn checkpoint(c: &Connection, mode: &str) -> rusqlite::Result<(i64, i64, i64)> {
     c.query_row(&format!("PRAGMA wal_checkpoint({mode})"), [], |r| {
         Ok((r.get(0)?, r.get(1)?, r.get(2)?))
     })
@@ -109,8 +76,6 @@ impl WalKeeper {
     }
 }
 
-pub type StoreResult<T> = Result<T, rusqlite::Error>;
-
 const SCHEMA: &str = "
 CREATE TABLE IF NOT EXISTS jobs (
     id           TEXT PRIMARY KEY,
@@ -127,7 +92,8 @@ CREATE TABLE IF NOT EXISTS jobs (
     terrain_id   TEXT NOT NULL,
     algorithm    TEXT NOT NULL,
     idem_key     TEXT,
-    idem_hash    TEXT
+    idem_hash    TEXT,
+    node         TEXT
 );
 CREATE INDEX IF NOT EXISTS jobs_owner_created ON jobs(owner, created_ms, id);
 CREATE INDEX IF NOT EXISTS jobs_status ON jobs(status);
@@ -143,10 +109,24 @@ CREATE TABLE IF NOT EXISTS rasters (
 
 const PUT_RASTER: &str = "INSERT OR REPLACE INTO rasters (job_id, rows, cols, cost, from_codes) VALUES (?1, ?2, ?3, ?4, ?5)";
 
-/// A job's final state; its start time where it started (else the one stored).
-const FINISH: &str = "UPDATE jobs SET status = ?2, started_ms = COALESCE(?3, started_ms), finished_ms = ?4, result = ?5, error = ?6 WHERE id = ?1";
+/// A job's final state; its start time where it started (else the one stored),
+/// and the node that ran it. (One process: no leases to check.)
+const FINISH: &str = "UPDATE jobs SET status = ?2, started_ms = COALESCE(?3, started_ms), finished_ms = ?4, result = ?5, error = ?6, node = COALESCE(?7, node) WHERE id = ?1";
 
-const COLS: &str = "id, owner, status, priority, created_ms, started_ms, finished_ms, deadline_ms, request, result, error, terrain_id, algorithm";
+const COLS: &str = "id, owner, status, priority, created_ms, started_ms, finished_ms, deadline_ms, request, result, error, terrain_id, algorithm, node";
+
+/// Data dirs written before jobs named their node lack the column.
+fn add_node_column(c: &Connection) -> rusqlite::Result<()> {
+    let has: i64 = c.query_row(
+        "SELECT COUNT(*) FROM pragma_table_info('jobs') WHERE name = 'node'",
+        [],
+        |r| r.get(0),
+    )?;
+    if has == 0 {
+        c.execute_batch("ALTER TABLE jobs ADD COLUMN node TEXT")?;
+    }
+    Ok(())
+}
 
 fn row(r: &rusqlite::Row<'_>) -> rusqlite::Result<StoredJob> {
     Ok(StoredJob {
@@ -163,10 +143,13 @@ fn row(r: &rusqlite::Row<'_>) -> rusqlite::Result<StoredJob> {
         error: r.get(10)?,
         terrain_id: r.get(11)?,
         algorithm: r.get(12)?,
+        node: r.get(13)?,
+        progress: None,
+        cancel_requested: false,
     })
 }
 
-impl Store {
+impl SqliteStore {
     /// Opens (or creates) `<dir>/jobs.sqlite3` with the default WAL bound.
     pub fn open(dir: &Path) -> StoreResult<Self> {
         Self::open_with(dir, DEFAULT_MAX_WAL_BYTES)
@@ -184,6 +167,7 @@ impl Store {
         conn.pragma_update(None, "synchronous", "NORMAL")?;
         conn.busy_handler(Some(brief_waits))?;
         conn.execute_batch(SCHEMA)?;
+        add_node_column(&conn)?;
         let page: i64 = conn.query_row("PRAGMA page_size", [], |r| r.get(0))?;
         // SQLite takes the backstop's threshold as a C int.
         let max_frames = (max_wal_bytes / page.max(512) as u64).clamp(64, 1 << 30) as i64;
@@ -214,7 +198,7 @@ impl Store {
                     let _ = db.sync_data();
                     synced = copied;
                 }
-                StoreResult::Ok(log)
+                rusqlite::Result::<i64>::Ok(log)
             };
             while let Err(RecvTimeoutError::Timeout) = stopped.recv_timeout(CHECKPOINT_EVERY) {
                 let Ok(log) = pass() else { continue };
@@ -242,21 +226,35 @@ impl Store {
     pub fn open_in_memory() -> StoreResult<Self> {
         let conn = Connection::open_in_memory()?;
         conn.execute_batch(SCHEMA)?;
+        add_node_column(&conn)?;
         Ok(Self {
             conn: Mutex::new(conn),
             _checkpoints: None,
         })
     }
 
+    /// The state that releases before 2026-12-15 wrote when a job started (now
+    /// its start time is written with its final state, one write per job fewer);
+    /// kept so tests can make the rows such a data dir holds.
+    #[cfg(test)]
+    pub fn mark_running(&self, id: &str, started_ms: i64) -> StoreResult<()> {
+        let c = self.conn.lock();
+        c.prepare_cached("UPDATE jobs SET status = 'running', started_ms = ?2 WHERE id = ?1")?
+            .execute(params![id, started_ms])?;
+        Ok(())
+    }
+}
+
+impl JobStore for SqliteStore {
     /// Removes a job that was never acknowledged.
-    pub fn delete(&self, id: &str) -> StoreResult<()> {
+    fn delete(&self, id: &str) -> StoreResult<()> {
         let c = self.conn.lock();
         c.execute("DELETE FROM jobs WHERE id = ?1", params![id])?;
         Ok(())
     }
 
     /// Puts an interrupted job back to `queued` (it runs again from the start).
-    pub fn finish_reset(&self, id: &str) -> StoreResult<()> {
+    fn finish_reset(&self, id: &str) -> StoreResult<()> {
         let c = self.conn.lock();
         c.execute(
             "UPDATE jobs SET status = 'queued', started_ms = NULL WHERE id = ?1 AND status = 'running'",
@@ -265,7 +263,7 @@ impl Store {
         Ok(())
     }
 
-    pub fn insert(&self, job: &StoredJob, idempotency: Option<(&str, &str)>) -> StoreResult<()> {
+    fn insert(&self, job: &StoredJob, idempotency: Option<(&str, &str)>) -> StoreResult<()> {
         let c = self.conn.lock();
         c.prepare_cached(
             "INSERT INTO jobs (id, owner, status, priority, created_ms, deadline_ms, request, terrain_id, algorithm, idem_key, idem_hash)
@@ -287,21 +285,10 @@ impl Store {
         Ok(())
     }
 
-    /// The state that releases before 2026-12-15 wrote when a job started (now
-    /// its start time is written with its final state, one write per job fewer);
-    /// kept so tests can make the rows such a data dir holds.
-    #[cfg(test)]
-    pub fn mark_running(&self, id: &str, started_ms: i64) -> StoreResult<()> {
-        let c = self.conn.lock();
-        c.prepare_cached("UPDATE jobs SET status = 'running', started_ms = ?2 WHERE id = ?1")?
-            .execute(params![id, started_ms])?;
-        Ok(())
-    }
-
     /// Commits a job's final state, with its start time where it started. A running
     /// job's row still reads `queued` until then: after a crash it is re-run either
     /// way, and while it runs its status is served from memory.
-    pub fn finish(
+    fn finish(
         &self,
         id: &str,
         status: &str,
@@ -317,14 +304,15 @@ impl Store {
             started_ms,
             finished_ms,
             result,
-            error
+            error,
+            None::<String>
         ])?;
         Ok(())
     }
 
     /// Commits many final states in one transaction: the pages they share (the
     /// table's and the indexes' leaves) go to the WAL once, not once per job.
-    pub fn finish_many(&self, rows: &[Final]) -> StoreResult<()> {
+    fn finish_many(&self, rows: &[Final]) -> StoreResult<()> {
         let mut c = self.conn.lock();
         let tx = c.transaction()?;
         {
@@ -336,7 +324,8 @@ impl Store {
                     r.started_ms,
                     r.finished_ms,
                     r.result,
-                    r.error
+                    r.error,
+                    r.node
                 ])?;
                 if let Some(raster) = &r.raster {
                     tx.prepare_cached(PUT_RASTER)?.execute(params![
@@ -349,11 +338,12 @@ impl Store {
                 }
             }
         }
-        tx.commit()
+        tx.commit()?;
+        Ok(())
     }
 
     /// A reachability job's raster (`None` for other jobs, or once purged).
-    pub fn raster(&self, id: &str) -> StoreResult<Option<StoredRaster>> {
+    fn raster(&self, id: &str) -> StoreResult<Option<StoredRaster>> {
         let c = self.conn.lock();
         let row = c
             .prepare_cached("SELECT rows, cols, cost, from_codes FROM rasters WHERE job_id = ?1")?
@@ -371,15 +361,17 @@ impl Store {
         }))
     }
 
-    pub fn get(&self, id: &str) -> StoreResult<Option<StoredJob>> {
+    fn get(&self, id: &str) -> StoreResult<Option<StoredJob>> {
         let c = self.conn.lock();
-        c.prepare_cached(&format!("SELECT {COLS} FROM jobs WHERE id = ?1"))?
-            .query_row(params![id], row)
-            .optional()
+        Ok(
+            c.prepare_cached(&format!("SELECT {COLS} FROM jobs WHERE id = ?1"))?
+                .query_row(params![id], row)
+                .optional()?,
+        )
     }
 
     /// An owner's jobs, oldest first, after the `(created_ms, id)` cursor.
-    pub fn list(
+    fn list(
         &self,
         owner: &str,
         status: Option<&str>,
@@ -397,46 +389,48 @@ impl Store {
             params![owner, status, after_ms, after_id, limit as i64],
             row,
         )?;
-        rows.collect()
+        Ok(rows.collect::<rusqlite::Result<_>>()?)
     }
 
     /// Jobs that were queued or running when the process last stopped.
-    pub fn unfinished(&self) -> StoreResult<Vec<StoredJob>> {
+    fn unfinished(&self) -> StoreResult<Vec<StoredJob>> {
         let c = self.conn.lock();
         let mut stmt = c.prepare(&format!(
             "SELECT {COLS} FROM jobs WHERE status IN ('queued', 'running') ORDER BY created_ms, id"
         ))?;
         let rows = stmt.query_map([], row)?;
-        rows.collect()
+        Ok(rows.collect::<rusqlite::Result<_>>()?)
     }
 
     /// The job an owner submitted under an idempotency key, with its body hash.
-    pub fn find_idempotent(&self, owner: &str, key: &str) -> StoreResult<Option<(String, String)>> {
+    fn find_idempotent(&self, owner: &str, key: &str) -> StoreResult<Option<(String, String)>> {
         let c = self.conn.lock();
-        c.prepare_cached("SELECT id, idem_hash FROM jobs WHERE owner = ?1 AND idem_key = ?2")?
-            .query_row(params![owner, key], |r| Ok((r.get(0)?, r.get(1)?)))
-            .optional()
+        Ok(
+            c.prepare_cached("SELECT id, idem_hash FROM jobs WHERE owner = ?1 AND idem_key = ?2")?
+                .query_row(params![owner, key], |r| Ok((r.get(0)?, r.get(1)?)))
+                .optional()?,
+        )
     }
 
     /// Deletes finished jobs older than the cut-off; returns how many.
-    pub fn purge_finished_before(&self, cutoff_ms: i64) -> StoreResult<usize> {
+    fn purge_finished_before(&self, cutoff_ms: i64) -> StoreResult<usize> {
         let c = self.conn.lock();
         c.execute(
             "DELETE FROM rasters WHERE job_id IN (SELECT id FROM jobs WHERE finished_ms IS NOT NULL AND finished_ms < ?1)",
             params![cutoff_ms],
         )?;
-        c.execute(
+        Ok(c.execute(
             "DELETE FROM jobs WHERE finished_ms IS NOT NULL AND finished_ms < ?1",
             params![cutoff_ms],
-        )
+        )?)
     }
 
     /// Counts by status (for metrics).
-    pub fn count_by_status(&self) -> StoreResult<Vec<(String, i64)>> {
+    fn count_by_status(&self) -> StoreResult<Vec<(String, i64)>> {
         let c = self.conn.lock();
         let mut stmt = c.prepare_cached("SELECT status, COUNT(*) FROM jobs GROUP BY status")?;
         let rows = stmt.query_map([], |r| Ok((r.get(0)?, r.get(1)?)))?;
-        rows.collect()
+        Ok(rows.collect::<rusqlite::Result<_>>()?)
     }
 }
 
@@ -459,6 +453,9 @@ mod tests {
             error: None,
             terrain_id: "t".into(),
             algorithm: "astar".into(),
+            node: None,
+            progress: None,
+            cancel_requested: false,
         }
     }
 
@@ -466,7 +463,7 @@ mod tests {
     fn jobs_survive_reopening_and_page_in_order() {
         let dir = tempfile::tempdir().unwrap();
         {
-            let s = Store::open(dir.path()).unwrap();
+            let s = SqliteStore::open(dir.path()).unwrap();
             for i in 0..5 {
                 s.insert(&job(&format!("j{i}"), 100 + i), None).unwrap();
             }
@@ -474,7 +471,7 @@ mod tests {
             s.finish("j0", "succeeded", Some(250), 300, Some("{\"x\":1}"), None)
                 .unwrap();
         }
-        let s = Store::open(dir.path()).unwrap();
+        let s = SqliteStore::open(dir.path()).unwrap();
         let un: Vec<String> = s.unfinished().unwrap().into_iter().map(|j| j.id).collect();
         assert_eq!(un, ["j1", "j2", "j3", "j4"]);
         let j0 = s.get("j0").unwrap().unwrap();
@@ -509,10 +506,12 @@ mod tests {
                     cost: vec![0.0, 1.5, f64::INFINITY, 2.25, 1e300, -0.5],
                     from: vec![254, 13, 255, 7, 12, 18],
                 }),
+                node: Some("n1".into()),
+                lease: None,
             })
             .collect();
         {
-            let s = Store::open(dir.path()).unwrap();
+            let s = SqliteStore::open(dir.path()).unwrap();
             for i in 0..40 {
                 s.insert(&job(&format!("j{i}"), i), None).unwrap();
             }
@@ -525,7 +524,7 @@ mod tests {
                 std::thread::sleep(CHECKPOINT_EVERY);
             }
         }
-        let s = Store::open(dir.path()).unwrap();
+        let s = SqliteStore::open(dir.path()).unwrap();
         assert!(s.unfinished().unwrap().is_empty());
         for r in &rows {
             let j = s.get(&r.id).unwrap().unwrap();
@@ -565,7 +564,7 @@ mod tests {
     #[test]
     fn steady_writes_keep_the_wal_near_its_bound() {
         let dir = tempfile::tempdir().unwrap();
-        let s = Store::open_with(dir.path(), 64 * 4096).unwrap();
+        let s = SqliteStore::open_with(dir.path(), 64 * 4096).unwrap();
         let wal = dir.path().join("jobs.sqlite3-wal");
         let (mut longest, mut written) = (0, 0);
         let t0 = std::time::Instant::now();
@@ -591,7 +590,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         // A bound no test reaches: only the pause can start the log over (50 rows
         // write some 200 frames).
-        let s = Store::open_with(dir.path(), 1 << 40).unwrap();
+        let s = SqliteStore::open_with(dir.path(), 1 << 40).unwrap();
         for i in 0..50 {
             s.insert(&job(&format!("j{i}"), i), None).unwrap();
         }
@@ -605,7 +604,7 @@ mod tests {
     #[test]
     fn idempotency_keys_are_unique_per_owner() {
         let dir = tempfile::tempdir().unwrap();
-        let s = Store::open(dir.path()).unwrap();
+        let s = SqliteStore::open(dir.path()).unwrap();
         s.insert(&job("j0", 1), Some(("k", "h0"))).unwrap();
         assert_eq!(
             s.find_idempotent("a", "k").unwrap(),
