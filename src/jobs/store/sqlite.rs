@@ -601,6 +601,46 @@ mod tests {
         assert!(s.get("j0").unwrap().is_some() && s.get("last").unwrap().is_some());
     }
 
+    /// A data dir written before jobs named their node: its rows read back, and
+    /// new final states record the node.
+    #[test]
+    fn a_data_dir_from_before_nodes_gains_the_column() {
+        let dir = tempfile::tempdir().unwrap();
+        {
+            let old = SCHEMA.replace(",\n    node         TEXT", "");
+            assert!(!old.contains("node"));
+            let c = Connection::open(dir.path().join("jobs.sqlite3")).unwrap();
+            c.execute_batch(&old).unwrap();
+            c.execute(
+                "INSERT INTO jobs (id, owner, status, priority, created_ms, request, terrain_id, algorithm)
+                 VALUES ('old', 'a', 'succeeded', 1, 5, '{}', 't', 'astar')",
+                [],
+            )
+            .unwrap();
+        }
+        let s = SqliteStore::open(dir.path()).unwrap();
+        let old = s.get("old").unwrap().unwrap();
+        assert_eq!((old.status.as_str(), old.node), ("succeeded", None));
+        s.insert(&job("new", 6), None).unwrap();
+        s.finish_many(&[Final {
+            id: "new".into(),
+            status: "succeeded",
+            started_ms: Some(7),
+            finished_ms: 8,
+            result: Some("{}".into()),
+            error: None,
+            raster: None,
+            node: Some("n".into()),
+            lease: None,
+        }])
+        .unwrap();
+        assert_eq!(s.get("new").unwrap().unwrap().node.as_deref(), Some("n"));
+        drop(s);
+        // Opening again leaves the column as it is.
+        let s = SqliteStore::open(dir.path()).unwrap();
+        assert_eq!(s.get("new").unwrap().unwrap().node.as_deref(), Some("n"));
+    }
+
     #[test]
     fn idempotency_keys_are_unique_per_owner() {
         let dir = tempfile::tempdir().unwrap();
