@@ -19,6 +19,10 @@ use uuid::Uuid;
 /// (a client following a job through another replica sees it this fresh).
 const PROGRESS_EVERY: Duration = Duration::from_millis(100);
 
+/// How long a cancel notice for a job not running here is kept, in case this
+/// replica has just claimed the job (the claim and the notice crossed).
+const CANCEL_HEARD_FOR: Duration = Duration::from_secs(2);
+
 /// How long heard progress of a job on another replica is kept without news.
 const REMOTE_PROGRESS_TTL: Duration = Duration::from_secs(300);
 
@@ -103,8 +107,20 @@ impl Service {
                 done: Arc::new(Notify::new()),
             },
         );
+        if r.cancels_heard.lock().remove(&id).is_some()
+            && let Some(a) = self.inner.active.lock().get(&id)
+        {
+            a.budget.cancel.cancel();
+        }
         self.run_job(id, Some(claimed.lease));
         true
+    }
+
+    /// Wakes a planner thread to claim (no more than there are threads).
+    pub(super) fn wake_planner(&self) {
+        self.inner
+            .tickets
+            .add_upto(self.inner.pool.current_num_threads());
     }
 
     /// Starts listening for other replicas' notices and the lease thread.
@@ -154,17 +170,24 @@ impl Service {
     fn on_notice(&self, n: Notice) {
         let Some(r) = &self.inner.replica else { return };
         match n {
-            Notice::Queued => self.inner.tickets.add(),
+            Notice::Queued => self.wake_planner(),
             Notice::Reconnected => {
                 // Wake-ups may have been missed while the connection was down.
                 for _ in 0..self.inner.pool.current_num_threads() {
-                    self.inner.tickets.add();
+                    self.wake_planner();
                 }
             }
             Notice::Cancel(id) => {
                 let Ok(id) = Uuid::parse_str(&id) else { return };
-                if let Some(a) = self.inner.active.lock().get(&id) {
-                    a.budget.cancel.cancel();
+                match self.inner.active.lock().get(&id) {
+                    Some(a) => a.budget.cancel.cancel(),
+                    // Perhaps claimed here a moment ago and not yet in `active`:
+                    // `claim_and_run` looks here once it has put it there.
+                    None => {
+                        let mut heard = r.cancels_heard.lock();
+                        heard.retain(|_, at| at.elapsed() < CANCEL_HEARD_FOR);
+                        heard.insert(id, Instant::now());
+                    }
                 }
             }
             Notice::Progress(id, n) => {

@@ -45,6 +45,8 @@ pub(super) struct Replica {
     pub(super) prepared: Mutex<lru::LruCache<Uuid, Arc<ReadyJob>>>,
     /// Progress of jobs running on other replicas, as last heard.
     pub(super) remote_progress: Mutex<HashMap<Uuid, (u64, Instant)>>,
+    /// Cancel notices for jobs that were not running here when heard.
+    pub(super) cancels_heard: Mutex<HashMap<Uuid, Instant>>,
 }
 
 /// What all clones of a [`Service`] share.

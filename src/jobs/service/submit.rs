@@ -175,7 +175,7 @@ impl Service {
             // Committed is queued: whichever replica claims it first runs it; a
             // planner thread here is woken (the others by the insert's notice).
             r.prepared.lock().put(id, job);
-            self.inner.tickets.add();
+            self.wake_planner();
         } else if !self.enqueue(id, &row, req.priority, job, false) {
             // Lost the race for the last slot: the job was never acknowledged.
             let _ = self.inner.store.delete(&row.id);

@@ -34,6 +34,18 @@ impl Tickets {
         true
     }
 
+    /// Adds a run unless `most` are waiting already. Over a shared store a run is
+    /// "claim until the queue is empty", so more wake-ups than planner threads
+    /// would only be claims that find nothing.
+    pub(super) fn add_upto(&self, most: usize) {
+        let mut s = self.state.lock();
+        if s.0 < most {
+            s.0 += 1;
+            drop(s);
+            self.ready.notify_one();
+        }
+    }
+
     /// Blocks for a run or until `timeout` passes (taking the run if one came);
     /// `false` once the service is gone.
     pub(super) fn take_timeout(&self, timeout: std::time::Duration) -> bool {

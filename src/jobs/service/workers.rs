@@ -121,6 +121,7 @@ impl Service {
                         NonZeroUsize::new(64).expect("64 > 0"),
                     )),
                     remote_progress: Mutex::new(HashMap::new()),
+                    cancels_heard: Mutex::new(HashMap::new()),
                 }),
             }),
         };
