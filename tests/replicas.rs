@@ -14,6 +14,10 @@ use std::time::{Duration, Instant};
 mod pg_support;
 use pg_support::{TestDb, admin_url, query};
 
+/// The tests here run one at a time: each starts two replicas, and on a
+/// two-core machine the 500-job run would otherwise time the other's cancel.
+static SERIAL: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
+
 struct Replica {
     child: Child,
     base: String,
@@ -92,6 +96,7 @@ fn long_job() -> Value {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_replica_killed_mid_run_loses_no_job_and_none_runs_twice() {
+    let _serial = SERIAL.lock().await;
     let Some(admin) = admin_url() else { return };
     let db = TestDb::new(&admin);
     let dirs = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
@@ -213,6 +218,7 @@ async fn a_replica_killed_mid_run_loses_no_job_and_none_runs_twice() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_cancel_on_one_replica_stops_a_job_on_the_other_and_sse_follows_it() {
+    let _serial = SERIAL.lock().await;
     let Some(admin) = admin_url() else { return };
     let db = TestDb::new(&admin);
     let dirs = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
