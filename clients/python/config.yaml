@@ -7,6 +7,7 @@ package_name_override: rover_planner_client
 content_type_overrides:
   image/png: application/octet-stream
   image/tiff: application/octet-stream
+  image/svg+xml: text/plain
   text/csv: text/plain
   application/gpx+xml: text/plain
   application/vnd.google-earth.kml+xml: text/plain

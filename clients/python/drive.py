@@ -1,6 +1,6 @@
 """Drives a live rover-planner with the Python client generated from
 openapi/openapi.json (clients/python/run.sh): upload a GeoTIFF, plan with every
-algorithm, poll, read the typed results, download GeoJSON, CSV and PNG, cancel,
+algorithm, poll, read the typed results, download GeoJSON, CSV, PNG and SVG, cancel,
 list, and read a 422's problem. Every call goes through the generated client and
 its models; nothing here reads or writes raw JSON.
 
@@ -18,6 +18,7 @@ from rover_planner_client.api.jobs import (
     job_result_csv,
     job_result_geojson,
     job_result_png,
+    job_result_svg,
     list_jobs,
     plan_sync,
 )
@@ -150,6 +151,9 @@ def downloads(client, job_id):
     png = job_result_png.sync_detailed(id=job_id, client=client)
     check(png.status_code == 200 and isinstance(png.parsed, File), "PNG downloads as a file")
     check(png.parsed.payload.read(8) == b"\x89PNG\r\n\x1a\n", "the PNG starts with the PNG signature")
+    svg = job_result_svg.sync_detailed(id=job_id, client=client)
+    check(svg.status_code == 200 and isinstance(svg.parsed, str), "SVG downloads as text")
+    check("<svg" in svg.parsed[:400], "the SVG is an SVG document")
 
 
 def cancel(client):
