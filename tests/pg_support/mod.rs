@@ -18,9 +18,13 @@ pub fn admin_url() -> Option<String> {
         Ok(()) => Some(url),
         Err(e) if required => panic!("PostgreSQL at {url} cannot be reached: {e}"),
         Err(e) => {
-            eprintln!(
-                "no PostgreSQL at {url} ({e}): the PostgreSQL tests are skipped; \
-                 set ROVER_PLANNER_PG_URL, or ROVER_PLANNER_PG_TESTS=1 to make them required"
+            // Past the test harness's capture (eprintln! is shown only on failure),
+            // so that a passing run still says what it left out.
+            use std::io::Write;
+            let _ = writeln!(
+                std::io::stderr(),
+                "no PostgreSQL at {url} ({e}): this PostgreSQL test is skipped; \
+                 set ROVER_PLANNER_PG_URL, or ROVER_PLANNER_PG_TESTS=1 to make it required"
             );
             None
         }
