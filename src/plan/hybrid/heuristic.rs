@@ -9,9 +9,9 @@
 //! least its horizontal length), like Nav2's obstacle heuristic: it settles the
 //! cells between goal and start instead of every cell closer to the goal than the
 //! start. Having settled the start at C*, it goes on to settle every cell whose
-//! d + h is at most F = (1 + [`SLACK`]) C*, and expands none beyond. A settled
-//! (closed) cell's distance is exact. For a cell it did not settle, consistency
-//! gives a lower bound: every such cell has d + h > F, so d > F - h (and d >= 0).
+//! d + h is at most F = (1 + [`SLACK`]) C*, and expands none beyond. Those cells'
+//! distances are exact. Every other cell has d + h > F, so d > F - h (and d >= 0):
+//! the bound it is given (`Dist2d::query`).
 //! SE(2) poses near the straight line rarely stray that far; a bound of C* - h
 //! instead, as the search had when it stopped at the start, left the SE(2) search
 //! twice the expansions on the lidar DEM at 25 degrees (85.8 k, 42.9 k with every
@@ -97,9 +97,11 @@ pub struct Reverse<'g, 'a> {
 }
 
 /// How far past the start's distance C* the search settles cells (F = (1 + SLACK)
-/// C*): above the SE(2) path's cost over the grid's (turn penalties included) in the
-/// cases measured, so that SE(2) states rarely read the weaker bound.
-pub const SLACK: f64 = 0.25;
+/// C*): about the SE(2) path's cost over the grid's (turn penalties included) in the
+/// cases measured. Each cell settled costs as well: `benches/hybrid_lidar.rs` at 30
+/// and 25 degrees took 117 / 478 ms with 0, 129 / 277 ms with 0.05 and 242 / 316-422
+/// ms with 0.25 (the same 46.6 k SE(2) expansions at 25 with 0.05 as with 0.25).
+pub const SLACK: f64 = 0.05;
 
 impl Reverse<'_, '_> {
     /// Straight-line distance from cell `i` to the target (start) cell, metres.
@@ -349,18 +351,28 @@ impl Dist2d {
     /// The exact grid distance from `cell` to the goal region, where the search
     /// settled it (or it is the start cell).
     pub fn exact(&self, cell: u32) -> Option<f64> {
-        if self.report.closed(cell) || cell == self.key.start {
+        if cell == self.key.start || self.settled_exactly(cell) {
             let g = self.report.g(cell);
             return g.is_finite().then_some(g);
         }
         None
     }
 
+    /// Closed with d + h <= F. A state taken off the list above F is closed too but
+    /// not expanded ([`Reverse::pruned`]), and its cost may have come the long way
+    /// round, a neighbour on its shortest path having been pruned; such a cell has
+    /// d + h > F all the same (were it at most F, every cell on its shortest path
+    /// would have been expanded and it would have come off the list at d).
+    #[inline]
+    fn settled_exactly(&self, cell: u32) -> bool {
+        self.report.closed(cell) && self.report.g(cell) + self.to_start(cell as usize) <= self.limit
+    }
+
     /// The grid distance from `cell` to the goal region where it is known, a lower
     /// bound of it otherwise, infinite where there is no grid path.
     #[inline]
     pub fn query(&self, cell: u32) -> f64 {
-        if self.report.closed(cell) {
+        if self.settled_exactly(cell) {
             return self.report.g(cell);
         }
         if cell == self.key.start || !self.bound.is_finite() {
