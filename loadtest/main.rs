@@ -12,6 +12,9 @@
 //! fetches are in flight at once, as a client with a connection pool would have.
 //!
 //! cargo run --release --example loadtest -- --url http://127.0.0.1:8080 --rate 1000 --duration-s 20
+//!
+//! `--url a,b` sends the jobs round-robin to several replicas (one database), each
+//! job polled and fetched where it was submitted.
 
 mod scenario;
 
@@ -23,7 +26,8 @@ use std::time::{Duration, Instant, SystemTime};
 use tokio::sync::Mutex;
 
 struct Args {
-    url: String,
+    /// One base URL per replica; job i goes to `url[i % len]`.
+    url: Vec<String>,
     rate: f64,
     duration_s: f64,
     poll_ms: u64,
@@ -32,7 +36,7 @@ struct Args {
 
 fn args() -> Args {
     let mut a = Args {
-        url: "http://127.0.0.1:8080".into(),
+        url: vec!["http://127.0.0.1:8080".into()],
         rate: 500.0,
         duration_s: 10.0,
         poll_ms: 5,
@@ -42,7 +46,7 @@ fn args() -> Args {
     let mut i = 0;
     while i + 1 < v.len() {
         match v[i].as_str() {
-            "--url" => a.url = v[i + 1].clone(),
+            "--url" => a.url = v[i + 1].split(',').map(str::to_string).collect(),
             "--rate" => a.rate = v[i + 1].parse().expect("--rate is a number"),
             "--duration-s" => a.duration_s = v[i + 1].parse().expect("--duration-s is a number"),
             "--poll-ms" => a.poll_ms = v[i + 1].parse().expect("--poll-ms is a number"),
@@ -104,7 +108,7 @@ async fn main() {
         let lag = lag_h.clone();
         let (client, url, sh, dh, tally) = (
             client.clone(),
-            a.url.clone(),
+            a.url[i as usize % a.url.len()].clone(),
             submit_h.clone(),
             done_h.clone(),
             tally.clone(),
