@@ -31,80 +31,72 @@ pub fn admin_url() -> Option<String> {
     }
 }
 
+/// Runs `f`'s future to completion on a current-thread runtime on a thread of its
+/// own, so that sync and async tests alike may call these helpers.
+fn on_own_runtime<T: Send + 'static, F: std::future::Future<Output = T> + 'static>(
+    f: impl FnOnce() -> F + Send + 'static,
+) -> T {
+    std::thread::spawn(move || {
+        tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .unwrap()
+            .block_on(f())
+    })
+    .join()
+    .expect("the helper's thread ran")
+}
+
 /// Whether a connection to `url` opens within a few seconds.
 fn reachable(url: &str) -> Result<(), String> {
     let url = url.to_string();
-    std::thread::spawn(move || {
-        let rt = tokio::runtime::Builder::new_current_thread()
-            .enable_all()
-            .build()
-            .unwrap();
-        rt.block_on(async {
-            let connect = tokio_postgres::connect(&url, tokio_postgres::NoTls);
-            match tokio::time::timeout(std::time::Duration::from_secs(5), connect).await {
-                Ok(Ok((client, conn))) => {
-                    drop(client);
-                    let _ = conn.await;
-                    Ok(())
-                }
-                Ok(Err(e)) => Err(e.to_string()),
-                Err(_) => Err("no answer in 5 s".to_string()),
+    on_own_runtime(move || async move {
+        let connect = tokio_postgres::connect(&url, tokio_postgres::NoTls);
+        match tokio::time::timeout(std::time::Duration::from_secs(5), connect).await {
+            Ok(Ok((client, conn))) => {
+                drop(client);
+                let _ = conn.await;
+                Ok(())
             }
-        })
+            Ok(Err(e)) => Err(e.to_string()),
+            Err(_) => Err("no answer in 5 s".to_string()),
+        }
     })
-    .join()
-    .expect("the probe ran")
 }
 
 /// Runs statements on a database (CREATE / DROP DATABASE on the admin one), on a
 /// thread of its own so that async tests may call it too.
 pub fn admin(url: &str, sql: &str) {
     let (url, sql) = (url.to_string(), sql.to_string());
-    std::thread::spawn(move || {
-        let rt = tokio::runtime::Builder::new_current_thread()
-            .enable_all()
-            .build()
-            .unwrap();
-        rt.block_on(async {
-            let (client, conn) = tokio_postgres::connect(&url, tokio_postgres::NoTls)
-                .await
-                .unwrap_or_else(|e| panic!("cannot reach {url}: {e}"));
-            let driver = tokio::spawn(conn);
-            client.batch_execute(&sql).await.unwrap();
-            drop(client);
-            let _ = driver.await;
-        });
+    on_own_runtime(move || async move {
+        let (client, conn) = tokio_postgres::connect(&url, tokio_postgres::NoTls)
+            .await
+            .unwrap_or_else(|e| panic!("cannot reach {url}: {e}"));
+        let driver = tokio::spawn(conn);
+        client.batch_execute(&sql).await.unwrap();
+        drop(client);
+        let _ = driver.await;
     })
-    .join()
-    .expect("the statement ran");
 }
 
 /// The rows a query on `url` returns, as text columns.
 pub fn query(url: &str, sql: &str) -> Vec<Vec<Option<String>>> {
     let (url, sql) = (url.to_string(), sql.to_string());
-    std::thread::spawn(move || {
-        let rt = tokio::runtime::Builder::new_current_thread()
-            .enable_all()
-            .build()
+    on_own_runtime(move || async move {
+        let (client, conn) = tokio_postgres::connect(&url, tokio_postgres::NoTls)
+            .await
             .unwrap();
-        rt.block_on(async {
-            let (client, conn) = tokio_postgres::connect(&url, tokio_postgres::NoTls)
-                .await
-                .unwrap();
-            let driver = tokio::spawn(conn);
-            let mut out = Vec::new();
-            for m in client.simple_query(&sql).await.unwrap() {
-                if let tokio_postgres::SimpleQueryMessage::Row(r) = m {
-                    out.push((0..r.len()).map(|i| r.get(i).map(str::to_string)).collect());
-                }
+        let driver = tokio::spawn(conn);
+        let mut out = Vec::new();
+        for m in client.simple_query(&sql).await.unwrap() {
+            if let tokio_postgres::SimpleQueryMessage::Row(r) = m {
+                out.push((0..r.len()).map(|i| r.get(i).map(str::to_string)).collect());
             }
-            drop(client);
-            let _ = driver.await;
-            out
-        })
+        }
+        drop(client);
+        let _ = driver.await;
+        out
     })
-    .join()
-    .unwrap()
 }
 
 /// A database of its own, dropped (connections and all) with this.
