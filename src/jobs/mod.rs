@@ -4,7 +4,7 @@
 pub mod cost;
 pub mod cost_distance;
 pub mod job;
-pub mod layer_store;
+pub mod layer_info;
 pub mod metrics;
 pub mod owner;
 pub mod problem;
@@ -14,7 +14,6 @@ pub mod service;
 pub mod simulate;
 pub mod store;
 pub mod tasks;
-pub mod terrain_owners;
 pub mod terrains;
 pub mod validate;
 

@@ -1,7 +1,7 @@
 //! Problem details (RFC 9457): the one error shape of the service, also stored as a
 //! failed job's `error`. `api` turns it into an `application/problem+json` response.
 
-use super::terrains::StoreError;
+use super::store::terrain_rows::TerrainStoreError;
 use crate::field::FieldError;
 use crate::plan::error::{NoPathReport, PlanError};
 use crate::plan::search::StopReason;
@@ -195,19 +195,29 @@ impl From<TerrainError> for Problem {
     }
 }
 
-/// A terrain storage failure: logged in full, reported without server paths.
-impl From<StoreError> for Problem {
-    fn from(e: StoreError) -> Self {
-        tracing::error!(error = %e, "terrain storage failed");
-        terrain_storage_failed()
+/// A terrain storage failure: logged in full, reported without server paths or
+/// database errors; a terrain over what the store can hold is a 413.
+impl From<TerrainStoreError> for Problem {
+    fn from(e: TerrainStoreError) -> Self {
+        match e {
+            TerrainStoreError::TooLarge { bytes, limit } => Self::about_field(
+                "payload-too-large",
+                "The terrain is larger than the configured limits",
+                413,
+                FieldError::new(
+                    "body",
+                    format!(
+                        "the terrain's heights take {bytes} bytes (8 a cell), over the {limit} one terrain may take in the database"
+                    ),
+                ),
+            ),
+            TerrainStoreError::NotOwner { id, .. } => Self::not_found("terrain", &id),
+            e => {
+                tracing::error!(error = %e, "terrain storage failed");
+                terrain_storage_failed()
+            }
+        }
     }
-}
-
-/// A failure to record terrain access (`terrain_owners`): logged in full, reported
-/// without paths. A named function, since not every `io::Error` means this.
-pub fn owners_problem(e: std::io::Error) -> Problem {
-    tracing::error!(error = %e, "terrain owners storage failed");
-    terrain_storage_failed()
 }
 
 /// What a client hears of any terrain storage failure.

@@ -8,7 +8,7 @@ use crate::api::error::{ApiError, ApiResult};
 use crate::api::state::AppState;
 use crate::field::FieldError;
 use crate::jobs::Problem;
-use crate::jobs::layer_store::LayerInfo;
+use crate::jobs::layer_info::LayerInfo;
 use crate::jobs::service::{LayerOptions, RESERVED_LAYER_NAMES};
 use crate::terrain::io;
 use crate::terrain::layers::{check_window, roughness};

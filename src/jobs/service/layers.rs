@@ -4,8 +4,9 @@
 
 use super::state::Service;
 use crate::field::FieldError;
-use crate::jobs::layer_store::{LayerInfo, LayerSource, StoredLayer};
+use crate::jobs::layer_info::{LayerInfo, LayerSource, StoredLayer};
 use crate::jobs::problem::Problem;
+use crate::jobs::store::terrain_rows::TerrainStoreError;
 use crate::plan::CostSpec;
 use crate::plan::zones::{self, UserLayers};
 use crate::terrain::Terrain;
@@ -102,6 +103,16 @@ pub fn check_layer_name(name: &str) -> Result<(), FieldError> {
         ));
     }
     Ok(())
+}
+
+/// A layer storage failure: logged in full (paths, database errors), answered
+/// with what was being done; access revoked meanwhile is a 404.
+fn layer_problem(what: String, e: TerrainStoreError) -> Problem {
+    if let TerrainStoreError::NotOwner { .. } = e {
+        return Problem::from(e);
+    }
+    tracing::error!(error = %e, "cannot {what}");
+    Problem::internal(format!("cannot {what} (the server log has the details)"))
 }
 
 fn import_problem(e: ImportError) -> Problem {
@@ -203,9 +214,14 @@ impl Service {
     ) -> Result<(LayerInfo, bool), Problem> {
         check_layer_name(name).map_err(|e| Problem::invalid(vec![e]))?;
         let terrain = self.stored_terrain(owner, terrain_id)?;
-        let store = &self.inner.layers;
+        let store = self.inner.terrains.store();
         let max = self.inner.config.max_layers_per_terrain;
-        if !store.exists(terrain_id, owner, name) && store.count(terrain_id, owner) >= max {
+        let failed = |e| layer_problem(format!("store layer {name}"), e);
+        if !store
+            .layer_exists(terrain_id, owner, name)
+            .map_err(failed)?
+            && store.layer_count(terrain_id, owner).map_err(failed)? >= max
+        {
             return Err(Problem::invalid(vec![FieldError::new(
                 "name",
                 format!(
@@ -274,16 +290,11 @@ impl Service {
                 humantime::format_rfc3339_millis(std::time::SystemTime::now()).to_string(),
             ),
         };
-        let created = store
-            .put(
-                terrain_id,
-                owner,
-                StoredLayer {
-                    info: info.clone(),
-                    values,
-                },
-            )
-            .map_err(|e| Problem::internal(format!("cannot store layer {name}: {e}")))?;
+        let layer = StoredLayer {
+            info: info.clone(),
+            values,
+        };
+        let created = store.put_layer(terrain_id, owner, &layer).map_err(failed)?;
         Ok((info, created))
     }
 
@@ -301,9 +312,10 @@ impl Service {
         }
         self.terrain_info(owner, terrain_id)?;
         self.inner
-            .layers
-            .get(terrain_id, owner, name)
-            .map_err(|e| Problem::internal(format!("cannot read layer {name}: {e}")))?
+            .terrains
+            .store()
+            .get_layer(terrain_id, owner, name)
+            .map_err(|e| layer_problem(format!("read layer {name}"), e))?
             .ok_or_else(|| Problem::not_found("layer", name))
     }
 
@@ -311,17 +323,20 @@ impl Service {
     pub fn delete_layer(&self, owner: &str, terrain_id: &str, name: &str) -> Result<(), Problem> {
         check_layer_name(name).map_err(|e| Problem::invalid(vec![e]))?;
         self.terrain_info(owner, terrain_id)?;
-        match self.inner.layers.delete(terrain_id, owner, name) {
+        let store = self.inner.terrains.store();
+        match store.delete_layer(terrain_id, owner, name) {
             Ok(true) => Ok(()),
             Ok(false) => Err(Problem::not_found("layer", name)),
-            Err(e) => Err(Problem::internal(format!(
-                "cannot delete layer {name}: {e}"
-            ))),
+            Err(e) => Err(layer_problem(format!("delete layer {name}"), e)),
         }
     }
 
     /// The layers `owner` may weight on a terrain: the built-in ones, then theirs.
-    pub(super) fn layer_list(&self, owner: &str, terrain_id: &str) -> Vec<LayerInfo> {
+    pub(super) fn layer_list(
+        &self,
+        owner: &str,
+        terrain_id: &str,
+    ) -> Result<Vec<LayerInfo>, Problem> {
         let built_in = zones::BUILT_IN_LAYERS.iter().map(|n| LayerInfo {
             name: n.to_string(),
             kind: "built-in".into(),
@@ -332,9 +347,13 @@ impl Service {
             source: None,
             uploaded_at: None,
         });
-        built_in
-            .chain(self.inner.layers.list(terrain_id, owner))
-            .collect()
+        let uploaded = self
+            .inner
+            .terrains
+            .store()
+            .list_layers(terrain_id, owner)
+            .map_err(|e| layer_problem("list the terrain's layers".into(), e))?;
+        Ok(built_in.chain(uploaded).collect())
     }
 
     /// The uploaded layers a request names, for `owner` on `terrain`; names not
@@ -355,9 +374,10 @@ impl Service {
             }
             let found = self
                 .inner
-                .layers
-                .get(&terrain.id, owner, name)
-                .map_err(|e| Problem::internal(format!("cannot read layer {name}: {e}")))?;
+                .terrains
+                .store()
+                .get_layer(&terrain.id, owner, name)
+                .map_err(|e| layer_problem(format!("read layer {name}"), e))?;
             if let Some(l) = found {
                 out.0.insert(name.to_string(), l.values);
             }

@@ -8,7 +8,6 @@ use crate::jobs::job::{JobStatus, Priority};
 use crate::jobs::metrics::{Metrics, StatusLabel};
 use crate::jobs::queue::FairQueue;
 use crate::jobs::store::rows::{Final, JobStore, SharedQueue};
-use crate::jobs::terrain_owners::TerrainOwners;
 use crate::jobs::terrains::TerrainRegistry;
 use crate::plan::Budget;
 use crate::terrain::Terrain;
@@ -58,11 +57,9 @@ pub(super) struct Inner {
     pub(super) pool: rayon::ThreadPool,
     /// Jobs queued and not yet taken by a planner thread.
     pub(super) tickets: Arc<Tickets>,
+    /// Stored terrains (cached here) over the terrain store, which also keeps
+    /// their owners and layers.
     pub(super) terrains: TerrainRegistry,
-    /// Which keys may use which stored terrains.
-    pub(super) owners: TerrainOwners,
-    /// Layers owners uploaded for their terrains.
-    pub(super) layers: crate::jobs::layer_store::LayerStore,
     /// Recently used inline terrains, by the SHA-256 of their description, so a
     /// stream of jobs on the same generator shares one grid and one set of layers.
     pub(super) inline: Mutex<lru::LruCache<[u8; 32], Arc<Terrain>>>,

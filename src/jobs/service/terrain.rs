@@ -4,8 +4,8 @@
 
 use super::state::Service;
 use crate::field::FieldError;
-use crate::jobs::problem::{Problem, owners_problem};
-use crate::jobs::terrain_owners::Revoked;
+use crate::jobs::problem::Problem;
+use crate::jobs::store::terrain_rows::Revoked;
 use crate::jobs::terrains::TerrainInfo;
 use crate::terrain::io::{Format, ImportOptions};
 use crate::terrain::{Grid, Terrain, TerrainError, TerrainSpec};
@@ -48,74 +48,49 @@ impl Service {
     }
 
     fn store_terrain(&self, owner: &str, grid: Grid) -> Result<(TerrainInfo, bool), Problem> {
-        let (_, info, created) = self.inner.terrains.insert(grid)?;
-        let granted = self
-            .inner
-            .owners
-            .grant(&info.id, owner, created)
-            .map_err(owners_problem)?;
+        let (_, info, granted) = self.inner.terrains.insert(owner, grid)?;
         let mut info = (*info).clone();
-        info.layers = self.layer_list(owner, &info.id);
+        info.layers = self.layer_list(owner, &info.id)?;
         Ok((info, granted))
     }
 
-    /// A stored terrain's description (blocking: it may be loaded from disk); 404
-    /// unless `owner` uploaded it.
+    /// A stored terrain's description (blocking: it may be loaded from the
+    /// store); 404 unless `owner` uploaded it.
     pub fn terrain_info(&self, owner: &str, id: &str) -> Result<TerrainInfo, Problem> {
-        if !self.inner.owners.owns(id, owner) {
-            return Err(Problem::not_found("terrain", id));
-        }
-        match self.inner.terrains.info(id)? {
+        match self.inner.terrains.info(owner, id)? {
             Some(info) => {
                 let mut info = (*info).clone();
-                info.layers = self.layer_list(owner, id);
+                info.layers = self.layer_list(owner, id)?;
                 Ok(info)
             }
             None => Err(Problem::not_found("terrain", id)),
         }
     }
 
-    /// A stored terrain with its layers (blocking: it may be loaded from disk); 404
-    /// unless `owner` uploaded it.
+    /// A stored terrain with its layers (blocking: it may be loaded from the
+    /// store); 404 unless `owner` uploaded it.
     pub fn stored_terrain(&self, owner: &str, id: &str) -> Result<Arc<Terrain>, Problem> {
-        if !self.inner.owners.owns(id, owner) {
-            return Err(Problem::not_found("terrain", id));
-        }
         self.inner
             .terrains
-            .get(id)?
+            .get(owner, id)?
             .ok_or_else(|| Problem::not_found("terrain", id))
     }
 
     /// Takes `owner`'s access to a stored terrain away (404 if it had none); the data
-    /// goes with the last owner. Running jobs keep their copy.
+    /// goes with the last owner, and the caller's layers go with its access,
+    /// whoever else holds the heights. Running jobs keep their copy.
     pub fn delete_terrain(&self, owner: &str, id: &str) -> Result<(), Problem> {
-        let revoked = self
-            .inner
-            .owners
-            .revoke(id, owner)
-            .map_err(owners_problem)?;
-        if revoked != Revoked::NotOwner {
-            // The caller's layers go with their access, whoever else holds the heights.
-            self.inner.layers.delete_all(id, owner).map_err(|e| {
-                Problem::internal(format!("cannot delete the terrain's layers: {e}"))
-            })?;
-        }
-        match revoked {
+        match self.inner.terrains.revoke(owner, id)? {
             Revoked::NotOwner => Err(Problem::not_found("terrain", id)),
-            Revoked::Shared => Ok(()),
-            Revoked::Last => {
-                self.inner.terrains.delete(id)?;
-                Ok(())
-            }
+            Revoked::Shared | Revoked::Last => Ok(()),
         }
     }
 
     /// A terrain `owner` may draw: a stored one it uploaded, or one recently used
     /// inline (whose content id only a holder of the content can know).
     pub fn terrain_for(&self, owner: &str, id: &str) -> Result<Arc<Terrain>, Problem> {
-        if self.inner.owners.owns(id, owner) {
-            return self.stored_terrain(owner, id);
+        if let Some(t) = self.inner.terrains.get(owner, id)? {
+            return Ok(t);
         }
         self.inline_terrain(id)
             .ok_or_else(|| Problem::not_found("terrain", id))
@@ -135,7 +110,7 @@ impl Service {
     pub fn terrain_grid(&self, id: &str) -> Option<Arc<Terrain>> {
         self.inner
             .terrains
-            .get(id)
+            .get_any(id)
             .ok()
             .flatten()
             .or_else(|| self.inline_terrain(id))
@@ -143,7 +118,7 @@ impl Service {
 
     /// The terrain [`Service::resolve`] would return, if it is in memory and needs
     /// nothing built or loaded: an inline description already cached. (A stored
-    /// terrain may need a load from the data dir, so it gives `None`.)
+    /// terrain may need a load from the store, so it gives `None`.)
     pub fn terrain_in_memory(&self, spec: &TerrainSpec) -> Option<Arc<Terrain>> {
         match spec {
             TerrainSpec::Stored(_) => None,

@@ -7,7 +7,6 @@ use super::run::ReadyJob;
 use super::state::{Inner, Replica, Service, now_ms};
 use super::tickets::Tickets;
 use crate::jobs::job::{JobStatus, Priority};
-use crate::jobs::layer_store::LayerStore;
 use crate::jobs::metrics::{AlgorithmLabel, Metrics};
 use crate::jobs::problem::Problem;
 use crate::jobs::queue::FairQueue;
@@ -15,8 +14,10 @@ use crate::jobs::request::JobRequest;
 use crate::jobs::store::postgres::PgStore;
 use crate::jobs::store::rows::{Final, JobStore, SharedQueue, StoreResult, StoredJob};
 use crate::jobs::store::sqlite::SqliteStore;
-use crate::jobs::terrain_owners::TerrainOwners;
-use crate::jobs::terrains::{RegistryConfig, TerrainRegistry};
+use crate::jobs::store::terrain_files::FilesTerrainStore;
+use crate::jobs::store::terrain_memory::MemoryTerrainStore;
+use crate::jobs::store::terrain_rows::TerrainStore;
+use crate::jobs::terrains::TerrainRegistry;
 use parking_lot::Mutex;
 use std::collections::{HashMap, HashSet};
 use std::num::NonZeroUsize;
@@ -44,22 +45,34 @@ fn lower_priority() {
     }
 }
 
-/// The store the configuration names: PostgreSQL for `database_url` (its
-/// migrations applied first; it is also the queue replicas share), else SQLite
-/// in the data dir, else in memory.
-type Opened = (Arc<dyn JobStore>, Option<Arc<dyn SharedQueue>>);
+/// The stores the configuration names: PostgreSQL for `database_url` (its
+/// migrations applied first; it is also the queue replicas share, and keeps the
+/// terrains), else SQLite and files in the data dir, else memory.
+type Opened = (
+    Arc<dyn JobStore>,
+    Option<Arc<dyn SharedQueue>>,
+    Arc<dyn TerrainStore>,
+);
 
 fn open_store(config: &ServiceConfig) -> StoreResult<Opened> {
     Ok(match (&config.database_url, &config.data_dir) {
         (Some(url), _) => {
             let pg = Arc::new(PgStore::connect(url)?);
-            (pg.clone(), Some(pg))
+            (pg.clone(), Some(pg.clone()), pg)
         }
         (None, Some(dir)) => (
             Arc::new(SqliteStore::open_with(dir, config.max_wal_bytes)?),
             None,
+            Arc::new(FilesTerrainStore::new(
+                dir.join("terrains"),
+                dir.join("layers"),
+            )),
         ),
-        (None, None) => (Arc::new(SqliteStore::open_in_memory()?), None),
+        (None, None) => (
+            Arc::new(SqliteStore::open_in_memory()?),
+            None,
+            Arc::new(MemoryTerrainStore::new()),
+        ),
     })
 }
 
@@ -77,7 +90,7 @@ impl Service {
     /// Opens the store (if a data dir is configured) and re-queues the jobs that
     /// were queued or running when the process last stopped.
     pub fn new(mut config: ServiceConfig) -> Result<Self, String> {
-        let (store, shared) =
+        let (store, shared, terrain_store) =
             open_store(&config).map_err(|e| format!("cannot open the job store: {e}"))?;
         if config.node_name.is_empty() {
             config.node_name = host_name();
@@ -88,12 +101,7 @@ impl Service {
             .start_handler(|_| lower_priority())
             .build()
             .map_err(|e| format!("cannot start the planner pool: {e}"))?;
-        let terrains = TerrainRegistry::new(RegistryConfig {
-            cache_bytes: config.terrain_cache_bytes,
-            dir: config.data_dir.as_ref().map(|d| d.join("terrains")),
-        });
-        let owners = TerrainOwners::new(config.data_dir.as_ref().map(|d| d.join("terrains")));
-        let layers = LayerStore::new(config.data_dir.as_ref().map(|d| d.join("layers")));
+        let terrains = TerrainRegistry::new(config.terrain_cache_bytes, terrain_store);
         let (finals, to_commit) = mpsc::channel();
         let tickets = Arc::new(Tickets::default());
         let svc = Self {
@@ -105,8 +113,6 @@ impl Service {
                 pool,
                 tickets: tickets.clone(),
                 terrains,
-                owners,
-                layers,
                 inline: Mutex::new(lru::LruCache::new(NonZeroUsize::new(16).expect("16 > 0"))),
                 idempotency_in_flight: Mutex::new(HashSet::new()),
                 draining: AtomicBool::new(false),

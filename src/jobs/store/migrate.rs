@@ -25,6 +25,11 @@ pub const MIGRATIONS: &[Migration] = &[
         name: "leases",
         sql: include_str!("migrations/0002_leases.sql"),
     },
+    Migration {
+        version: 3,
+        name: "terrains",
+        sql: include_str!("migrations/0003_terrains.sql"),
+    },
 ];
 
 /// The advisory lock key the migrations run under (any fixed 64-bit number; this
