@@ -15,12 +15,15 @@ use std::sync::Arc;
 mod pg_support;
 use pg_support::{TestDb, admin, admin_url};
 
+/// Overwrites a stored terrain's heights behind the store's back.
+type Damage = Box<dyn Fn(&str)>;
+
 /// A store under test, what keeps it alive, and how to damage a stored
-/// terrain's heights behind its back (`None` where nothing can be damaged).
+/// terrain's heights (`None` where nothing can be damaged).
 struct Subject {
     name: &'static str,
     store: Arc<dyn TerrainStore>,
-    damage: Option<Box<dyn Fn(&str)>>,
+    damage: Option<Damage>,
     _keep: Box<dyn std::any::Any>,
 }
 

@@ -207,7 +207,7 @@ pub fn layer_bytes(values: &[f32]) -> Vec<u8> {
 
 /// A layer's values from their stored bytes; `None` unless whole f32s.
 pub fn layer_values(bytes: &[u8]) -> Option<std::sync::Arc<[f32]>> {
-    (bytes.len() % 4 == 0).then(|| {
+    bytes.len().is_multiple_of(4).then(|| {
         bytes
             .chunks_exact(4)
             .map(|b| f32::from_le_bytes(b.try_into().expect("chunks of 4")))
