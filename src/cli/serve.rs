@@ -13,14 +13,14 @@ pub struct ServeArgs {
     /// Address to listen on (port 0 picks a free port).
     #[arg(long, env = "ROVER_PLANNER_ADDR", default_value = "127.0.0.1:8080")]
     addr: String,
-    /// Directory for durable state (the SQLite job store, unless --database-url
-    /// is given, and stored terrains and layers).
+    /// Directory for durable state (the SQLite job store and stored terrains and
+    /// layers, unless --database-url is given).
     #[arg(long, env = "ROVER_PLANNER_DATA_DIR", default_value = "./data")]
     data_dir: PathBuf,
     /// PostgreSQL URL (`postgres://user[:password]@host[:port]/db`): keep jobs,
-    /// results and idempotency keys there instead of SQLite under --data-dir, so
-    /// that any number of replicas can share them. Missing migrations are applied
-    /// at start. See docs/scaling.md.
+    /// results, idempotency keys, stored terrains, their owners and layers there
+    /// instead of under --data-dir, so that any number of replicas can share
+    /// them. Missing migrations are applied at start. See docs/scaling.md.
     #[arg(long, env = "ROVER_PLANNER_DATABASE_URL", hide_env_values = true)]
     database_url: Option<String>,
     /// This replica's name in job views (`node`) and on its leases (default: the

@@ -26,11 +26,13 @@ pub struct ServiceConfig {
     /// Largest estimated planning memory of one job, bytes (`plan::memory`); a job
     /// over it is refused with 413 before it is queued.
     pub max_job_memory: u64,
-    /// Durable state: the job store and stored terrains (`<data_dir>/terrains`).
-    /// `None` keeps everything in memory (tests, `plan`).
+    /// Durable state: the job store and stored terrains (`<data_dir>/terrains`,
+    /// unless `database_url` keeps both). `None` keeps everything in memory
+    /// (tests, `plan`).
     pub data_dir: Option<PathBuf>,
-    /// A PostgreSQL URL: jobs live in that database, shared by every replica given
-    /// the same URL, instead of SQLite under `data_dir`.
+    /// A PostgreSQL URL: jobs and stored terrains live in that database, shared
+    /// by every replica given the same URL, instead of SQLite and files under
+    /// `data_dir`.
     pub database_url: Option<String>,
     /// This replica's name in job views (`node`) and on the leases it holds;
     /// empty: the host name and the port it listens on.
