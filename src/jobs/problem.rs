@@ -224,3 +224,31 @@ impl From<TerrainStoreError> for Problem {
 fn terrain_storage_failed() -> Problem {
     Problem::internal("terrain storage failed (the server log has the details)")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn terrain_store_errors_answer_without_their_details() {
+        let big = Problem::from(TerrainStoreError::TooLarge {
+            bytes: 2 << 30,
+            limit: 1 << 30,
+        });
+        assert_eq!(big.status, 413);
+        assert_eq!(big.errors[0].field, "body");
+        assert!(big.detail.contains("2147483648 bytes"), "{}", big.detail);
+        let gone = Problem::from(TerrainStoreError::NotOwner {
+            id: "t-1".into(),
+            owner: "alice".into(),
+        });
+        assert_eq!(gone.status, 404);
+        let damaged = Problem::from(TerrainStoreError::Damaged {
+            id: "t-1".into(),
+            place: "/srv/secret/t-1.json".into(),
+            why: "short".into(),
+        });
+        assert_eq!(damaged.status, 500);
+        assert!(!damaged.detail.contains("/srv"), "{}", damaged.detail);
+    }
+}
