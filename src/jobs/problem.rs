@@ -1,7 +1,7 @@
 //! Problem details (RFC 9457): the one error shape of the service, also stored as a
 //! failed job's `error`. `api` turns it into an `application/problem+json` response.
 
-use super::terrains::StoreError;
+use super::store::terrain_rows::TerrainStoreError;
 use crate::field::FieldError;
 use crate::plan::error::{NoPathReport, PlanError};
 use crate::plan::search::StopReason;
@@ -195,22 +195,60 @@ impl From<TerrainError> for Problem {
     }
 }
 
-/// A terrain storage failure: logged in full, reported without server paths.
-impl From<StoreError> for Problem {
-    fn from(e: StoreError) -> Self {
-        tracing::error!(error = %e, "terrain storage failed");
-        terrain_storage_failed()
+/// A terrain storage failure: logged in full, reported without server paths or
+/// database errors; a terrain over what the store can hold is a 413.
+impl From<TerrainStoreError> for Problem {
+    fn from(e: TerrainStoreError) -> Self {
+        match e {
+            TerrainStoreError::TooLarge { bytes, limit } => Self::about_field(
+                "payload-too-large",
+                "The terrain is larger than the configured limits",
+                413,
+                FieldError::new(
+                    "body",
+                    format!(
+                        "the terrain's heights take {bytes} bytes (8 a cell), over the {limit} one terrain may take in the database"
+                    ),
+                ),
+            ),
+            TerrainStoreError::NotOwner { id, .. } => Self::not_found("terrain", &id),
+            e => {
+                tracing::error!(error = %e, "terrain storage failed");
+                terrain_storage_failed()
+            }
+        }
     }
-}
-
-/// A failure to record terrain access (`terrain_owners`): logged in full, reported
-/// without paths. A named function, since not every `io::Error` means this.
-pub fn owners_problem(e: std::io::Error) -> Problem {
-    tracing::error!(error = %e, "terrain owners storage failed");
-    terrain_storage_failed()
 }
 
 /// What a client hears of any terrain storage failure.
 fn terrain_storage_failed() -> Problem {
     Problem::internal("terrain storage failed (the server log has the details)")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn terrain_store_errors_answer_without_their_details() {
+        let big = Problem::from(TerrainStoreError::TooLarge {
+            bytes: 2 << 30,
+            limit: 1 << 30,
+        });
+        assert_eq!(big.status, 413);
+        assert_eq!(big.errors[0].field, "body");
+        assert!(big.detail.contains("2147483648 bytes"), "{}", big.detail);
+        let gone = Problem::from(TerrainStoreError::NotOwner {
+            id: "t-1".into(),
+            owner: "alice".into(),
+        });
+        assert_eq!(gone.status, 404);
+        let damaged = Problem::from(TerrainStoreError::Damaged {
+            id: "t-1".into(),
+            place: "/srv/secret/t-1.json".into(),
+            why: "short".into(),
+        });
+        assert_eq!(damaged.status, 500);
+        assert!(!damaged.detail.contains("/srv"), "{}", damaged.detail);
+    }
 }
