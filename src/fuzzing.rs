@@ -21,6 +21,8 @@ pub fn request(data: &[u8]) {
         max_cells: MAX_CELLS,
         max_plan_time: Duration::from_millis(20),
         max_job_memory: 64 << 20,
+        // A benchmark runs each of its runs under these limits, one after another.
+        max_benchmark_runs: 4,
         ..ServiceConfig::default()
     };
     let budget = Budget {

@@ -14,4 +14,5 @@ pub mod jobs;
 pub mod plan;
 pub mod render;
 pub mod rover;
+pub mod stats;
 pub mod terrain;

@@ -3,7 +3,8 @@
 use super::auth::authenticate;
 use super::error::ApiError;
 use super::routes::{
-    console, downloads, health, jobs, layers, metrics, reach, results, simulate, terrains, validate,
+    benchmarks, console, downloads, health, jobs, layers, metrics, reach, results, simulate,
+    terrains, validate,
 };
 use super::state::AppState;
 use crate::jobs::Problem;
@@ -75,6 +76,7 @@ fn v1_router() -> OpenApiRouter<AppState> {
         .routes(routes!(jobs::get_job, jobs::cancel_job))
         .routes(routes!(jobs::job_events))
         .routes(routes!(jobs::plan_sync))
+        .routes(routes!(benchmarks::create_benchmark))
         .routes(routes!(terrains::create_terrain))
         .routes(routes!(terrains::get_terrain, terrains::delete_terrain))
         .routes(routes!(

@@ -148,6 +148,10 @@ pub struct Limits {
     /// sampling trees per iteration); jobs over it get 413.
     #[arg(long, env = "ROVER_PLANNER_MAX_JOB_MEMORY", default_value_t = crate::jobs::service::DEFAULT_MAX_JOB_MEMORY)]
     max_job_memory: u64,
+    /// Most runs (planners x seeds) of one benchmark job; more get 422
+    /// `benchmark-too-large`.
+    #[arg(long, env = "ROVER_PLANNER_MAX_BENCHMARK_RUNS", default_value_t = crate::jobs::service::DEFAULT_MAX_BENCHMARK_RUNS)]
+    max_benchmark_runs: u64,
 }
 
 impl Limits {
@@ -159,6 +163,7 @@ impl Limits {
             max_cells: self.max_cells,
             max_plan_time: Duration::from_millis(self.max_plan_time_ms),
             max_job_memory: self.max_job_memory,
+            max_benchmark_runs: self.max_benchmark_runs,
             ..d
         }
     }

@@ -161,9 +161,22 @@ pub fn plan(args: PlanArgs) -> ExitCode {
     });
     match result {
         Ok(output) => {
+            use crate::api::routes::benchmarks::{self, Form};
+            use crate::jobs::job::JobOutput;
             let out = match (&output, args.format) {
                 (_, OutFormat::Json) => None,
-                (crate::jobs::job::JobOutput::Path(p), _) => Some(p),
+                (JobOutput::Path(p), _) => Some(p),
+                (
+                    JobOutput::Benchmark(b),
+                    f @ (OutFormat::Csv | OutFormat::Png | OutFormat::Svg),
+                ) => {
+                    let form = match f {
+                        OutFormat::Csv => Form::Csv,
+                        OutFormat::Png => Form::Png,
+                        _ => Form::Svg,
+                    };
+                    return write_output(args.out.as_deref(), &benchmarks::bytes(b, form).0);
+                }
                 _ => {
                     eprintln!(
                         "a `task: {}` job's result is JSON only here; the server gives its other forms",

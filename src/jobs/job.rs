@@ -70,12 +70,14 @@ pub struct TourOut {
 }
 
 /// What a finished job produced, by its `task`: a path (`path`, `tour`), a
-/// cost-distance raster's summary (`reachability`) or a cost matrix (`matrix`).
+/// cost-distance raster's summary (`reachability`), a cost matrix (`matrix`) or
+/// a record per run and a summary per planner (`benchmark`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(untagged)]
 pub enum JobOutput {
     Reachability(super::cost_distance::ReachabilityResult),
     Matrix(super::cost_distance::MatrixResult),
+    Benchmark(super::benchmark::BenchmarkResult),
     Path(Box<JobResult>),
 }
 
@@ -93,6 +95,7 @@ impl JobOutput {
         match self {
             JobOutput::Reachability(r) => r.stats.expanded,
             JobOutput::Matrix(m) => m.stats.expanded,
+            JobOutput::Benchmark(b) => b.expanded(),
             JobOutput::Path(p) => p.plan.stats.expanded,
         }
     }

@@ -1,6 +1,7 @@
 //! Running plans as work: requests, the queue, the worker pool and job state.
 //! Uses `terrain` and `plan`; knows nothing of HTTP.
 
+pub mod benchmark;
 pub mod cost;
 pub mod cost_distance;
 pub mod job;

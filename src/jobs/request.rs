@@ -1,5 +1,6 @@
 //! A job request as clients send it, decoded so that every error names its field.
 
+use super::benchmark::{BenchPlanner, RunBudget, Seeds};
 use super::job::Priority;
 use super::tasks::{Stops, Task, TaskFields};
 use crate::field::{self, FieldError};
@@ -50,9 +51,20 @@ pub struct JobRequest {
     /// Queue priority (default `normal`).
     #[serde(default)]
     pub priority: Priority,
-    /// `path` (default), `reachability`, `matrix` or `tour`.
+    /// `path` (default), `reachability`, `matrix`, `tour` or `benchmark`.
     #[serde(default, skip_serializing_if = "is_path")]
     pub task: Task,
+    /// `benchmark`: the planner settings to compare, each a path job's `planner`
+    /// (less `seed`) with an optional `label`; every entry runs once per seed.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub planners: Vec<BenchPlanner>,
+    /// `benchmark`: a list of seeds, or a count `n` for the seeds `0..n`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seeds: Option<Seeds>,
+    /// `benchmark`: each run's `max_iterations` and `time_limit_ms` where its
+    /// entry gives none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub budget: Option<RunBudget>,
     /// The stops of a `tour`, in any order (1 to 64).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub goals: Vec<Location>,
@@ -100,7 +112,13 @@ struct Wire {
     #[serde(default)]
     via: Vec<Location>,
     #[serde(default)]
-    planner: PlannerSpec,
+    planner: Option<PlannerSpec>,
+    #[serde(default)]
+    planners: Vec<serde_json::Value>,
+    #[serde(default)]
+    seeds: Option<serde_json::Value>,
+    #[serde(default)]
+    budget: Option<RunBudget>,
     #[serde(default)]
     constraints: Constraints,
     #[serde(default)]
@@ -155,12 +173,36 @@ impl JobRequest {
             .map_err(|e| DecodeError::Invalid(vec![e.within("terrain")]))?;
         let simulate = SimulationSettings::from_request_value(w.simulate)
             .map_err(|e| DecodeError::Invalid(vec![e.within("simulate")]))?;
+        let mut errs = Vec::new();
+        let planners: Vec<BenchPlanner> = (w.planners.into_iter().enumerate())
+            .filter_map(|(i, v)| BenchPlanner::decode(i, v).map_err(|e| errs.push(e)).ok())
+            .collect();
+        let seeds = match w.seeds.map(Seeds::decode) {
+            Some(Err(e)) => {
+                errs.push(e);
+                None
+            }
+            Some(Ok(s)) => Some(s),
+            None => None,
+        };
+        if !errs.is_empty() {
+            return Err(DecodeError::Invalid(errs));
+        }
+        if w.planner.is_some() && w.task == Task::Benchmark {
+            errs.push(FieldError::new(
+                "planner",
+                "a benchmark takes its planner settings as a list, `planners`",
+            ));
+        }
         let req = JobRequest {
             terrain,
             start: w.start,
             goal: w.goal,
             via: w.via,
-            planner: w.planner,
+            planner: w.planner.unwrap_or_default(),
+            planners,
+            seeds,
+            budget: w.budget,
             constraints: w.constraints,
             cost: w.cost,
             waypoints: w.waypoints,
@@ -181,12 +223,17 @@ impl JobRequest {
             return Err(DecodeError::Invalid(vec![e]));
         }
         let stops = req.stops();
-        let mut errs: Vec<FieldError> = crate::plan::validate_params(&req.plan_request())
-            .into_iter()
-            .filter_map(|e| stops.rename(e))
-            .collect();
         errs.extend(req.task_fields().errors());
-        if req.task != Task::Path
+        if req.task == Task::Benchmark {
+            errs.extend(req.benchmark_errors());
+        } else {
+            errs.extend(
+                crate::plan::validate_params(&req.plan_request())
+                    .into_iter()
+                    .filter_map(|e| stops.rename(e)),
+            );
+        }
+        if !matches!(req.task, Task::Path | Task::Benchmark)
             && req.planner.algorithm.family() != crate::plan::request::Family::Grid
         {
             errs.push(FieldError::new(
@@ -204,6 +251,67 @@ impl JobRequest {
             Ok(req)
         } else {
             Err(DecodeError::Invalid(errs))
+        }
+    }
+
+    /// The checks of a benchmark's entries that need no terrain: each as the path
+    /// job it runs as, its planner's errors named `planners[i].x`; the shared
+    /// fields' errors once.
+    fn benchmark_errors(&self) -> Vec<FieldError> {
+        let mut errs = self
+            .budget
+            .as_ref()
+            .map(RunBudget::errors)
+            .unwrap_or_default();
+        let seed = self
+            .seeds
+            .as_ref()
+            .and_then(|s| s.values().first().copied());
+        let stops = self.stops();
+        let mut labels = std::collections::HashMap::new();
+        for (i, entry) in self.planners.iter().enumerate() {
+            if let Some(first) = labels.insert(entry.name(), i) {
+                errs.push(FieldError::new(
+                    format!("planners[{i}].label"),
+                    format!(
+                        "{:?} is planners[{first}]'s label too; give each entry a label of its own",
+                        entry.name()
+                    ),
+                ));
+            }
+            let run = self.benchmark_run(i, seed.unwrap_or(0));
+            for e in crate::plan::validate_params(&run.plan_request()) {
+                let Some(mut e) = stops.rename(e) else {
+                    continue;
+                };
+                if let Some(rest) = e.field.strip_prefix("planner") {
+                    e.field = format!("planners[{i}]{rest}");
+                } else if errs.contains(&e) {
+                    continue;
+                }
+                errs.push(e);
+            }
+        }
+        errs
+    }
+
+    /// Run `entry` with `seed` of a benchmark, as the path job it equals: the
+    /// request with the entry as its `planner`, the seed, and `budget` where the
+    /// entry sets no limit of its own.
+    pub fn benchmark_run(&self, entry: usize, seed: u64) -> JobRequest {
+        let mut planner = self.planners[entry].planner.clone();
+        planner.seed = Some(seed);
+        if let Some(b) = &self.budget {
+            planner.max_iterations = planner.max_iterations.or(b.max_iterations);
+            planner.time_limit_ms = planner.time_limit_ms.or(b.time_limit_ms);
+        }
+        JobRequest {
+            planner,
+            task: Task::Path,
+            planners: Vec::new(),
+            seeds: None,
+            budget: None,
+            ..self.clone()
         }
     }
 
@@ -234,6 +342,9 @@ impl JobRequest {
             isochrones: self.isochrones.clone(),
             paths: self.paths,
             simulate: self.simulate.is_some(),
+            planners: self.planners.len(),
+            seeds: self.seeds.is_some(),
+            budget: self.budget.is_some(),
         }
     }
 

@@ -26,6 +26,10 @@ pub enum Task {
     /// 2-opt/Or-opt with a lower bound beyond), then back to `start` with
     /// `return_to_start`, or on to `end` when it is given.
     Tour,
+    /// Each of `planners` from `start` to `goal` once per seed of `seeds`, every
+    /// run as the path job with that entry as its `planner` and that seed; the
+    /// result has a record per run and a summary per entry (docs/benchmarks.md).
+    Benchmark,
 }
 
 impl Task {
@@ -35,6 +39,7 @@ impl Task {
             Task::Reachability => "reachability",
             Task::Matrix => "matrix",
             Task::Tour => "tour",
+            Task::Benchmark => "benchmark",
         }
     }
 }
@@ -62,6 +67,11 @@ pub struct TaskFields {
     pub isochrones: Vec<f64>,
     pub paths: bool,
     pub simulate: bool,
+    /// Entries in `planners`.
+    pub planners: usize,
+    /// Whether `seeds` and `budget` were given.
+    pub seeds: bool,
+    pub budget: bool,
 }
 
 /// Where a task's locations go in the planner's request, and back.
@@ -81,9 +91,10 @@ impl TaskFields {
     /// The fields given that this task does not read, each named with why.
     pub fn errors(&self) -> Vec<FieldError> {
         let t = self.task;
-        let given: [(&str, bool, &[Task]); 11] = [
-            ("goal", self.goal.is_some(), &[Task::Path]),
-            ("via", !self.via.is_empty(), &[Task::Path]),
+        const PATH: &[Task] = &[Task::Path, Task::Benchmark];
+        let given: [(&str, bool, &[Task]); 14] = [
+            ("goal", self.goal.is_some(), PATH),
+            ("via", !self.via.is_empty(), PATH),
             ("goals", !self.goals.is_empty(), &[Task::Tour]),
             ("return_to_start", self.return_to_start, &[Task::Tour]),
             ("end", self.end.is_some(), &[Task::Tour]),
@@ -100,7 +111,14 @@ impl TaskFields {
                 &[Task::Reachability],
             ),
             ("paths", self.paths, &[Task::Matrix]),
-            ("simulate", self.simulate, &[Task::Path, Task::Tour]),
+            (
+                "simulate",
+                self.simulate,
+                &[Task::Path, Task::Tour, Task::Benchmark],
+            ),
+            ("planners", self.planners > 0, &[Task::Benchmark]),
+            ("seeds", self.seeds, &[Task::Benchmark]),
+            ("budget", self.budget, &[Task::Benchmark]),
         ];
         let mut errs: Vec<FieldError> = given
             .iter()
@@ -128,6 +146,20 @@ impl TaskFields {
         };
         match t {
             Task::Path => {}
+            Task::Benchmark => {
+                if self.planners == 0 {
+                    errs.push(FieldError::new(
+                        "planners",
+                        "a benchmark needs at least one entry of planner settings",
+                    ));
+                }
+                if !self.seeds {
+                    errs.push(FieldError::new(
+                        "seeds",
+                        "a benchmark needs its seeds: a list, or a count n for 0..n",
+                    ));
+                }
+            }
             Task::Tour => {
                 count("goals", self.goals.len(), MAX_TOUR_GOALS, &mut errs);
                 if self.return_to_start && self.end.is_some() {
@@ -194,7 +226,7 @@ impl TaskFields {
             (from..from + n).map(|i| format!("{prefix}[{i}]")).collect()
         };
         match self.task {
-            Task::Path => Stops {
+            Task::Path | Task::Benchmark => Stops {
                 start: self.start.clone(),
                 via: self.via.clone(),
                 goal: self.goal.clone(),

@@ -1,9 +1,11 @@
 //! Pictures and files for people and ground stations: figures (terrain and
 //! result maps with axes, colour bar, scale bar, north arrow, legend, the
-//! elevation/slope profile and simulation traces; cost maps) as PNG and SVG,
+//! elevation/slope profile and simulation traces; cost maps; a benchmark's box
+//! plots) as PNG and SVG,
 //! drawn with plotters in a font shipped as bytes; GeoJSON, GPX and KML.
 //! Pure: knows terrain, plan and rover products, nothing of jobs or HTTP.
 
+pub mod boxplot;
 pub mod cost_map;
 mod font;
 pub mod frame;

@@ -52,7 +52,7 @@ fn idempotency_key(headers: &HeaderMap) -> ApiResult<Option<String>> {
 /// The job's own URL: `Location` on a 202 (where to poll), `Content-Location` on
 /// `POST /v1/plan`'s 200 (the body is that resource; a `Location` there reads as
 /// a redirect to HTTP clients such as oha).
-fn with_location(status: StatusCode, view: JobView, replayed: bool) -> Response {
+pub(super) fn with_location(status: StatusCode, view: JobView, replayed: bool) -> Response {
     let location = format!("/v1/jobs/{}", view.id);
     let pending = !view.status.is_final();
     let mut res = (status, Json(view)).into_response();
@@ -82,6 +82,16 @@ async fn submit(
     body: Body,
 ) -> ApiResult<Submitted> {
     let body = read_body(state, body).await?;
+    submit_bytes(state, owner, headers, body).await
+}
+
+/// [`submit`] of a body already read (`POST /v1/benchmarks` rewrites it first).
+pub(super) async fn submit_bytes(
+    state: &AppState,
+    owner: &Owner,
+    headers: &HeaderMap,
+    body: axum::body::Bytes,
+) -> ApiResult<Submitted> {
     let req = decode(headers, &body)?;
     let key = idempotency_key(headers)?;
     let svc = state.service.clone();

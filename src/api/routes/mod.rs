@@ -1,5 +1,6 @@
 //! One controller per resource.
 
+pub mod benchmarks;
 pub mod console;
 pub mod downloads;
 pub mod health;

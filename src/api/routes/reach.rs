@@ -228,13 +228,14 @@ pub async fn job_path(
     Ok(Json(out))
 }
 
-/// Whether a stored result is a reachability or matrix job's (they have their own
-/// forms), read without decoding the rest.
+/// Whether a stored result is a reachability, matrix or benchmark job's (they
+/// have their own forms), read without decoding the rest.
 pub fn kind_of(view: &JobView) -> Kind {
     #[derive(Deserialize)]
     struct Probe {
         reachability: Option<serde::de::IgnoredAny>,
         matrix: Option<serde::de::IgnoredAny>,
+        summary: Option<serde::de::IgnoredAny>,
     }
     match view
         .result
@@ -248,6 +249,9 @@ pub fn kind_of(view: &JobView) -> Kind {
         Some(Probe {
             matrix: Some(_), ..
         }) => Kind::Matrix,
+        Some(Probe {
+            summary: Some(_), ..
+        }) => Kind::Benchmark,
         _ => Kind::Path,
     }
 }
@@ -258,4 +262,5 @@ pub enum Kind {
     Path,
     Reachability,
     Matrix,
+    Benchmark,
 }

@@ -272,6 +272,18 @@ pub(super) async fn answer(
             return reach::raster_result(state, (view, raw), form, native, thresholds).await;
         }
         (Kind::Matrix, _) => return wrong("json (a matrix job)"),
+        (Kind::Benchmark, ResultFormat::Csv | ResultFormat::Png | ResultFormat::Svg) => {
+            use super::benchmarks::{Form, form};
+            let f = match format {
+                ResultFormat::Csv => Form::Csv,
+                ResultFormat::Png => Form::Png,
+                _ => Form::Svg,
+            };
+            let raw = raw.get().to_string();
+            let (bytes, media) = blocking(move || form(&raw, f)).await?;
+            return Ok(with_type(bytes, media));
+        }
+        (Kind::Benchmark, _) => return wrong("json, csv, png or svg (a benchmark job)"),
         (Kind::Path, ResultFormat::F32 | ResultFormat::GeoTiff) => {
             return wrong("json, geojson, csv, png, svg, gpx or kml (a path job)");
         }

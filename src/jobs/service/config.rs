@@ -42,6 +42,9 @@ pub struct ServiceConfig {
     pub max_wal_bytes: u64,
     /// Uploaded layers one owner may keep on one terrain.
     pub max_layers_per_terrain: usize,
+    /// Most runs (planners x seeds) one benchmark job may ask for; more is refused
+    /// with 422 `benchmark-too-large` before it is queued.
+    pub max_benchmark_runs: u64,
 }
 
 impl Default for ServiceConfig {
@@ -61,9 +64,14 @@ impl Default for ServiceConfig {
             lease: Duration::from_secs(10),
             max_wal_bytes: DEFAULT_MAX_WAL_BYTES,
             max_layers_per_terrain: 16,
+            max_benchmark_runs: DEFAULT_MAX_BENCHMARK_RUNS,
         }
     }
 }
+
+/// Default `max_benchmark_runs`: OMPL's benchmarks commonly run tens to a hundred
+/// runs per planner; 1,000 leaves room for ten planners at that.
+pub const DEFAULT_MAX_BENCHMARK_RUNS: u64 = 1000;
 
 /// Default `max_job_memory`: 2 GiB, room for an A* over the largest default terrain
 /// (4096 x 4096 cells need ~420 MB) or a sampling tree of the largest iteration cap.

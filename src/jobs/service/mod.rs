@@ -6,10 +6,12 @@
 //! [`Service`]: `submit` and `views` (admitting and showing jobs), `terrain`
 //! (terrain access), `run` (a job's run step), `workers` (the threads).
 
+mod benchmark;
 mod config;
 mod cost_distance;
 mod layers;
 mod rasters;
+mod ready;
 mod replica;
 mod run;
 mod state;
@@ -19,9 +21,9 @@ mod tickets;
 mod views;
 mod workers;
 
-pub use config::{DEFAULT_MAX_JOB_MEMORY, ServiceConfig};
+pub use config::{DEFAULT_MAX_BENCHMARK_RUNS, DEFAULT_MAX_JOB_MEMORY, ServiceConfig};
 pub use layers::{LayerOptions, RESERVED_LAYER_NAMES, check_layer_name};
-pub use run::{run_once, run_once_with};
+pub use ready::{run_once, run_once_with};
 pub use state::Service;
 pub use submit::Submitted;
 pub use workers::host_name;

@@ -1,7 +1,8 @@
-//! Running a job: [`ReadyJob`] (a request validated against its terrain) and its
-//! run step, shared by the service's planner threads and [`run_once`] (the `plan`
-//! command), so both give identical results. The one place `jobs` meets the
-//! grid planner's validated setup.
+//! Running one job: [`SingleJob`] (a request validated against its terrain) and
+//! its run step, shared by the service's planner threads and `run_once` (the
+//! `plan` command), so both give identical results, and by a benchmark's runs,
+//! so each equals its separate job. The one place `jobs` meets the grid
+//! planner's validated setup.
 
 use super::config::ServiceConfig;
 use super::cost_distance;
@@ -16,12 +17,12 @@ use crate::plan::tour::End;
 use crate::plan::zones::UserLayers;
 use crate::plan::{self, Budget};
 use crate::rover::{self, SimulationSettings};
-use crate::terrain::{Terrain, TerrainError};
+use crate::terrain::Terrain;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-/// A job ready to run: its terrain resolved and its request validated.
-pub(super) struct ReadyJob {
+/// One job's work: a path, tour, reachability or matrix.
+pub(super) struct SingleJob {
     pub(super) terrain: Arc<Terrain>,
     setup: Prepared,
     waypoints: usize,
@@ -45,7 +46,7 @@ pub(super) struct Finished {
     pub(super) raster: Option<StoredRaster>,
 }
 
-impl ReadyJob {
+impl SingleJob {
     /// Validates a request against its terrain: the planner's checks, the memory
     /// limit, and the time limit under the server's cap.
     pub(super) fn new(
@@ -191,34 +192,4 @@ fn memory_problem(need: &plan::memory::MemoryEstimate, limit: u64) -> Problem {
             detail,
         )
     }
-}
-
-/// Runs one request to completion without a server (`rover-planner plan`). Stored
-/// terrains are not reachable from here, nor is a reachability job's raster.
-pub fn run_once(req: &JobRequest, config: &ServiceConfig) -> Result<JobOutput, Problem> {
-    run_once_with(req, config, &Budget::default())
-}
-
-/// [`run_once`] under a caller's budget: its progress counter shows how far the
-/// search is, and its cancel token stops it.
-pub fn run_once_with(
-    req: &JobRequest,
-    config: &ServiceConfig,
-    budget: &Budget,
-) -> Result<JobOutput, Problem> {
-    let grid = req.terrain.build(config.max_cells).map_err(|e| match e {
-        TerrainError::Stored(id) => Problem::invalid(vec![FieldError::new(
-            "terrain.id",
-            format!("stored terrain {id} needs a running server; give the terrain inline"),
-        )]),
-        e => e.into(),
-    })?;
-    ReadyJob::new(
-        Arc::new(Terrain::new(grid)),
-        UserLayers::none(),
-        req,
-        config,
-    )?
-    .run(budget, None)
-    .map(|f| f.output)
 }

@@ -2,7 +2,7 @@
 //! the [`Active`] record of each queued or running job.
 
 use super::config::ServiceConfig;
-use super::run::ReadyJob;
+use super::ready::ReadyJob;
 use super::tickets::Tickets;
 use crate::jobs::job::{JobStatus, Priority};
 use crate::jobs::metrics::{Metrics, StatusLabel};

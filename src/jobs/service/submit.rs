@@ -1,7 +1,7 @@
 //! Admitting jobs: submission (validated, committed, then queued), the
 //! idempotency-key guard, and cancellation.
 
-use super::run::ReadyJob;
+use super::ready::ReadyJob;
 use super::state::{Active, Service, now_ms};
 use crate::field::FieldError;
 use crate::jobs::job::{JobStatus, JobView, Priority};
@@ -24,18 +24,16 @@ pub struct Submitted {
 }
 
 /// The algorithm's wire name, kept on the job for its view and metrics: the
-/// request's, or `dijkstra` for the cost-distance tasks, which run it whatever
-/// the request names.
+/// request's, `dijkstra` for the cost-distance tasks, which run it whatever
+/// the request names, or `benchmark` for a benchmark, which runs several.
 fn algorithm_name(req: &JobRequest) -> String {
     use crate::jobs::tasks::Task;
     let algorithm = match req.task {
         Task::Reachability | Task::Matrix => crate::plan::Algorithm::Dijkstra,
         Task::Path | Task::Tour => req.planner.algorithm,
+        Task::Benchmark => return "benchmark".into(),
     };
-    serde_json::to_value(algorithm)
-        .ok()
-        .and_then(|v| v.as_str().map(str::to_string))
-        .unwrap_or_default()
+    crate::jobs::benchmark::algorithm_name(algorithm)
 }
 
 impl Service {
@@ -159,7 +157,7 @@ impl Service {
             request: String::from_utf8_lossy(body).into_owned(),
             result: None,
             error: None,
-            terrain_id: job.terrain.id.clone(),
+            terrain_id: job.terrain().id.clone(),
             algorithm: algorithm_name(req),
             node: None,
             progress: None,

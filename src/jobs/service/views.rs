@@ -90,7 +90,7 @@ impl Service {
             progress: JobProgress {
                 expanded: a.budget.progress.get(),
             },
-            terrain_id: a.job.terrain.id.clone(),
+            terrain_id: a.job.terrain().id.clone(),
             result: None,
             error: None,
             cancel_requested: a.budget.cancel.is_cancelled(),

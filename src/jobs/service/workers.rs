@@ -3,7 +3,7 @@
 //! head, committing final states, and draining.
 
 use super::config::ServiceConfig;
-use super::run::ReadyJob;
+use super::ready::ReadyJob;
 use super::state::{Inner, Replica, Service, now_ms};
 use super::tickets::Tickets;
 use crate::jobs::job::{JobStatus, Priority};
