@@ -373,21 +373,6 @@ async fn bad_entries_are_named() {
     )
     .await;
     assert_eq!(p["errors"].as_array().unwrap().len(), 1, "{p}");
-    // An entry a terrain check refuses is named by its index: the memory limit of
-    // its iteration cap.
-    let res = app
-        .post_json(
-            "/v1/benchmarks",
-            &bench(
-                json!({"planners": [astar, {"algorithm": "rrt-star", "max_iterations": 1u64 << 40}],
-                          "seeds": 1}),
-            ),
-        )
-        .await;
-    let status = res.status();
-    let p: Value = res.json().await.unwrap();
-    assert!(status == 413 || status == 422, "{status} {p}");
-    assert!(p.to_string().contains("planners[1].max_iterations"), "{p}");
     // A path job is not given a benchmark's fields.
     let res = app
         .post_json("/v1/jobs", &bench(json!({"planners": [astar], "seeds": 2})))
@@ -416,10 +401,39 @@ async fn bad_entries_are_named() {
 }
 
 #[tokio::test]
-async fn more_runs_than_the_limit_are_refused_with_it() {
+async fn server_limits_are_named() {
     let mut settings = Settings::for_tests();
     settings.service.max_benchmark_runs = 4;
+    settings.service.max_job_memory = 8 << 20;
     let app = spawn_app_with(settings).await;
+    // An entry the memory limit refuses (checked against the terrain, before the
+    // job is queued) is named by its index: 2,000,000 RRT* iterations need far
+    // more than 8 MiB, A* on 100 x 100 cells does not.
+    let res = app
+        .post_json(
+            "/v1/benchmarks",
+            &with(
+                problem(),
+                json!({"planners": [{"algorithm": "astar"},
+                                    {"algorithm": "rrt-star", "max_iterations": 2000000}],
+                       "seeds": 1}),
+            ),
+        )
+        .await;
+    assert_eq!(res.status(), 413);
+    let p: Value = res.json().await.unwrap();
+    assert!(
+        p["type"].as_str().unwrap().ends_with("job-too-large"),
+        "{p}"
+    );
+    assert_eq!(p["errors"][0]["field"], "planners[1].max_iterations", "{p}");
+    assert!(
+        p["detail"]
+            .as_str()
+            .unwrap()
+            .contains("planners[1].max_iterations"),
+        "{p}"
+    );
     let two = json!([{"algorithm": "astar"}, {"algorithm": "dijkstra"}]);
     let p = refused(
         &app,
