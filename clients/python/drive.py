@@ -1,7 +1,7 @@
 """Drives a live rover-planner with the Python client generated from
 openapi/openapi.json (clients/python/run.sh): upload a GeoTIFF, plan with every
-algorithm, poll, read the typed results, download GeoJSON, CSV, PNG and SVG, cancel,
-list, and read a 422's problem. Every call goes through the generated client and
+algorithm, poll, read the typed results, download GeoJSON, CSV, PNG and SVG, run a
+benchmark, cancel, list, and read a 422's problem. Every call goes through the generated client and
 its models; nothing here reads or writes raw JSON.
 
 Usage: python3 drive.py BASE_URL API_KEY GEOTIFF
@@ -13,6 +13,7 @@ import time
 from rover_planner_client import AuthenticatedClient
 from rover_planner_client.api.jobs import (
     cancel_job,
+    create_benchmark,
     create_job,
     get_job,
     job_result_csv,
@@ -25,6 +26,9 @@ from rover_planner_client.api.jobs import (
 from rover_planner_client.api.terrains import create_terrain, get_terrain
 from rover_planner_client.models import (
     Algorithm,
+    BenchmarkRequest,
+    BenchmarkResult,
+    BenchPlanner,
     FileFormat,
     FractalGenerator,
     FractalGeneratorGenerator,
@@ -156,6 +160,33 @@ def downloads(client, job_id):
     check("<svg" in svg.parsed[:400], "the SVG is an SVG document")
 
 
+def benchmark(client, terrain_id):
+    """Two planners over three seeds: the records and summary typed, the CSV and figure."""
+    req = BenchmarkRequest(
+        terrain=TerrainRef(id=terrain_id),
+        start=Location(row=60, col=60),
+        goal=Location(row=140, col=150),
+        planners=[
+            BenchPlanner(algorithm=Algorithm.ASTAR),
+            BenchPlanner(algorithm=Algorithm.RRT_STAR, label="rrt-star 20k", max_iterations=20000),
+        ],
+        seeds=3,
+    )
+    res = create_benchmark.sync_detailed(client=client, body=req)
+    check(res.status_code == 202 and isinstance(res.parsed, JobView), f"a benchmark is accepted ({res.status_code})")
+    view = wait(client, res.parsed.id, timeout_s=120.0)
+    check(view.status == JobStatus.SUCCEEDED and isinstance(view.result, BenchmarkResult), "the benchmark reads back typed")
+    r = view.result
+    check(len(r.runs) == 6 and [s.label for s in r.summary] == ["astar", "rrt-star 20k"], "a record per run, a summary per planner")
+    check(r.runs[0].cost == r.runs[1].cost == r.runs[2].cost, "astar: the same path for every seed")
+    check(r.summary[0].success_rate == 1.0 and r.summary[0].median_cost == r.runs[0].cost, "astar's summary")
+    csv = job_result_csv.sync_detailed(id=view.id, client=client)
+    check(csv.status_code == 200 and len(csv.parsed.strip().splitlines()) == 7, "the benchmark's CSV has a header and 6 rows")
+    png = job_result_png.sync_detailed(id=view.id, client=client)
+    check(png.status_code == 200 and png.parsed.payload.read(8) == b"\x89PNG\r\n\x1a\n", "the benchmark's box plots download as PNG")
+    return view.id
+
+
 def cancel(client):
     big = JobRequest(
         terrain=FractalGenerator(generator=FractalGeneratorGenerator.FRACTAL, rows=1500, cols=1500, cell_size=0.5, seed=3),
@@ -204,10 +235,11 @@ def main():
     downloads(client, done[Algorithm.ASTAR])
     reachability(client, terrain_id)
     budget(client, terrain_id)
+    bench = benchmark(client, terrain_id)
     cancelled = cancel(client)
     page = list_jobs.sync(client=client, page_size=100)
     listed = {j.id for j in page.jobs}
-    check(set(done.values()) <= listed and cancelled in listed, f"the list holds all {len(done) + 1} jobs")
+    check(set(done.values()) <= listed and {cancelled, bench} <= listed, f"the list holds all {len(done) + 2} jobs")
     check(all(isinstance(j.result, Unset) for j in page.jobs), "the list omits results")
     problem(client, terrain_id)
     print("python client: every step passed")
