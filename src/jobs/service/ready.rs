@@ -16,10 +16,11 @@ use crate::terrain::{Terrain, TerrainError};
 use std::sync::Arc;
 use std::time::Instant;
 
-/// A job ready to run: its terrain resolved and its request validated.
+/// A job ready to run: its terrain resolved and its request validated. Both
+/// kinds are boxed: they differ in size by a kilobyte and more.
 pub(super) enum ReadyJob {
     /// Every task but `benchmark`.
-    Single(SingleJob),
+    Single(Box<SingleJob>),
     /// Many path jobs in one.
     Benchmark(Box<BenchmarkJob>),
 }
@@ -37,7 +38,8 @@ impl ReadyJob {
             let b = BenchmarkJob::new(terrain, layers, req, config)?;
             return Ok(ReadyJob::Benchmark(Box::new(b)));
         }
-        SingleJob::new(terrain, layers, req, config).map(ReadyJob::Single)
+        let j = SingleJob::new(terrain, layers, req, config)?;
+        Ok(ReadyJob::Single(Box::new(j)))
     }
 
     /// The terrain the job runs on.
