@@ -35,7 +35,8 @@ pub struct PlanArgs {
     #[arg(long)]
     request: String,
     /// Output form: the result JSON, GeoJSON, the waypoint CSV, or the result
-    /// figure (map, legend, profile, simulation traces) as PNG or SVG.
+    /// figure (map, legend, profile, simulation traces) as PNG or SVG; a
+    /// benchmark's: JSON, its records as CSV, its box plots as PNG or SVG.
     #[arg(long, value_enum, default_value = "json")]
     format: OutFormat,
     /// GeoJSON in the terrain's own CRS (with a `crs` member) instead of WGS 84.

@@ -35,8 +35,8 @@ pub async fn job_result_geojson(
     answer(state, owner, id, ResultFormat::GeoJson, q).await
 }
 
-/// A path job's map and profile, or a reachability job's cost map with its colour
-/// bar and isochrones: `result?format=png`.
+/// A path job's map and profile, a reachability job's cost map with its colour
+/// bar and isochrones, or a benchmark job's box plots: `result?format=png`.
 #[utoipa::path(get, path = "/v1/jobs/{id}/result.png", tag = "jobs",
     params(
         ("id" = String, Path, description = "Job id"),
@@ -112,8 +112,8 @@ plain_form!(
     "/v1/jobs/{id}/result.csv",
     ResultFormat::Csv,
     "text/csv",
-    "The waypoint table",
-    "A path job's waypoint table as CSV: `result?format=csv`."
+    "The waypoint table, or a benchmark's records",
+    "A path job's waypoint table, or a benchmark job's records (a row per run), as CSV: `result?format=csv`."
 );
 plain_form!(
     job_result_gpx,

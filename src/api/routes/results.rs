@@ -78,7 +78,8 @@ pub struct ResultQuery {
     /// job's: `json`, `f32` (little-endian, row 0 = south first, NaN where
     /// unreached), `geotiff` (float32, the terrain's CRS), `png` or `svg` (the cost
     /// map with its colour bar) and `geojson` (its isochrones as polygons); a
-    /// `matrix` job's: `json`. Each
+    /// `matrix` job's: `json`; a `benchmark` job's: `json`, `csv` (a row per
+    /// run) and `png` or `svg` (box plots of cost and planning time). Each
     /// form has an operation of its own too (`result.geojson`, ...), with one
     /// response type, for generated clients.
     #[param(value_type = Option<ResultFormat>)]
