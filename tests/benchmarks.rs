@@ -66,6 +66,10 @@ async fn records_equal_separate_jobs_bit_for_bit() {
     let job = run(&app, &body).await;
     let runs = job["result"]["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 6);
+    // The finished job's progress is every run's expansions.
+    let total: u64 = runs.iter().filter_map(|r| r["expanded"].as_u64()).sum();
+    assert_eq!(job["progress"]["expanded"], total);
+    assert_eq!(job["result"]["stats"]["expanded"], total);
     let mut failed = 0;
     for (k, rec) in runs.iter().enumerate() {
         let entry = &entries[k / 2];

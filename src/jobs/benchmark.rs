@@ -209,6 +209,18 @@ pub struct BenchmarkResult {
     /// How quartiles and medians are computed: `linear` (Hyndman and Fan's
     /// definition 7, numpy's default).
     pub quantiles: String,
+    /// Totals over every run.
+    pub stats: BenchmarkStats,
+}
+
+/// A benchmark's totals (`stats.expanded` is also the finished job's
+/// `progress.expanded`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct BenchmarkStats {
+    /// Nodes expanded (RRT family: iterations) by all runs together.
+    pub expanded: u64,
+    /// Wall time of all runs together, milliseconds.
+    pub wall_ms: f64,
 }
 
 /// What one run of one entry with one seed gave.
@@ -431,7 +443,7 @@ pub const CSV_COLUMNS: [&str; 18] = [
 impl BenchmarkResult {
     /// Nodes expanded by all runs together.
     pub fn expanded(&self) -> u64 {
-        self.runs.iter().filter_map(|r| r.expanded).sum()
+        self.stats.expanded
     }
 
     /// The records as CSV (RFC 4180, a header line first): numbers in Rust's

@@ -11,7 +11,9 @@
 use super::config::ServiceConfig;
 use super::run::{Finished, SingleJob};
 use crate::field::FieldError;
-use crate::jobs::benchmark::{BenchmarkResult, PlannerSummary, RunHead, RunRecord, within_entry};
+use crate::jobs::benchmark::{
+    BenchmarkResult, BenchmarkStats, PlannerSummary, RunHead, RunRecord, within_entry,
+};
 use crate::jobs::cost_distance::unit;
 use crate::jobs::job::JobOutput;
 use crate::jobs::problem::Problem;
@@ -91,6 +93,7 @@ impl BenchmarkJob {
         budget: &Budget,
         deadline: Option<Instant>,
     ) -> Result<Finished, Problem> {
+        let began = Instant::now();
         let total = self.req.planners.len() * self.seeds.len();
         let mut runs = Vec::with_capacity(total);
         let mut summary = Vec::with_capacity(self.req.planners.len());
@@ -140,7 +143,12 @@ impl BenchmarkJob {
             summary.push(PlannerSummary::of(entry, &runs[first..]));
         }
         let model = self.req.cost.model;
+        let stats = BenchmarkStats {
+            expanded: runs.iter().filter_map(|r| r.expanded).sum(),
+            wall_ms: began.elapsed().as_secs_f64() * 1e3,
+        };
         let result = BenchmarkResult {
+            stats,
             runs,
             summary,
             cost_model: model,
