@@ -78,7 +78,8 @@ pub struct ResultQuery {
     /// job's: `json`, `f32` (little-endian, row 0 = south first, NaN where
     /// unreached), `geotiff` (float32, the terrain's CRS), `png` or `svg` (the cost
     /// map with its colour bar) and `geojson` (its isochrones as polygons); a
-    /// `matrix` job's: `json`. Each
+    /// `matrix` job's: `json`; a `benchmark` job's: `json`, `csv` (a row per
+    /// run) and `png` or `svg` (box plots of cost and planning time). Each
     /// form has an operation of its own too (`result.geojson`, ...), with one
     /// response type, for generated clients.
     #[param(value_type = Option<ResultFormat>)]
@@ -272,6 +273,18 @@ pub(super) async fn answer(
             return reach::raster_result(state, (view, raw), form, native, thresholds).await;
         }
         (Kind::Matrix, _) => return wrong("json (a matrix job)"),
+        (Kind::Benchmark, ResultFormat::Csv | ResultFormat::Png | ResultFormat::Svg) => {
+            use super::benchmarks::{Form, form};
+            let f = match format {
+                ResultFormat::Csv => Form::Csv,
+                ResultFormat::Png => Form::Png,
+                _ => Form::Svg,
+            };
+            let raw = raw.get().to_string();
+            let (bytes, media) = blocking(move || form(&raw, f)).await?;
+            return Ok(with_type(bytes, media));
+        }
+        (Kind::Benchmark, _) => return wrong("json, csv, png or svg (a benchmark job)"),
         (Kind::Path, ResultFormat::F32 | ResultFormat::GeoTiff) => {
             return wrong("json, geojson, csv, png, svg, gpx or kml (a path job)");
         }
