@@ -30,8 +30,9 @@ pub use error::{BlockedBy, NoPathReport, PlanError};
 pub use output::{Endpoint, Leg, PathOut, PlanOutput, PlanStats};
 pub use prepare::{Prepared, prepare};
 pub use request::{
-    Algorithm, Constraints, CostModel, CostSpec, EnergySpec, Family, Footprint, Frame, GoalHeading,
-    HeuristicKind, LayerWeight, Location, PlanRequest, PlannerSpec, Smoothing, TimeSpec, Zone,
+    Algorithm, Constraints, CostModel, CostSpec, EnergySpec, Extension, Family, Footprint, Frame,
+    GoalHeading, HeuristicKind, LayerWeight, Location, PlanRequest, PlannerSpec, Rewiring,
+    Smoothing, TimeSpec, Zone,
 };
 pub use search::{Budget, CancelToken, Progress, StopReason};
 pub use solve::solve;

@@ -302,7 +302,7 @@ pub fn prepare_with(
     }
     Ok(match req.planner.algorithm.family() {
         Family::Grid => Prepared::Grid(GridSetup::new(req, start, goal, via, overlay)),
-        Family::Sampling => Prepared::Sampling(SamplingSetup::new(req, start, goal, overlay)),
+        Family::Sampling => Prepared::Sampling(SamplingSetup::new(req, grid, start, goal, overlay)),
         Family::Hybrid => Prepared::Hybrid(Box::new(
             hybrid::prepare(terrain, req, start, goal, overlay).map_err(PlanError::Invalid)?,
         )),

@@ -89,6 +89,28 @@ pub enum Smoothing {
     AnyAngle,
 }
 
+/// Which tree nodes RRT* tries as parents of a new node and rewires through it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum Rewiring {
+    /// The `ceil(e (1 + 1/d) 1.1 ln n)` nearest nodes (d = 2), as OMPL's RRT*.
+    #[default]
+    KNearest,
+    /// The nodes within `min(step, gamma (ln n / n)^(1/2))` (Karaman & Frazzoli).
+    Radius,
+}
+
+/// What a sampling planner does with an extension that breaks a limit part way.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum Extension {
+    /// Keep it up to the last valid state (found to half a cell), if that part is
+    /// at least a cell long.
+    Partial,
+    /// Refuse it whole (the thesis's RRT).
+    Whole,
+}
+
 /// Which final headings are acceptable (`hybrid-astar`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
 #[serde(rename_all = "kebab-case")]
@@ -144,8 +166,20 @@ pub struct PlannerSpec {
     pub bidirectional: Option<bool>,
     // --- RRT family (`rrt`, `rrt-star`, `informed-rrt-star`, `theta-rrt`); grid
     // planners ignore these. Defaults are the thesis's RRT inputs.
-    /// Length of one extension, metres (default 1, the thesis's `step_size`).
+    /// Length of one extension, metres. Default: 1 (the thesis's `step_size`) for
+    /// `rrt`; for `rrt-star`, `informed-rrt-star` and `theta-rrt` derived from the
+    /// terrain: the diagonal of its extent / 72, within [max(1 m, 2 cells), 64 cells]
+    /// (about 10 m on 1024 x 1024 cells of 0.5 m, 1 m on the thesis's 50 m terrain);
+    /// `result.sampling.step_size_m` says which was used. A step given here is also
+    /// the window of `max_height_step_m`; a derived one is not (the window stays 1 m).
     pub step_size_m: Option<f64>,
+    /// `rrt-star`, `informed-rrt-star`: `k-nearest` (default, as OMPL's RRT*) or
+    /// `radius`.
+    pub rewiring: Option<Rewiring>,
+    /// `partial` (the default of `rrt-star` and `informed-rrt-star`): an extension
+    /// that breaks a limit part way keeps its valid part; `whole` (the default of
+    /// `rrt`, as the thesis's, and of `theta-rrt`): it is refused.
+    pub extension: Option<Extension>,
     /// Probability of sampling the goal, in [0, 1] (default 0.3 as in the thesis;
     /// 0.05 for `rrt-star` and `informed-rrt-star`, which use it only until a first path).
     pub goal_bias: Option<f64>,
@@ -153,8 +187,9 @@ pub struct PlannerSpec {
     /// (default 40 as in the thesis; 180, i.e. none, for `rrt-star` and
     /// `informed-rrt-star`). `theta-rrt` bounds curvature instead.
     pub max_turn_deg: Option<f64>,
-    /// Largest height change between points one step apart along an edge, metres
-    /// (default 1.5, the thesis's `max_height`).
+    /// Largest height change between points one window apart along an edge, metres
+    /// (default 1.5, the thesis's `max_height`); the window is `step_size_m` when
+    /// given, else 1 m (`result.sampling.height_step_window_m`).
     pub max_height_step_m: Option<f64>,
     /// Smallest turning radius, metres, >= 0: `theta-rrt` steers with it (default 1) and
     /// smoothing rounds corners with it (default: none for the other RRT planners).
@@ -256,6 +291,8 @@ impl Default for PlannerSpec {
             smoothing: None,
             bidirectional: None,
             step_size_m: None,
+            rewiring: None,
+            extension: None,
             goal_bias: None,
             max_turn_deg: None,
             max_height_step_m: None,

@@ -10,6 +10,7 @@
 //!   reproducible as the machine's speed.
 //! - Post-processing: [`smoothing`], then the waypoint table of the grid planners.
 
+pub mod extend;
 pub mod informed;
 pub mod rrt;
 pub mod rrt_star;
@@ -24,9 +25,11 @@ pub mod validity;
 
 pub use run::{Found, LoopResult, Piece, Run, dist, sub};
 pub use setup::{
+    DERIVED_STEP_DIVISOR, DERIVED_STEP_MAX_CELLS, DERIVED_STEP_MIN_CELLS, K_RRT,
     MAX_SAMPLING_ITERATIONS, NO_TURN_LIMIT_DEG, OPTIMISING_GOAL_BIAS, SamplingParams,
     SamplingSetup, THESIS_GOAL_BIAS, THESIS_MAX_HEIGHT_STEP_M, THESIS_MAX_ITERATIONS,
-    THESIS_MAX_TURN_DEG, THESIS_SEED, THESIS_STEP_M, THETA_RRT_TURNING_RADIUS_M, validate,
+    THESIS_MAX_TURN_DEG, THESIS_SEED, THESIS_STEP_M, THETA_RRT_TURNING_RADIUS_M, derived_step,
+    k_nearest, validate,
 };
 pub use solve::solve;
 pub use stats::{CostSample, SamplingStats, SamplingStop, SmoothingReport, TreeOut};

@@ -7,13 +7,17 @@
 //! - reject a new node whose edge breaks the slope, height-step or turn limit (the turn
 //!   is the angle between the new edge and the parent's edge); the edge is checked
 //!   along its length at sub-cell spacing, where the thesis checked the new node;
+//! - by default (`planner.extension: whole`) an extension is kept or refused whole;
+//!   with `partial` it is cut back to its valid part;
 //! - stop when a node lands within `goal_tolerance_m` of the goal and a valid final edge
 //!   joins it to the goal; "path not found" after `max_iterations` otherwise.
 
+use super::extend;
 use super::run::{Found, LoopResult, Piece, Run, dist, sub};
 use super::stats::{CostSample, SamplingStop};
 use super::tree::{ROOT, Tree};
 use super::validity::{Rejections, turn_ok};
+use crate::plan::request::Extension;
 
 pub fn run(run: &mut Run) -> LoopResult {
     let p = run.params;
@@ -45,7 +49,7 @@ pub fn run(run: &mut Run) -> LoopResult {
         if d == 0.0 {
             continue;
         }
-        let new = [
+        let mut new = [
             xn[0] + p.step * (sample[0] - xn[0]) / d,
             xn[1] + p.step * (sample[1] - xn[1]) / d,
         ];
@@ -55,6 +59,20 @@ pub fn run(run: &mut Run) -> LoopResult {
         }
         let edge = match run.field.segment(xn, new) {
             Ok(e) => e,
+            Err(r) if p.extension == Extension::Partial => {
+                match extend::straight(xn, new, run.field.cell_size(), r, |a, b| {
+                    run.field.segment(a, b)
+                }) {
+                    Ok((q, e)) => {
+                        new = q;
+                        e
+                    }
+                    Err(r) => {
+                        rej.count(r);
+                        continue;
+                    }
+                }
+            }
             Err(r) => {
                 rej.count(r);
                 continue;

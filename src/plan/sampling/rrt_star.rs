@@ -1,12 +1,15 @@
 //! RRT* (Karaman & Frazzoli 2011) and, with `informed`, Informed RRT* (Gammell et al.
 //! 2014), on the thesis's RRT limits.
 //!
-//! Each iteration steers from the nearest node by at most one step, chooses the
-//! cheapest valid parent among the nodes within
-//! `r = min(step, gamma * (ln n / n)^(1/2))`, then rewires those neighbours through the
-//! new node where that is cheaper. `gamma` is 1.1 x the bound of Karaman & Frazzoli,
-//! `2 (1 + 1/d)^(1/d) (mu_free / zeta_d)^(1/d)` with d = 2 and mu_free the area of the
-//! traversable cells. The run is anytime: it keeps improving until `max_iterations` or
+//! Each iteration steers from the nearest node by at most one step (cut back to its
+//! valid part when it breaks a limit part way, `planner.extension`), chooses the
+//! cheapest valid parent among its neighbours, then rewires those neighbours through
+//! the new node where that is cheaper. The neighbours (`planner.rewiring`) are by
+//! default the `k = ceil(k_rrt ln(n + 1))` nearest nodes, `k_rrt = 1.1 e (1 + 1/d)`,
+//! as OMPL's RRT* has them; with `radius`, the nodes within
+//! `r = min(step, gamma * (ln n / n)^(1/2))`, `gamma` 1.1 x the bound of Karaman &
+//! Frazzoli, `2 (1 + 1/d)^(1/d) (mu_free / zeta_d)^(1/d)` with d = 2 and mu_free the
+//! area of the traversable cells. The run is anytime: it keeps improving until `max_iterations` or
 //! the time limit, and records each improvement of the best cost.
 //!
 //! The turn limit is kept as an invariant of the whole tree: a parent is chosen only
@@ -18,11 +21,89 @@
 //! traced: the cost at the node plus the straight 3-D distance between the endpoints
 //! (no edge along the ground is shorter, and the normal term is never negative).
 
-use super::informed;
 use super::run::{LoopResult, Run, dist, sub};
+use super::setup::{SamplingParams, k_nearest};
 use super::stats::{CostSample, SamplingStop};
 use super::tree::{ROOT, Tree};
-use super::validity::{Reject, Rejections, Trace, turn_ok};
+use super::validity::{Field, Reject, Rejections, Trace, turn_ok};
+use super::{extend, informed};
+use crate::plan::request::{Extension, Rewiring};
+
+/// A candidate parent: node, lower bound of the cost through it, its traced edge.
+type Candidate = (u32, f64, Option<Trace>);
+
+/// The nodes tried as parents of `new` and rewired through it (nearest first).
+fn neighbours(tree: &Tree<2>, new: [f64; 2], gamma: f64, p: &SamplingParams) -> Vec<(f64, u32)> {
+    match p.rewiring {
+        Rewiring::KNearest => tree.nearest_n(&new, k_nearest(tree.len())),
+        Rewiring::Radius => {
+            let n = (tree.len() + 1) as f64;
+            tree.within(&new, p.step.min(gamma * (n.ln() / n).sqrt()))
+        }
+    }
+}
+
+/// The cheapest valid parent of `new` among `near` (the nearest node) and
+/// `near_set`, screened by the lower bound cost + 3-D distance, as (parent, edge
+/// cost, total); and why the nearest node's edge was refused, if it was. The traces
+/// are left in `scratch` for rewiring.
+#[allow(clippy::too_many_arguments)]
+fn choose_parent(
+    field: &Field,
+    tree: &Tree<2>,
+    zs: &[f64],
+    new: [f64; 2],
+    z_new: f64,
+    near: u32,
+    near_set: &[(f64, u32)],
+    scratch: &mut Vec<Candidate>,
+    cos_turn: f64,
+) -> (Option<(u32, f64, f64)>, Option<Reject>) {
+    let lb = |d2: f64, za: f64, zb: f64| (d2 + (zb - za) * (zb - za)).sqrt();
+    scratch.clear();
+    let d2n = dist(tree.pos[near as usize], new).powi(2);
+    scratch.push((
+        near,
+        tree.cost[near as usize] + lb(d2n, zs[near as usize], z_new),
+        None,
+    ));
+    for &(d2, c) in near_set {
+        if c != near {
+            scratch.push((
+                c,
+                tree.cost[c as usize] + lb(d2, zs[c as usize], z_new),
+                None,
+            ));
+        }
+    }
+    scratch.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+    let mut chosen: Option<(u32, f64, f64)> = None;
+    let mut near_reason = None;
+    for s in scratch.iter_mut() {
+        if chosen.is_some_and(|c| s.1 >= c.2) {
+            break;
+        }
+        let pc = tree.pos[s.0 as usize];
+        if !turn_ok(tree.incoming(s.0), sub(new, pc), cos_turn) {
+            if s.0 == near {
+                near_reason = Some(Reject::Turn);
+            }
+            continue;
+        }
+        match field.segment(pc, new) {
+            Ok(e) => {
+                s.2 = Some(e);
+                let c = tree.cost[s.0 as usize] + e.cost;
+                if chosen.is_none_or(|b| c < b.2) {
+                    chosen = Some((s.0, e.cost, c));
+                }
+            }
+            Err(r) if s.0 == near => near_reason = Some(r),
+            Err(_) => {}
+        }
+    }
+    (chosen, near_reason)
+}
 
 /// A node within the goal tolerance that has a valid edge to the goal.
 struct GoalLink {
@@ -53,6 +134,7 @@ pub fn run(run: &mut Run, informed: bool) -> LoopResult {
         links.push(GoalLink { node: 0, edge: 0.0 });
     }
     let mut scratch: Vec<(u32, f64, Option<Trace>)> = Vec::new();
+    let cell = run.field.cell_size();
     loop {
         // Best path after the previous iteration (and before the first).
         if !links.is_empty() {
@@ -110,7 +192,7 @@ pub fn run(run: &mut Run, informed: bool) -> LoopResult {
         if d == 0.0 {
             continue;
         }
-        let new = if d <= p.step {
+        let mut new = if d <= p.step {
             sample
         } else {
             [
@@ -121,54 +203,44 @@ pub fn run(run: &mut Run, informed: bool) -> LoopResult {
         if tree.nearest(&new).1 == 0.0 {
             continue;
         }
-        // Choose the parent: the cheapest valid edge among the near nodes and the
-        // nearest one, screened by the lower bound cost + horizontal distance. The
-        // extension is refused only if none works (counted under the nearest's reason).
-        let n = (tree.len() + 1) as f64;
-        let radius = p.step.min(gamma * (n.ln() / n).sqrt());
-        let near_set = tree.within(&new, radius);
-        let z_new = run.field.height(new).unwrap_or(0.0);
-        scratch.clear();
-        let d2n = dist(xn, new).powi(2);
-        scratch.push((
+        // Choose the parent: the cheapest valid edge among the neighbours and the
+        // nearest node. If none works and the nearest's edge broke a limit part way,
+        // the extension is cut back to its valid part and the parent chosen again.
+        let mut near_set = neighbours(&tree, new, gamma, p);
+        let mut z_new = run.field.height(new).unwrap_or(0.0);
+        let (mut chosen, near_reason) = choose_parent(
+            &run.field,
+            &tree,
+            &zs,
+            new,
+            z_new,
             near,
-            tree.cost[near as usize] + lb(d2n, zs[near as usize], z_new),
-            None,
-        ));
-        for &(d2, c) in &near_set {
-            if c != near {
-                scratch.push((
-                    c,
-                    tree.cost[c as usize] + lb(d2, zs[c as usize], z_new),
-                    None,
-                ));
-            }
-        }
-        scratch.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-        let mut chosen: Option<(u32, f64, f64)> = None;
-        let mut near_reason = None;
-        for s in scratch.iter_mut() {
-            if chosen.is_some_and(|c| s.1 >= c.2) {
-                break;
-            }
-            let pc = tree.pos[s.0 as usize];
-            if !turn_ok(tree.incoming(s.0), sub(new, pc), cos_turn) {
-                if s.0 == near {
-                    near_reason = Some(Reject::Turn);
-                }
-                continue;
-            }
-            match run.field.segment(pc, new) {
-                Ok(e) => {
-                    s.2 = Some(e);
-                    let c = tree.cost[s.0 as usize] + e.cost;
-                    if chosen.is_none_or(|b| c < b.2) {
-                        chosen = Some((s.0, e.cost, c));
-                    }
-                }
-                Err(r) if s.0 == near => near_reason = Some(r),
-                Err(_) => {}
-            }
+            &near_set,
+            &mut scratch,
+            cos_turn,
+        );
+        if chosen.is_none()
+            && p.extension == Extension::Partial
+            && let Some(reason) = near_reason
+            && let Ok((q, _)) =
+                extend::straight(xn, new, cell, reason, |a, b| run.field.segment(a, b))
+            && tree.nearest(&q).1 > 0.0
+        {
+            new = q;
+            near_set = neighbours(&tree, new, gamma, p);
+            z_new = run.field.height(new).unwrap_or(0.0);
+            chosen = choose_parent(
+                &run.field,
+                &tree,
+                &zs,
+                new,
+                z_new,
+                near,
+                &near_set,
+                &mut scratch,
+                cos_turn,
+            )
+            .0;
         }
         let Some((parent, parent_edge, _)) = chosen else {
             rej.count(near_reason.unwrap_or(Reject::Turn));

@@ -31,7 +31,7 @@ pub fn solve(
         Limits {
             max_slope_deg: setup.constraints.max_slope_deg,
             normal_weight: setup.normal_weight,
-            height_step: Some((params.step, params.max_height_step)),
+            height_step: Some((params.height_window, params.max_height_step)),
             max_step_m: setup.constraints.max_step_m,
         },
         setup.overlay.as_deref(),
@@ -73,6 +73,15 @@ pub fn solve(
     let z = |p: [f64; 2]| field.height(p).unwrap_or(f64::NAN);
     let stats = SamplingStats {
         seed: params.seed,
+        step_size_m: Some(params.step),
+        step_size_derived: Some(params.step_derived),
+        height_step_window_m: Some(params.height_window),
+        rewiring: matches!(
+            params.algorithm,
+            Algorithm::RrtStar | Algorithm::InformedRrtStar
+        )
+        .then_some(params.rewiring),
+        extension: Some(params.extension),
         iterations: res.iterations,
         tree_size: res.tree_size,
         stop: res.stop.unwrap_or(SamplingStop::TimeLimit),

@@ -1,6 +1,7 @@
 //! What a sampling run reports beside the path (`result.sampling`).
 
 use super::validity::Rejections;
+use crate::plan::request::{Extension, Rewiring};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -57,6 +58,23 @@ pub struct SmoothingReport {
 pub struct SamplingStats {
     /// The random seed used (`planner.seed`, default 42).
     pub seed: u64,
+    // The next five are absent only from results stored by earlier versions.
+    /// The extension length used, metres: `planner.step_size_m`, or the default
+    /// (1 m for `rrt`, derived from the terrain's extent for the others).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_size_m: Option<f64>,
+    /// Whether `step_size_m` was derived from the terrain's extent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_size_derived: Option<bool>,
+    /// The window of the `max_height_step_m` check, metres (the given step, else 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height_step_window_m: Option<f64>,
+    /// `rrt-star`, `informed-rrt-star`: how neighbours were chosen.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rewiring: Option<Rewiring>,
+    /// Whether extensions that broke a limit part way kept their valid part.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub extension: Option<Extension>,
     /// Iterations (samples) drawn.
     pub iterations: u64,
     /// Nodes in the tree, root included.

@@ -8,13 +8,18 @@
 //!    (with headings along it), the rest from the goal and the whole grid.
 //! 3. Steering drives forward along a circular arc toward the sample, its curvature
 //!    clamped to `1 / min_turning_radius_m`, for at most one step; so every path is
-//!    G1-continuous with curvature within the bound by construction. Nearest
+//!    G1-continuous with curvature within the bound by construction. An arc that
+//!    breaks a limit part way is refused whole unless `planner.extension` is
+//!    `partial` (then it keeps its valid part; not the default: cut arcs pile up
+//!    against slopes). Nearest
 //!    neighbours are found in (x, y, w cos theta, w sin theta), w = max(radius, step/2).
 //!
 //! It stops at the first path (single query), as in the paper.
 
+use super::extend;
 use super::tree::Tree;
 use super::validity::{Field, Rejections};
+use crate::plan::request::Extension;
 
 use super::run::{Found, LoopResult, Piece, Run, dist};
 use super::stats::{CostSample, SamplingStop};
@@ -317,15 +322,30 @@ pub fn run(run: &mut Run) -> LoopResult {
             y: tree.pos[near as usize][1],
             th: heading[near as usize],
         };
-        let Some((k, len, _)) = steer(from, [target.x, target.y], kmax, p.step) else {
+        let Some((k, mut len, _)) = steer(from, [target.x, target.y], kmax, p.step) else {
             continue;
         };
         let pts = arc_polyline(from, k, len, chord);
         let e = match run.field.trace(&pts) {
             Ok(e) => e,
             Err(r) => {
-                rej.count(r);
-                continue;
+                // Partial: the arc's valid part, found on its length.
+                let part = match p.extension {
+                    Extension::Partial => extend::partial(len, cell_size, r, |t| {
+                        run.field.trace(&arc_polyline(from, k, t * len, chord))
+                    }),
+                    Extension::Whole => Err(r),
+                };
+                match part {
+                    Ok((t, e)) => {
+                        len *= t;
+                        e
+                    }
+                    Err(r) => {
+                        rej.count(r);
+                        continue;
+                    }
+                }
             }
         };
         let to = drive(from, k, len);

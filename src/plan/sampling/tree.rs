@@ -89,6 +89,18 @@ impl<const K: usize> Tree<K> {
         v
     }
 
+    /// The `k` nodes nearest to `key`, nearest first, ties by index.
+    pub fn nearest_n(&self, key: &[f64; K], k: usize) -> Vec<(f64, u32)> {
+        let mut v: Vec<(f64, u32)> = self
+            .kd
+            .nearest_n::<SquaredEuclidean>(key, k)
+            .into_iter()
+            .map(|n| (n.distance, n.item))
+            .collect();
+        v.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        v
+    }
+
     /// Direction of the edge into node `i` (zero for the root).
     pub fn incoming(&self, i: u32) -> [f64; 2] {
         let p = self.parent[i as usize];
