@@ -60,6 +60,8 @@ ROOT = os.path.dirname(os.path.dirname(HERE))
 MAX_SLOPE_DEG = 30.0
 SAMPLES_PER_CELL = 4.0
 SNAP = 1e-9
+# The window of our `max_height_step_m` when the step is derived (the thesis's step).
+DEFAULT_WINDOW_M = 1.0
 
 
 def terrain_spec(n, seed, amplitude=None):
@@ -378,7 +380,10 @@ def ompl_worker(args):
     ou.setLogLevel(ou.LOG_WARN)
     ou.RNG.setSeed(args.seed)
     z, _, ok, cell, x0, y0, _ = load_map(args.map)
-    mp = Map(z, ok, cell, x0, y0, args.step, None if args.no_height_step else args.max_height_step)
+    # With `--step default` OMPL keeps its own range and the height limit's window is
+    # ours when our step is derived (1 m): the same map for both.
+    window = DEFAULT_WINDOW_M if args.step == "default" else float(args.step)
+    mp = Map(z, ok, cell, x0, y0, window, None if args.no_height_step else args.max_height_step)
     s_i, g_i = endpoints(ok)
     rows, cols = ok.shape
 
@@ -409,9 +414,10 @@ def ompl_worker(args):
     ss.setStartAndGoalStates(start, goal)  # threshold: machine epsilon, the exact goal
     ss.getProblemDefinition().setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
     planner = og.RRTstar(si)
-    planner.setRange(args.step)
+    if args.step != "default":
+        planner.setRange(float(args.step))
     ss.setPlanner(planner)
-    ss.setup()
+    ss.setup()  # without setRange: 0.2 x the space's maximum extent (OMPL's default)
     t0 = time.perf_counter()
     if args.iterations:
         # Iteration-matched run: stop after as many iterations as ours drew, with a
@@ -425,7 +431,8 @@ def ompl_worker(args):
     else:
         solved = ss.solve(args.budget)
     wall = time.perf_counter() - t0
-    out = {"seed": args.seed, "budget_s": args.budget, "wall_s": wall, "iterations": planner.numIterations()}
+    out = {"seed": args.seed, "budget_s": args.budget, "wall_s": wall, "iterations": planner.numIterations(),
+           "range_m": planner.getRange()}
     if solved and ss.haveExactSolutionPath():
         path = ss.getSolutionPath()
         pts = [(path.getState(i)[0], path.getState(i)[1]) for i in range(path.getStateCount())]
@@ -500,7 +507,12 @@ def main():
                     help="fractal amplitude_m (default: the generator's, 1.6 m)")
     ap.add_argument("--budgets", default="1,5", help="seconds, comma separated")
     ap.add_argument("--seeds", type=int, default=10, help="seeds 1..N for both planners")
-    ap.add_argument("--step", type=float, default=1.0, help="our step_size_m = OMPL's range, metres")
+    ap.add_argument("--step", default="1",
+                    help="our step_size_m = OMPL's range, metres; `default`: each planner's own "
+                         "default (ours derived from the extent, OMPL's 0.2 x the maximum extent), "
+                         "the height limit over our default window of 1 m on both")
+    ap.add_argument("--terrain", default=None,
+                    help="the terrain as a JSON generator spec (overrides --size, --terrain-seed, --amplitude)")
     ap.add_argument("--max-height-step", type=float, default=1.5, help="our max_height_step_m default")
     ap.add_argument("--no-height-step", action="store_true", help="OMPL: skip the height limit")
     ap.add_argument("--ours", default="{}", help="JSON merged into our `planner` (user-settable fields)")
@@ -526,7 +538,7 @@ def main():
     if args.worker:
         return ompl_worker(args)
 
-    spec = terrain_spec(args.size, args.terrain_seed, args.amplitude)
+    spec = json.loads(args.terrain) if args.terrain else terrain_spec(args.size, args.terrain_seed, args.amplitude)
     work = tempfile.mkdtemp(prefix="ompl-compare-")
     npz = export_map(args.bin, spec, os.path.join(work, "map.npz"))
     z, slope, ok, cell, x0, y0, tid = load_map(npz)
@@ -550,7 +562,7 @@ def main():
     astar, _ = plan(args.bin, base_request(spec, s, g), work)
     grid_len, grid_cost = astar["path"]["length_m"], astar["path"]["cost"]
     # The grid path must be valid on OMPL's map too (same map, same rule).
-    mp = Map(z, ok, cell, x0, y0, args.step, None)
+    mp = Map(z, ok, cell, x0, y0, 1.0, None)
     cells = astar["path"]["cells"]
     grid_ok = all(
         mp.motion_ok(x0 + a[1] * cell, y0 + a[0] * cell, x0 + b[1] * cell, y0 + b[0] * cell)
@@ -562,8 +574,8 @@ def main():
 
     overrides = json.loads(args.ours)
     # Our returned edges, re-checked on OMPL's map with our step as the height window.
-    mp_ours = Map(z, ok, cell, x0, y0, overrides.get("step_size_m", args.step),
-                  overrides.get("max_height_step_m", args.max_height_step))
+    ours_window = overrides.get("step_size_m", DEFAULT_WINDOW_M if args.step == "default" else float(args.step))
+    mp_ours = Map(z, ok, cell, x0, y0, ours_window, overrides.get("max_height_step_m", args.max_height_step))
     cost_over = json.loads(args.ours_cost)
     label = args.ours_label or (
         "rover-planner rrt-star"
@@ -573,90 +585,117 @@ def main():
     budgets = [float(b) for b in args.budgets.split(",")]
     rows = []
 
-    def run_ompl(budget, iterations=None, cap=None):
-        lens, its, valid, simp = [], [], True, []
-        for seed in range(1, args.seeds + 1):
-            cmd = [sys.executable, os.path.abspath(__file__), "--worker", "--map", npz,
-                   "--seed", str(seed), "--budget", str(cap or budget), "--step", str(args.step),
-                   "--max-height-step", str(args.max_height_step)]
-            if iterations:
-                cmd += ["--iterations", str(iterations)]
-            if args.simplify:
-                cmd.append("--simplify")
-            if args.no_height_step:
-                cmd.append("--no-height-step")
-            p = subprocess.run(cmd, capture_output=True, text=True)
-            line = [ln for ln in p.stdout.splitlines() if ln.startswith("{")]
-            if not line:
-                raise SystemExit(f"OMPL worker failed: {p.stderr[-2000:]}")
-            row = json.loads(line[-1])
-            row.update(who="ompl", matched_iterations=iterations)
-            record(row)
-            its.append(row["iterations"])
-            if "length_m" in row:
-                lens.append(row["length_m"])
-                valid &= row["valid"] and row["end_gap_m"] < 1e-9
-            if "simplified_length_m" in row:
-                simp.append(row["simplified_length_m"])
-                valid &= row["simplified_valid"]
-            print(f"  OMPL {budget:g} s{' matched ' + str(iterations) + ' it' if iterations else ''} "
-                  f"seed {seed}: {row.get('length_m', float('nan')):.2f} m, {row['iterations']} it, "
-                  f"{row['wall_s']:.2f} s", flush=True)
+    def ompl_seed(budget, seed, acc, iterations=None, cap=None):
+        cmd = [sys.executable, os.path.abspath(__file__), "--worker", "--map", npz,
+               "--seed", str(seed), "--budget", str(cap or budget), "--step", str(args.step),
+               "--max-height-step", str(args.max_height_step)]
+        if iterations:
+            cmd += ["--iterations", str(iterations)]
+        if args.simplify:
+            cmd.append("--simplify")
+        if args.no_height_step:
+            cmd.append("--no-height-step")
+        p = subprocess.run(cmd, capture_output=True, text=True)
+        line = [ln for ln in p.stdout.splitlines() if ln.startswith("{")]
+        if not line:
+            raise SystemExit(f"OMPL worker failed: {p.stderr[-2000:]}")
+        row = json.loads(line[-1])
+        row.update(who="ompl", matched_iterations=iterations, load=os.getloadavg()[0])
+        record(row)
+        acc["its"].append(row["iterations"])
+        acc["range"] = row.get("range_m")
+        if "length_m" in row:
+            acc["lens"].append(row["length_m"])
+            acc["valid"] &= row["valid"] and row["end_gap_m"] < 1e-9
+        if "simplified_length_m" in row:
+            acc["simp"].append(row["simplified_length_m"])
+            acc["valid"] &= row["simplified_valid"]
+        print(f"  OMPL {budget:g} s{' matched ' + str(iterations) + ' it' if iterations else ''} "
+              f"seed {seed}: {row.get('length_m', float('nan')):.2f} m, {row['iterations']} it, "
+              f"{row['wall_s']:.2f} s, range {row.get('range_m', float('nan')):.2f} m", flush=True)
+
+    def ompl_rows(budget, acc, iterations=None):
         name = "OMPL 2.0.1 RRTstar" + (f" (stopped at our median iterations, {iterations})" if iterations else "")
-        rows.append((name + ("" if valid else " (INVALID EDGE)"), budget, lens, its, len(lens)))
-        if simp:
-            rows.append((name + " + simplifySolution (after the budget)", budget, simp, its, len(simp)))
+        if acc.get("range") is not None:
+            name += f", range {acc['range']:.2f} m"
+        rows.append((name + ("" if acc["valid"] else " (INVALID EDGE)"), budget, acc["lens"], acc["its"],
+                     len(acc["lens"])))
+        if acc["simp"]:
+            rows.append((name + " + simplifySolution (after the budget)", budget, acc["simp"], acc["its"],
+                         len(acc["simp"])))
+
+    def ours_seed(budget, seed, acc):
+        req = base_request(spec, s, g)
+        req["planner"] = {
+            "algorithm": "rrt-star",
+            "seed": seed,
+            "time_limit_ms": int(budget * 1000),
+            **({} if args.step == "default" else {"step_size_m": float(args.step)}),
+            **overrides,
+        }
+        if cost_over:
+            req["cost"] = {"model": "reference-v1", **cost_over}
+        out, wall = plan(args.bin, req, work, allow_fail=True)
+        if "problem" in out:
+            detail = out["problem"].get("detail", "")
+            m = re.search(r"after (\d+) expansions|within (\d+) iterations", detail)
+            n = int(next(x for x in m.groups() if x)) if m else 0
+            row = {"who": "ours", "label": label, "budget_s": budget, "seed": seed,
+                   "iterations": n, "wall_s": wall, "problem": detail, "load": os.getloadavg()[0]}
+            record(row)
+            acc["its"].append(n)
+            print(f"  ours {budget:g} s seed {seed}: no path ({n} it)", flush=True)
+            return
+        smp = out["sampling"]
+        vs = [(v[0], v[1]) for v in smp["vertices"]]
+        # Re-checked with the window we used (reported since the step may be derived).
+        window = smp.get("height_step_window_m", ours_window)
+        mp_w = mp_ours if window == ours_window else Map(
+            z, ok, cell, x0, y0, window, overrides.get("max_height_step_m", args.max_height_step))
+        on_map = all(mp_w.motion_ok(*vs[i], *vs[i + 1]) for i in range(len(vs) - 1))
+        acc["valid"] &= on_map
+        row = {
+            "who": "ours", "label": label, "budget_s": budget, "seed": seed,
+            "length_m": out["path"]["length_m"], "cost": out["path"]["cost"],
+            "raw_cost": smp["raw_cost"], "iterations": smp["iterations"],
+            "tree_size": smp["tree_size"], "stop": smp["stop"],
+            "step_size_m": smp.get("step_size_m"), "rewiring": smp.get("rewiring"),
+            "extension": smp.get("extension"),
+            "time_to_first_solution_ms": smp["time_to_first_solution_ms"],
+            "rejections": smp["rejections"], "smoothing": smp["smoothing"],
+            "wall_s": wall, "valid_on_map": on_map, "load": os.getloadavg()[0],
+        }
+        record(row)
+        acc["lens"].append(row["length_m"])
+        acc["its"].append(row["iterations"])
+        acc["step"] = row["step_size_m"]
+        print(f"  ours {budget:g} s seed {seed}: {row['length_m']:.2f} m, {row['iterations']} it, "
+              f"step {row['step_size_m']} m", flush=True)
+
+    def fresh():
+        return {"lens": [], "its": [], "simp": [], "valid": True}
 
     for budget in budgets:
-        ours_its = []
+        # Ours and OMPL alternate seed by seed, so that both see the same load.
+        ours, ompl = fresh(), fresh()
+        for seed in range(1, args.seeds + 1):
+            if args.only in ("ours", "both"):
+                ours_seed(budget, seed, ours)
+            if args.only in ("ompl", "both"):
+                ompl_seed(budget, seed, ompl)
         if args.only in ("ours", "both"):
-            lens, valid = [], True
-            for seed in range(1, args.seeds + 1):
-                req = base_request(spec, s, g)
-                req["planner"] = {
-                    "algorithm": "rrt-star",
-                    "seed": seed,
-                    "time_limit_ms": int(budget * 1000),
-                    "step_size_m": args.step,
-                    **overrides,
-                }
-                cost_over = json.loads(args.ours_cost)
-                if cost_over:
-                    req["cost"] = {"model": "reference-v1", **cost_over}
-                out, wall = plan(args.bin, req, work, allow_fail=True)
-                if "problem" in out:
-                    detail = out["problem"].get("detail", "")
-                    m = re.search(r"after (\d+) expansions|within (\d+) iterations", detail)
-                    n = int(next(x for x in m.groups() if x)) if m else 0
-                    row = {"who": "ours", "label": label, "budget_s": budget, "seed": seed,
-                           "iterations": n, "wall_s": wall, "problem": detail}
-                    record(row)
-                    ours_its.append(n)
-                    print(f"  ours {budget:g} s seed {seed}: no path ({n} it)", flush=True)
-                    continue
-                smp = out["sampling"]
-                vs = [(v[0], v[1]) for v in smp["vertices"]]
-                on_map = all(mp_ours.motion_ok(*vs[i], *vs[i + 1]) for i in range(len(vs) - 1))
-                valid &= on_map
-                row = {
-                    "who": "ours", "label": label, "budget_s": budget, "seed": seed,
-                    "length_m": out["path"]["length_m"], "cost": out["path"]["cost"],
-                    "raw_cost": smp["raw_cost"], "iterations": smp["iterations"],
-                    "tree_size": smp["tree_size"], "stop": smp["stop"],
-                    "time_to_first_solution_ms": smp["time_to_first_solution_ms"],
-                    "rejections": smp["rejections"], "smoothing": smp["smoothing"],
-                    "wall_s": wall, "valid_on_map": on_map,
-                }
-                record(row)
-                lens.append(row["length_m"])
-                ours_its.append(row["iterations"])
-                print(f"  ours {budget:g} s seed {seed}: {row['length_m']:.2f} m, {row['iterations']} it", flush=True)
-            rows.append((label + ("" if valid else " (EDGE OFF THE OMPL MAP)"), budget, lens, ours_its, len(lens)))
+            name = label + (f", step {ours['step']:g} m" if ours.get("step") else "")
+            rows.append((name + ("" if ours["valid"] else " (EDGE OFF THE OMPL MAP)"), budget, ours["lens"],
+                         ours["its"], len(ours["lens"])))
         if args.only in ("ompl", "both"):
-            run_ompl(budget)
+            ompl_rows(budget, ompl)
             matched = [float(b) for b in args.match_iterations.split(",") if b]
-            if budget in matched and ours_its:
-                run_ompl(budget, iterations=int(statistics.median(ours_its)), cap=20 * budget)
+            if budget in matched and ours["its"]:
+                target = int(statistics.median(ours["its"]))
+                acc = fresh()
+                for seed in range(1, args.seeds + 1):
+                    ompl_seed(budget, seed, acc, iterations=target, cap=20 * budget)
+                ompl_rows(budget, acc, iterations=target)
 
     head = (
         f"| planner | budget | solved | median length | min | max | vs grid A* | median iterations |\n"
@@ -676,7 +715,7 @@ def main():
     if args.results:
         with open(args.results, "a") as f:
             f.write(
-                f"\n### {json.dumps(spec)}, step {args.step:g} m\n\n"
+                f"\n### {json.dumps(spec)}, step {args.step} m\n\n"
                 f"{datetime.datetime.now().isoformat(timespec='minutes')}, {platform.node()}, "
                 f"load average (1/5/15 min) before: {fmt_load(LOAD0)}, after: {fmt_load(os.getloadavg())}\n\n"
                 f"    python3 {' '.join(sys.argv)}\n\n{terrain_line}; {grid_line}\n\n{table}"
