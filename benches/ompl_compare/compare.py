@@ -414,7 +414,9 @@ def ompl_worker(args):
     ss.setStartAndGoalStates(start, goal)  # threshold: machine epsilon, the exact goal
     ss.getProblemDefinition().setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
     planner = og.RRTstar(si)
-    if args.step != "default":
+    if args.ompl_range:
+        planner.setRange(args.ompl_range)
+    elif args.step != "default":
         planner.setRange(float(args.step))
     ss.setPlanner(planner)
     ss.setup()  # without setRange: 0.2 x the space's maximum extent (OMPL's default)
@@ -511,6 +513,8 @@ def main():
                     help="our step_size_m = OMPL's range, metres; `default`: each planner's own "
                          "default (ours derived from the extent, OMPL's 0.2 x the maximum extent), "
                          "the height limit over our default window of 1 m on both")
+    ap.add_argument("--ompl-range", type=float, default=None,
+                    help="OMPL's range, metres, whatever --step says (the maps keep --step's window)")
     ap.add_argument("--terrain", default=None,
                     help="the terrain as a JSON generator spec (overrides --size, --terrain-seed, --amplitude)")
     ap.add_argument("--max-height-step", type=float, default=1.5, help="our max_height_step_m default")
@@ -589,6 +593,8 @@ def main():
         cmd = [sys.executable, os.path.abspath(__file__), "--worker", "--map", npz,
                "--seed", str(seed), "--budget", str(cap or budget), "--step", str(args.step),
                "--max-height-step", str(args.max_height_step)]
+        if args.ompl_range:
+            cmd += ["--ompl-range", str(args.ompl_range)]
         if iterations:
             cmd += ["--iterations", str(iterations)]
         if args.simplify:
