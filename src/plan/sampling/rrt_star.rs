@@ -9,8 +9,8 @@
 //! as OMPL's RRT* has them; with `radius`, the nodes within
 //! `r = min(step, gamma * (ln n / n)^(1/2))`, `gamma` 1.1 x the bound of Karaman &
 //! Frazzoli, `2 (1 + 1/d)^(1/d) (mu_free / zeta_d)^(1/d)` with d = 2 and mu_free the
-//! area of the traversable cells. The run is anytime: it keeps improving until `max_iterations` or
-//! the time limit, and records each improvement of the best cost.
+//! area of the traversable cells. The run is anytime: it keeps improving until
+//! `max_iterations` or the time limit, and records each improvement of the best cost.
 //!
 //! The turn limit is kept as an invariant of the whole tree: a parent is chosen only
 //! if the turn at it stays within `max_turn_deg`, and a node is rewired only if the
@@ -133,7 +133,7 @@ pub fn run(run: &mut Run, informed: bool) -> LoopResult {
     if dist(start, goal) == 0.0 {
         links.push(GoalLink { node: 0, edge: 0.0 });
     }
-    let mut scratch: Vec<(u32, f64, Option<Trace>)> = Vec::new();
+    let mut scratch: Vec<Candidate> = Vec::new();
     let cell = run.field.cell_size();
     loop {
         // Best path after the previous iteration (and before the first).
