@@ -153,7 +153,7 @@ fn trees_with_partial_extensions_pass_the_independent_check() {
 }
 
 /// The derived step, k-nearest rewiring and partial extensions keep runs the same
-/// bit for bit on any pool; the radius variant and whole extensions are another
+/// bit for bit on any pool; the radius variant and the other extension are another
 /// run.
 #[test]
 fn derived_defaults_are_deterministic_on_any_pool() {
@@ -182,9 +182,14 @@ fn derived_defaults_are_deterministic_on_any_pool() {
             let d = fingerprint(&plan_req(&t, &radius).unwrap());
             assert_ne!(a, d, "{alg:?}: rewiring made no difference");
         }
-        let mut whole = r.clone();
-        whole.planner.extension = Some(Extension::Whole);
-        if let Ok(w) = plan_req(&t, &whole) {
+        // The other extension than the default (theta-rrt's is whole).
+        let mut other = r.clone();
+        other.planner.extension = Some(if alg == Algorithm::ThetaRrt {
+            Extension::Partial
+        } else {
+            Extension::Whole
+        });
+        if let Ok(w) = plan_req(&t, &other) {
             assert_ne!(a, fingerprint(&w), "{alg:?}: extension made no difference");
         }
     }
