@@ -22,6 +22,54 @@ pub struct StatusLabel {
     pub status: String,
 }
 
+/// Which store operation failed.
+#[derive(Clone, Debug, Hash, PartialEq, Eq, EncodeLabelSet)]
+pub struct OpLabel {
+    pub op: &'static str,
+}
+
+/// Store errors that nothing is there to answer: a background thread's (the
+/// SQLite checkpoints, the TTL janitor) or a cleanup's. Each is counted under its
+/// operation and logged at warn, so a failing disk or database shows in
+/// `/metrics` instead of only in the log. The store owns one (its own threads
+/// count into it) and [`Metrics`] exports it.
+#[derive(Clone, Debug, Default)]
+pub struct StoreErrors(Family<OpLabel, Counter>);
+
+impl StoreErrors {
+    /// Every operation counted, exported at 0 before the first error.
+    pub const OPS: &[&str] = &[
+        "checkpoint",
+        "fsync",
+        "purge",
+        "commit",
+        "recover",
+        "delete",
+        "progress",
+        "cancel",
+        "claim",
+        "lease",
+        "read",
+    ];
+
+    /// Counts one failure of `op` (one of [`Self::OPS`]) and logs it.
+    pub fn record(&self, op: &'static str, error: &dyn std::fmt::Display) {
+        debug_assert!(Self::OPS.contains(&op), "{op}");
+        self.0.get_or_create(&OpLabel { op }).inc();
+        tracing::warn!(op, error = %error, "job store error");
+    }
+
+    /// `r`'s value; an error is recorded under `op` (see [`Self::record`]).
+    pub fn check<T, E: std::fmt::Display>(&self, op: &'static str, r: Result<T, E>) -> Option<T> {
+        r.inspect_err(|e| self.record(op, e)).ok()
+    }
+
+    /// Failures of `op` so far.
+    pub fn count(&self, op: &'static str) -> u64 {
+        self.0.get_or_create(&OpLabel { op }).get()
+    }
+}
+
 type HistFamily = Family<AlgorithmLabel, Histogram, fn() -> Histogram>;
 
 pub struct Metrics {
@@ -34,6 +82,7 @@ pub struct Metrics {
     pub run_seconds: HistFamily,
     pub latency_seconds: HistFamily,
     pub expansions: HistFamily,
+    pub store_errors: StoreErrors,
 }
 
 fn seconds_histogram() -> Histogram {
@@ -46,6 +95,13 @@ fn expansions_histogram() -> Histogram {
 
 impl Default for Metrics {
     fn default() -> Self {
+        Self::new(StoreErrors::default())
+    }
+}
+
+impl Metrics {
+    /// The service's metrics, exporting `store_errors` (the store's own).
+    pub fn new(store_errors: StoreErrors) -> Self {
         let mut registry = Registry::with_prefix("rover_planner");
         let m = Self {
             submitted: Counter::default(),
@@ -56,8 +112,12 @@ impl Default for Metrics {
             run_seconds: Family::new_with_constructor(seconds_histogram as fn() -> Histogram),
             latency_seconds: Family::new_with_constructor(seconds_histogram as fn() -> Histogram),
             expansions: Family::new_with_constructor(expansions_histogram as fn() -> Histogram),
+            store_errors,
             registry: Registry::default(),
         };
+        for &op in StoreErrors::OPS {
+            m.store_errors.count(op);
+        }
         registry.register("jobs_submitted", "Jobs accepted (202)", m.submitted.clone());
         registry.register(
             "jobs_rejected",
@@ -90,11 +150,14 @@ impl Default for Metrics {
             "Nodes expanded per job, by algorithm",
             m.expansions.clone(),
         );
+        registry.register(
+            "store_errors",
+            "Job store errors no request was there to answer, by operation",
+            m.store_errors.0.clone(),
+        );
         Self { registry, ..m }
     }
-}
 
-impl Metrics {
     pub fn reject(&self, reason: &str) {
         self.rejected
             .get_or_create(&ReasonLabel {

@@ -59,7 +59,7 @@ impl Service {
             Ok(Some(c)) => c,
             Ok(None) => return false,
             Err(e) => {
-                tracing::warn!(error = %e, "cannot claim a job");
+                self.inner.metrics.store_errors.record("claim", &e);
                 return false;
             }
         };
@@ -82,7 +82,8 @@ impl Service {
                     node: Some(config.node_name.clone()),
                     lease: Some(claimed.lease),
                 };
-                let _ = self.inner.store.finish_many(std::slice::from_ref(&row));
+                let one = self.inner.store.finish_many(std::slice::from_ref(&row));
+                self.inner.metrics.store_errors.check("commit", one);
                 return true;
             }
         };
@@ -217,7 +218,8 @@ impl Service {
             .collect();
         *published = now.into_iter().collect();
         if !moved.is_empty() {
-            let _ = r.queue.publish_progress(&moved);
+            let sent = r.queue.publish_progress(&moved);
+            self.inner.metrics.store_errors.check("progress", sent);
         }
         if let Some(stale) = Instant::now().checked_sub(REMOTE_PROGRESS_TTL) {
             r.remote_progress.lock().retain(|_, p| p.1 >= stale);
@@ -249,7 +251,8 @@ impl Service {
                 .collect()
         };
         let lease_ms = self.inner.config.lease.as_millis() as i64;
-        let Ok(held) = r.queue.renew(&with_progress, lease_ms) else {
+        let renewed = r.queue.renew(&with_progress, lease_ms);
+        let Some(held) = self.inner.metrics.store_errors.check("lease", renewed) else {
             return; // The store is unreachable: try again next time.
         };
         let active = self.inner.active.lock();
@@ -274,7 +277,13 @@ impl Service {
             }
             a.budget.cancel.cancel();
         } else {
-            let row = self.inner.store.get(&id.to_string()).ok().flatten()?;
+            let row = self.inner.store.get(&id.to_string());
+            let row = self
+                .inner
+                .metrics
+                .store_errors
+                .check("read", row)
+                .flatten()?;
             if row.owner != owner {
                 return None;
             }
@@ -290,7 +299,8 @@ impl Service {
                 self.inner.retire(id, JobStatus::Cancelled.as_str());
             } else if queued || row.status == JobStatus::Running.as_str() {
                 // Running (or claimed a moment ago) on some replica.
-                let _ = r.queue.request_cancel(&row.id);
+                let asked = r.queue.request_cancel(&row.id);
+                self.inner.metrics.store_errors.check("cancel", asked);
             }
         }
         self.get(owner, id)

@@ -178,7 +178,8 @@ impl Service {
             self.wake_planner();
         } else if !self.enqueue(id, &row, req.priority, job, false) {
             // Lost the race for the last slot: the job was never acknowledged.
-            let _ = self.inner.store.delete(&row.id);
+            let deleted = self.inner.store.delete(&row.id);
+            m.store_errors.check("delete", deleted);
             m.reject("queue_full");
             return Err(Problem::queue_full(self.inner.config.queue_capacity, 1));
         }

@@ -103,7 +103,13 @@ impl Service {
         if let Some(a) = self.inner.active.lock().get(id) {
             return (a.owner == owner).then(|| self.view_of_active(id, a));
         }
-        let row = self.inner.store.get(&id.to_string()).ok().flatten()?;
+        let row = self.inner.store.get(&id.to_string());
+        let row = self
+            .inner
+            .metrics
+            .store_errors
+            .check("read", row)
+            .flatten()?;
         (row.owner == owner).then(|| self.view_of_row(row, true))
     }
 

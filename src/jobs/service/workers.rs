@@ -95,6 +95,7 @@ impl Service {
         let owners = TerrainOwners::new(config.data_dir.as_ref().map(|d| d.join("terrains")));
         let layers = LayerStore::new(config.data_dir.as_ref().map(|d| d.join("layers")));
         let (finals, to_commit) = mpsc::channel();
+        let metrics = Metrics::new(store.errors().clone());
         let tickets = Arc::new(Tickets::default());
         let svc = Self {
             inner: Arc::new(Inner {
@@ -110,7 +111,7 @@ impl Service {
                 inline: Mutex::new(lru::LruCache::new(NonZeroUsize::new(16).expect("16 > 0"))),
                 idempotency_in_flight: Mutex::new(HashSet::new()),
                 draining: AtomicBool::new(false),
-                metrics: Metrics::default(),
+                metrics,
                 finals,
                 replica: shared.map(|queue| Replica {
                     queue,
@@ -156,7 +157,8 @@ impl Service {
     /// Re-queues unfinished jobs from the store; those that can no longer be made
     /// ready (a terrain that is gone) fail with the reason.
     fn recover(&self) {
-        let Ok(rows) = self.inner.store.unfinished() else {
+        let errors = &self.inner.metrics.store_errors;
+        let Some(rows) = errors.check("recover", self.inner.store.unfinished()) else {
             return;
         };
         for row in rows {
@@ -167,11 +169,11 @@ impl Service {
                 Ok(job) => {
                     let priority = Priority::from_level(row.priority);
                     self.enqueue(id, &row, priority, Arc::new(job), true);
-                    let _ = self.inner.store.finish_reset(&row.id);
+                    errors.check("recover", self.inner.store.finish_reset(&row.id));
                 }
                 Err(p) => {
                     let error = serde_json::to_string(&p).ok();
-                    let _ = self.inner.store.finish(
+                    let failed = self.inner.store.finish(
                         &row.id,
                         "failed",
                         None,
@@ -179,6 +181,7 @@ impl Service {
                         None,
                         error.as_deref(),
                     );
+                    errors.check("recover", failed);
                 }
             }
         }
@@ -220,9 +223,12 @@ impl Service {
                     }
                     let Some(inner) = weak.upgrade() else { return };
                     if inner.store.finish_many(&rows).is_err() {
-                        // One at a time, so one bad row cannot hold back the others.
+                        // One at a time, so one bad row cannot hold back the others
+                        // (a row that fails alone is counted; its job stays queued
+                        // in the store and runs again after a restart).
                         for r in &rows {
-                            let _ = inner.store.finish_many(std::slice::from_ref(r));
+                            let one = inner.store.finish_many(std::slice::from_ref(r));
+                            inner.metrics.store_errors.check("commit", one);
                         }
                     }
                     for (id, row) in ids.drain(..).zip(rows.drain(..)) {
@@ -247,11 +253,18 @@ impl Service {
                         }
                     }
                     let Some(inner) = weak.upgrade() else { return };
-                    let cutoff = now_ms() - inner.config.result_ttl.as_millis() as i64;
-                    let _ = inner.store.purge_finished_before(cutoff);
+                    Service { inner }.purge_expired();
                 }
             })
             .expect("the janitor thread starts");
+    }
+
+    /// The janitor's pass: deletes the finished jobs past the TTL; how many, or
+    /// `None` after an error (counted as `purge`).
+    fn purge_expired(&self) -> Option<usize> {
+        let cutoff = now_ms() - self.inner.config.result_ttl.as_millis() as i64;
+        let purged = self.inner.store.purge_finished_before(cutoff);
+        self.inner.metrics.store_errors.check("purge", purged)
     }
 
     /// Takes the job at the head of the queue and runs it.
@@ -347,7 +360,8 @@ impl Service {
         m.running.dec();
         if let Err(mpsc::SendError((id, row))) = self.inner.finals.send((id, row)) {
             // No committer (it cannot have stopped while the service lives): commit here.
-            let _ = self.inner.store.finish_many(std::slice::from_ref(&row));
+            let one = self.inner.store.finish_many(std::slice::from_ref(&row));
+            self.inner.metrics.store_errors.check("commit", one);
             self.inner.retire(&id, row.status);
         }
     }
@@ -362,10 +376,11 @@ impl Service {
         result: Option<&str>,
         error: Option<&str>,
     ) {
-        let _ =
+        let done =
             self.inner
                 .store
                 .finish(&id.to_string(), status.as_str(), started, at, result, error);
+        self.inner.metrics.store_errors.check("commit", done);
         self.inner.retire(id, status.as_str());
     }
 
@@ -381,5 +396,63 @@ impl Service {
             std::thread::sleep(Duration::from_millis(20));
         }
         self.running() == 0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The janitor's pass takes finished jobs past the TTL; when the store fails
+    /// under it, the failure is counted and exported instead of lost.
+    #[test]
+    fn the_janitor_purges_and_counts_its_failures() {
+        let dir = tempfile::tempdir().unwrap();
+        let svc = Service::new(ServiceConfig {
+            data_dir: Some(dir.path().to_path_buf()),
+            result_ttl: Duration::ZERO,
+            workers: 1,
+            ..ServiceConfig::default()
+        })
+        .unwrap();
+        let store = &svc.inner.store;
+        store
+            .insert(
+                &StoredJob {
+                    id: "j".into(),
+                    owner: "a".into(),
+                    status: "queued".into(),
+                    priority: 1,
+                    created_ms: 1,
+                    started_ms: None,
+                    finished_ms: None,
+                    deadline_ms: None,
+                    request: "{}".into(),
+                    result: None,
+                    error: None,
+                    terrain_id: "t".into(),
+                    algorithm: "astar".into(),
+                    node: None,
+                    progress: None,
+                    cancel_requested: false,
+                },
+                None,
+            )
+            .unwrap();
+        store
+            .finish("j", "succeeded", Some(2), 3, Some("{}"), None)
+            .unwrap();
+        assert_eq!(svc.purge_expired(), Some(1));
+        assert!(store.get("j").unwrap().is_none());
+        let line = "rover_planner_store_errors_total{op=\"purge\"}";
+        assert!(svc.inner.metrics.encode().contains(&format!("{line} 0")));
+        // Another process takes the table away: the next pass fails.
+        rusqlite::Connection::open(dir.path().join("jobs.sqlite3"))
+            .unwrap()
+            .execute_batch("DROP TABLE jobs")
+            .unwrap();
+        assert_eq!(svc.purge_expired(), None);
+        assert_eq!(svc.inner.metrics.store_errors.count("purge"), 1);
+        assert!(svc.inner.metrics.encode().contains(&format!("{line} 1")));
     }
 }

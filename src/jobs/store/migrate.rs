@@ -5,7 +5,9 @@
 
 use super::rows::{StoreError, StoreResult};
 
-/// One schema step; `version`s rise by one from 1.
+/// One schema step; `version`s rise from 1. Each is applied once, whatever
+/// the order it arrives in: a database may have a later version before an
+/// earlier one that another branch added (none of them depend on that order).
 #[derive(Debug, Clone, Copy)]
 pub struct Migration {
     pub version: i64,
@@ -24,6 +26,11 @@ pub const MIGRATIONS: &[Migration] = &[
         version: 2,
         name: "leases",
         sql: include_str!("migrations/0002_leases.sql"),
+    },
+    Migration {
+        version: 4,
+        name: "compact_results",
+        sql: include_str!("migrations/0004_compact_results.sql"),
     },
 ];
 
@@ -91,10 +98,20 @@ mod tests {
     use super::*;
 
     #[test]
-    fn versions_rise_by_one_from_one() {
-        for (i, m) in MIGRATIONS.iter().enumerate() {
-            assert_eq!(m.version, i as i64 + 1, "{}", m.name);
-            assert!(!m.sql.trim().is_empty());
+    fn versions_rise_from_one() {
+        assert_eq!(MIGRATIONS[0].version, 1);
+        for w in MIGRATIONS.windows(2) {
+            assert!(
+                w[0].version < w[1].version,
+                "{} then {}",
+                w[0].name,
+                w[1].name
+            );
+        }
+        for m in MIGRATIONS {
+            assert!(!m.sql.trim().is_empty(), "{}", m.name);
+            let file = format!("{:04}_{}.sql", m.version, m.name);
+            assert!(m.sql.starts_with("--"), "{file} says what it does");
         }
     }
 }

@@ -3,6 +3,8 @@
 //! one database). A job is committed here before its 202 is sent, so an accepted
 //! job survives a crash.
 
+mod checkpoint;
+pub mod compact;
 pub mod migrate;
 pub mod pg_queue;
 pub mod postgres;

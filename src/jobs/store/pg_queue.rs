@@ -48,10 +48,13 @@ impl SharedQueue for PgStore {
             let got = c
                 .query_opt(&st, &[&started_ms, &node, &lease, &(lease_ms as f64)])
                 .await?;
-            Ok(got.map(|r| Claimed {
-                job: row(&r),
-                lease,
-            }))
+            got.map(|r| {
+                Ok(Claimed {
+                    job: row(&r)?,
+                    lease,
+                })
+            })
+            .transpose()
         })
     }
 

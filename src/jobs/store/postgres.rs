@@ -5,9 +5,11 @@
 //! channel works from all of them, where `block_on` would panic inside the
 //! server's runtime.
 
+use super::compact;
 use super::migrate;
 use super::rows::{Final, JobStore, StoreError, StoreResult, StoredJob};
 use crate::jobs::cost_distance::StoredRaster;
+use crate::jobs::metrics::StoreErrors;
 use deadpool_postgres::{Manager, ManagerConfig, Pool, RecyclingMethod};
 use std::future::Future;
 use tokio_postgres::NoTls;
@@ -16,19 +18,26 @@ use tokio_postgres::NoTls;
 /// request handlers at once; PostgreSQL's default limit is 100 for all replicas.
 const POOL_SIZE: usize = 16;
 
-pub(super) const COLS: &str = "id, owner, status, priority, created_ms, started_ms, finished_ms, deadline_ms, request, result, error, terrain_id, algorithm, node, progress, cancel_requested";
+pub(super) const COLS: &str = "id, owner, status, priority, created_ms, started_ms, finished_ms, deadline_ms, request, result, error, terrain_id, algorithm, node, progress, cancel_requested, result_z";
 
-/// A final state; with a lease (`$7`), only while the row still holds it: a
-/// runner whose lease ran out, and whose job another replica took, writes nothing.
-const FINISH: &str = "UPDATE jobs SET status = $2, started_ms = COALESCE($3, started_ms), finished_ms = $4, result = $5, error = $6,
+/// A final state, its result compact (`$5`, bytes); with a lease (`$7`), only
+/// while the row still holds it: a runner whose lease ran out, and whose job
+/// another replica took, writes nothing.
+const FINISH: &str = "UPDATE jobs SET status = $2, started_ms = COALESCE($3, started_ms), finished_ms = $4, result = NULL, result_z = $5, error = $6,
      node = COALESCE($8, node), lease_token = NULL, lease_until = NULL
      WHERE id = $1 AND ($7::text IS NULL OR lease_token = $7)";
 
 const PUT_RASTER: &str = "INSERT INTO rasters (job_id, rows, cols, cost, from_codes) VALUES ($1, $2, $3, $4, $5)
      ON CONFLICT (job_id) DO UPDATE SET rows = EXCLUDED.rows, cols = EXCLUDED.cols, cost = EXCLUDED.cost, from_codes = EXCLUDED.from_codes";
 
-pub(super) fn row(r: &tokio_postgres::Row) -> StoredJob {
-    StoredJob {
+/// A row as [`StoredJob`], its result read back into JSON: from the compact
+/// bytes, or the text of a row written before migration 4.
+pub(super) fn row(r: &tokio_postgres::Row) -> StoreResult<StoredJob> {
+    let result = match r.get::<_, Option<&[u8]>>(16) {
+        Some(z) => Some(compact::decompress(z)?),
+        None => r.get(9),
+    };
+    Ok(StoredJob {
         id: r.get(0),
         owner: r.get(1),
         status: r.get(2),
@@ -38,14 +47,14 @@ pub(super) fn row(r: &tokio_postgres::Row) -> StoredJob {
         finished_ms: r.get(6),
         deadline_ms: r.get(7),
         request: r.get(8),
-        result: r.get(9),
+        result,
         error: r.get(10),
         terrain_id: r.get(11),
         algorithm: r.get(12),
         node: r.get(13),
         progress: r.get(14),
         cancel_requested: r.get(15),
-    }
+    })
 }
 
 pub(super) fn pool_error(e: impl std::fmt::Display) -> StoreError {
@@ -72,6 +81,7 @@ pub struct PgStore {
     /// dropping one inside another runtime's thread panics.
     rt: Option<tokio::runtime::Runtime>,
     pub(super) url: String,
+    errors: StoreErrors,
 }
 
 impl Drop for PgStore {
@@ -132,6 +142,7 @@ impl PgStore {
             pool,
             rt: Some(rt),
             url: url.to_string(),
+            errors: StoreErrors::default(),
         })
     }
 
@@ -237,7 +248,7 @@ impl JobStore for PgStore {
         error: Option<&str>,
     ) -> StoreResult<()> {
         let (id, status) = (id.to_string(), status.to_string());
-        let (result, error) = (result.map(str::to_string), error.map(str::to_string));
+        let (result, error) = (result.map(compact::compress), error.map(str::to_string));
         self.with(move |c| async move {
             let st = c.prepare_cached(FINISH).await?;
             let none: Option<&str> = None;
@@ -259,12 +270,26 @@ impl JobStore for PgStore {
         })
     }
 
+    /// Results are compacted here, on the caller's thread (the committer), not on
+    /// the store's runtime.
     fn finish_many(&self, rows: &[Final]) -> StoreResult<()> {
-        let rows = rows.to_vec();
+        let rows: Vec<(Final, Option<Vec<u8>>)> = rows
+            .iter()
+            .map(|r| {
+                let z = r.result.as_deref().map(compact::compress);
+                (
+                    Final {
+                        result: None,
+                        ..r.clone()
+                    },
+                    z,
+                )
+            })
+            .collect();
         self.with(move |mut c| async move {
             let tx = c.transaction().await?;
             let finish = tx.prepare_cached(FINISH).await?;
-            for r in &rows {
+            for (r, result) in &rows {
                 tx.execute(
                     &finish,
                     &[
@@ -272,7 +297,7 @@ impl JobStore for PgStore {
                         &r.status,
                         &r.started_ms,
                         &r.finished_ms,
-                        &r.result,
+                        result,
                         &r.error,
                         &r.lease,
                         &r.node,
@@ -327,7 +352,11 @@ impl JobStore for PgStore {
             let st = c
                 .prepare_cached(&format!("SELECT {COLS} FROM jobs WHERE id = $1"))
                 .await?;
-            Ok(c.query_opt(&st, &[&id]).await?.as_ref().map(row))
+            c.query_opt(&st, &[&id])
+                .await?
+                .as_ref()
+                .map(row)
+                .transpose()
         })
     }
 
@@ -352,7 +381,7 @@ impl JobStore for PgStore {
             let rows = c
                 .query(&st, &[&owner, &status, &after_ms, &after_id, &limit])
                 .await?;
-            Ok(rows.iter().map(row).collect())
+            rows.iter().map(row).collect()
         })
     }
 
@@ -366,7 +395,7 @@ impl JobStore for PgStore {
                     &[],
                 )
                 .await?;
-            Ok(rows.iter().map(row).collect())
+            rows.iter().map(row).collect()
         })
     }
 
@@ -402,5 +431,9 @@ impl JobStore for PgStore {
                 .await?;
             Ok(rows.iter().map(|r| (r.get(0), r.get(1))).collect())
         })
+    }
+
+    fn errors(&self) -> &StoreErrors {
+        &self.errors
     }
 }

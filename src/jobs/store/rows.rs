@@ -3,6 +3,7 @@
 //! `tests/store_conformance.rs` checks the same way on both).
 
 use crate::jobs::cost_distance::StoredRaster;
+use crate::jobs::metrics::StoreErrors;
 
 /// One row of the `jobs` table.
 #[derive(Debug, Clone, PartialEq)]
@@ -129,6 +130,9 @@ pub enum StoreError {
     /// A row that breaks a rule of the schema (e.g. an idempotency key used twice).
     #[error("{0}")]
     Invalid(String),
+    /// A stored result that does not read back (a damaged row).
+    #[error(transparent)]
+    Compact(#[from] super::compact::CompactError),
 }
 
 pub type StoreResult<T> = Result<T, StoreError>;
@@ -192,4 +196,8 @@ pub trait JobStore: Send + Sync {
 
     /// Counts by status (for metrics).
     fn count_by_status(&self) -> StoreResult<Vec<(String, i64)>>;
+
+    /// Where this store's background errors are counted, and the service counts
+    /// the store errors it cannot answer with a response (exported by `/metrics`).
+    fn errors(&self) -> &StoreErrors;
 }

@@ -1,80 +1,27 @@
 //! The embedded job store: SQLite in WAL mode in the data dir, for one process. On
 //! start, queued and interrupted jobs are read back and run again.
 
+use super::checkpoint::{self, brief_waits, io_error};
+use super::compact;
 use super::rows::{Final, JobStore, StoreResult, StoredJob};
 use crate::jobs::cost_distance::StoredRaster;
+use crate::jobs::metrics::StoreErrors;
 use parking_lot::Mutex;
+use rusqlite::types::{FromSqlError, ValueRef};
 use rusqlite::{Connection, OptionalExtension, params};
 use std::path::Path;
-use std::sync::mpsc::RecvTimeoutError;
 
 pub struct SqliteStore {
     conn: Mutex<Connection>,
+    errors: StoreErrors,
     /// Dropped with the store, which ends the checkpoint thread.
     _checkpoints: Option<std::sync::mpsc::Sender<()>>,
 }
-
-/// How often the checkpoint thread copies the WAL back into the database.
-const CHECKPOINT_EVERY: std::time::Duration = std::time::Duration::from_millis(100);
 
 /// Default bound on the WAL: 256 MiB, about 5 s of writes at 1,050 jobs/s of the
 /// thesis mix (13 pages a job). A restart at the bound held writers for 1.5-8 ms
 /// here; smaller bounds mean more of them.
 pub const DEFAULT_MAX_WAL_BYTES: u64 = 256 << 20;
-
-/// SQLite's own busy handler sleeps 1, 2, 5, 10 ... ms between tries; the locks
-/// here are held for well under a millisecond, so try again every 50 us, for 5 s.
-fn brief_waits(tries: i32) -> bool {
-    std::thread::sleep(std::time::Duration::from_micros(50));
-    tries < 100_000
-}
-
-/// A file-system failure as the store's error type.
-fn io_error(what: &dyn std::fmt::Display, e: std::io::Error) -> rusqlite::Error {
-    rusqlite::Error::InvalidPath(format!("{what}: {e}").into())
-}
-
-/// Runs one checkpoint in `mode`: (busy, frames in the WAL, frames copied back).
-fn checkpoint(c: &Connection, mode: &str) -> rusqlite::Result<(i64, i64, i64)> {
-    c.query_row(&format!("PRAGMA wal_checkpoint({mode})"), [], |r| {
-        Ok((r.get(0)?, r.get(1)?, r.get(2)?))
-    })
-}
-
-/// When the checkpoint thread starts the WAL over. SQLite starts a log over at
-/// the first commit after a checkpoint has copied every frame back; when writes
-/// pause, the thread's next PASSIVE pass does that by itself. Under steady writes
-/// no pass ever catches up, so at its bound the thread runs a RESTART checkpoint,
-/// which holds writers off for the last copy and its fsyncs (1.5-8 ms here), and
-/// submissions wait that long. Until then a long WAL costs disk, not time: copying
-/// runs beside the writer, and readers look only at the frames not yet copied.
-/// (Restarting at 2,000 pages, as SQLite's own checkpoint did, held writers
-/// 5-14 ms five times a second at 1,050 jobs/s: a p99 submit latency of 15-20 ms
-/// instead of 6-12.)
-#[derive(Debug)]
-struct WalKeeper {
-    max_frames: i64,
-    /// The WAL length at the last restart: it stays put until the next commit.
-    restarted_at: Option<i64>,
-}
-
-impl WalKeeper {
-    fn new(max_frames: i64) -> Self {
-        Self {
-            max_frames,
-            restarted_at: None,
-        }
-    }
-
-    /// After a pass that found `log` frames: whether to restart the WAL now.
-    fn after_pass(&mut self, log: i64) -> bool {
-        log >= self.max_frames && self.restarted_at != Some(log)
-    }
-
-    fn restarted(&mut self, log: i64) {
-        self.restarted_at = Some(log);
-    }
-}
 
 const SCHEMA: &str = "
 CREATE TABLE IF NOT EXISTS jobs (
@@ -87,7 +34,7 @@ CREATE TABLE IF NOT EXISTS jobs (
     finished_ms  INTEGER,
     deadline_ms  INTEGER,
     request      TEXT NOT NULL,
-    result       TEXT,
+    result       BLOB,
     error        TEXT,
     terrain_id   TEXT NOT NULL,
     algorithm    TEXT NOT NULL,
@@ -128,6 +75,20 @@ fn add_node_column(c: &Connection) -> rusqlite::Result<()> {
     Ok(())
 }
 
+/// A stored result's JSON: compact bytes (`compact.rs`), or the text of a row
+/// written before compaction (data dirs made then keep the column's TEXT type,
+/// and SQLite keeps a BLOB put there as it is).
+fn result(v: ValueRef<'_>) -> rusqlite::Result<Option<String>> {
+    let bytes = match v {
+        ValueRef::Null => return Ok(None),
+        ValueRef::Text(t) | ValueRef::Blob(t) => t,
+        _ => return Err(FromSqlError::InvalidType.into()),
+    };
+    compact::decompress(bytes)
+        .map(Some)
+        .map_err(|e| rusqlite::Error::FromSqlConversionFailure(9, v.data_type(), Box::new(e)))
+}
+
 fn row(r: &rusqlite::Row<'_>) -> rusqlite::Result<StoredJob> {
     Ok(StoredJob {
         id: r.get(0)?,
@@ -139,7 +100,7 @@ fn row(r: &rusqlite::Row<'_>) -> rusqlite::Result<StoredJob> {
         finished_ms: r.get(6)?,
         deadline_ms: r.get(7)?,
         request: r.get(8)?,
-        result: r.get(9)?,
+        result: result(r.get_ref(9)?)?,
         error: r.get(10)?,
         terrain_id: r.get(11)?,
         algorithm: r.get(12)?,
@@ -179,45 +140,11 @@ impl SqliteStore {
             "wal_autocheckpoint",
             max_frames.saturating_add(max_frames / 4),
         )?;
-        let checkpoints = Connection::open(&path)?;
-        checkpoints.busy_handler(Some(brief_waits))?;
-        let db = std::fs::File::open(&path).map_err(|e| io_error(&path.display(), e))?;
-        let (stop, stopped) = std::sync::mpsc::channel::<()>();
-        let checkpointer = move || {
-            let mut keeper = WalKeeper::new(max_frames);
-            // A PASSIVE pass copies what it can without waiting for, or blocking,
-            // anyone. It syncs the WAL, but the database only when it copied the
-            // whole WAL, which under steady writes it never does: the copied pages
-            // would pile up for the restart's fsync to write (84 ms for 300 MB
-            // here), with writers held off. So the database is synced here after
-            // each pass that copied new pages (`copied` counts from the WAL's start).
-            let mut synced = 0;
-            let mut pass = || {
-                let (_, log, copied) = checkpoint(&checkpoints, "PASSIVE")?;
-                if copied > 0 && copied != synced {
-                    let _ = db.sync_data();
-                    synced = copied;
-                }
-                rusqlite::Result::<i64>::Ok(log)
-            };
-            while let Err(RecvTimeoutError::Timeout) = stopped.recv_timeout(CHECKPOINT_EVERY) {
-                let Ok(log) = pass() else { continue };
-                if keeper.after_pass(log) {
-                    // What landed during the first pass, then the short remainder with
-                    // writers held off, so that the next commit starts the log over.
-                    let _ = pass();
-                    if let Ok((0, now, _)) = checkpoint(&checkpoints, "RESTART") {
-                        keeper.restarted(now);
-                    }
-                }
-            }
-        };
-        std::thread::Builder::new()
-            .name("job-checkpoint".into())
-            .spawn(checkpointer)
-            .map_err(|e| io_error(&"checkpoint thread", e))?;
+        let errors = StoreErrors::default();
+        let stop = checkpoint::start(&path, max_frames, errors.clone())?;
         Ok(Self {
             conn: Mutex::new(conn),
+            errors,
             _checkpoints: Some(stop),
         })
     }
@@ -229,6 +156,7 @@ impl SqliteStore {
         add_node_column(&conn)?;
         Ok(Self {
             conn: Mutex::new(conn),
+            errors: StoreErrors::default(),
             _checkpoints: None,
         })
     }
@@ -297,6 +225,7 @@ impl JobStore for SqliteStore {
         result: Option<&str>,
         error: Option<&str>,
     ) -> StoreResult<()> {
+        let result = result.map(compact::compress);
         let c = self.conn.lock();
         c.prepare_cached(FINISH)?.execute(params![
             id,
@@ -312,18 +241,23 @@ impl JobStore for SqliteStore {
 
     /// Commits many final states in one transaction: the pages they share (the
     /// table's and the indexes' leaves) go to the WAL once, not once per job.
+    /// Results are compacted before the lock is taken, on the caller's thread.
     fn finish_many(&self, rows: &[Final]) -> StoreResult<()> {
+        let results: Vec<Option<Vec<u8>>> = rows
+            .iter()
+            .map(|r| r.result.as_deref().map(compact::compress))
+            .collect();
         let mut c = self.conn.lock();
         let tx = c.transaction()?;
         {
             let mut st = tx.prepare_cached(FINISH)?;
-            for r in rows {
+            for (r, result) in rows.iter().zip(&results) {
                 st.execute(params![
                     r.id,
                     r.status,
                     r.started_ms,
                     r.finished_ms,
-                    r.result,
+                    result,
                     r.error,
                     r.node
                 ])?;
@@ -432,6 +366,10 @@ impl JobStore for SqliteStore {
         let rows = stmt.query_map([], |r| Ok((r.get(0)?, r.get(1)?)))?;
         Ok(rows.collect::<rusqlite::Result<_>>()?)
     }
+
+    fn errors(&self) -> &StoreErrors {
+        &self.errors
+    }
 }
 
 #[cfg(test)]
@@ -521,7 +459,7 @@ mod tests {
             let t0 = std::time::Instant::now();
             while std::fs::metadata(&db).unwrap().len() < 4 * 4096 {
                 assert!(t0.elapsed().as_secs() < 10, "no checkpoint within 10 s");
-                std::thread::sleep(CHECKPOINT_EVERY);
+                std::thread::sleep(checkpoint::CHECKPOINT_EVERY);
             }
         }
         let s = SqliteStore::open(dir.path()).unwrap();
@@ -541,24 +479,10 @@ mod tests {
         assert_eq!(s.raster("j2").unwrap(), None);
     }
 
-    #[test]
-    fn the_wal_restarts_once_at_its_bound() {
-        let mut k = WalKeeper::new(1_000);
-        assert!(!k.after_pass(100));
-        assert!(!k.after_pass(999));
-        assert!(k.after_pass(1_000));
-        k.restarted(1_020);
-        // The log keeps its length until the next commit: no second restart.
-        assert!(!k.after_pass(1_020));
-        // Commits start it over, and it grows to the bound again.
-        assert!(!k.after_pass(30));
-        assert!(k.after_pass(1_500));
-    }
-
     /// Frames in the WAL since it last started over, as a checkpoint reports them.
     fn wal_frames(dir: &Path) -> i64 {
         let c = Connection::open(dir.join("jobs.sqlite3")).unwrap();
-        checkpoint(&c, "PASSIVE").unwrap().1
+        checkpoint::checkpoint(&c, "PASSIVE").unwrap().1
     }
 
     #[test]
@@ -595,7 +519,7 @@ mod tests {
             s.insert(&job(&format!("j{i}"), i), None).unwrap();
         }
         // (Looking at the WAL here would checkpoint it, and end the test's point.)
-        std::thread::sleep(CHECKPOINT_EVERY * 5);
+        std::thread::sleep(checkpoint::CHECKPOINT_EVERY * 5);
         s.insert(&job("last", 50), None).unwrap();
         assert!(wal_frames(dir.path()) < 20);
         assert!(s.get("j0").unwrap().is_some() && s.get("last").unwrap().is_some());
@@ -639,6 +563,53 @@ mod tests {
         // Opening again leaves the column as it is.
         let s = SqliteStore::open(dir.path()).unwrap();
         assert_eq!(s.get("new").unwrap().unwrap().node.as_deref(), Some("n"));
+    }
+
+    /// A data dir from before compaction: its TEXT results read as they were,
+    /// new ones go in as compact bytes beside them, and all read back as stored.
+    #[test]
+    fn a_data_dir_from_before_compaction_reads_old_and_new_results() {
+        let dir = tempfile::tempdir().unwrap();
+        let old_json = "{\"stats\":{\"expanded\":7},\"é\":1}";
+        {
+            let old = SCHEMA.replace("result       BLOB", "result       TEXT");
+            assert_ne!(old, SCHEMA);
+            let c = Connection::open(dir.path().join("jobs.sqlite3")).unwrap();
+            c.execute_batch(&old).unwrap();
+            c.execute(
+                "INSERT INTO jobs (id, owner, status, priority, created_ms, request, result, terrain_id, algorithm)
+                 VALUES ('old', 'a', 'succeeded', 1, 5, '{}', ?1, 't', 'astar')",
+                [old_json],
+            )
+            .unwrap();
+        }
+        let s = SqliteStore::open(dir.path()).unwrap();
+        assert_eq!(
+            s.get("old").unwrap().unwrap().result.as_deref(),
+            Some(old_json)
+        );
+        let new_json = format!("{{\"points\":[{}]}}", vec!["[1.5,2.5,3.25]"; 400].join(","));
+        s.insert(&job("new", 6), None).unwrap();
+        s.finish("new", "succeeded", Some(7), 8, Some(&new_json), None)
+            .unwrap();
+        assert_eq!(
+            s.get("new").unwrap().unwrap().result,
+            Some(new_json.clone())
+        );
+        let listed = s.list("a", None, None, 10).unwrap();
+        assert_eq!(listed[0].result.as_deref(), Some(old_json));
+        assert_eq!(listed[1].result.as_deref(), Some(new_json.as_str()));
+        let c = s.conn.lock();
+        let stored: Vec<(String, i64)> = c
+            .prepare("SELECT typeof(result), length(result) FROM jobs ORDER BY id")
+            .unwrap()
+            .query_map([], |r| Ok((r.get(0)?, r.get(1)?)))
+            .unwrap()
+            .collect::<rusqlite::Result<_>>()
+            .unwrap();
+        assert_eq!(stored[0].0, "blob");
+        assert!(stored[0].1 * 20 < new_json.len() as i64, "{stored:?}");
+        assert_eq!(stored[1], ("text".into(), old_json.chars().count() as i64));
     }
 
     #[test]
