@@ -23,7 +23,10 @@ run() { # $1 = number of replicas
   echo "== $1 replica(s), rate $rate/s for $dur s"
   $lg --url "$(IFS=,; echo "${urls[*]}")" --rate "$rate" --duration-s "$dur" || echo "loadtest exit $?"
   psql -h 127.0.0.1 -U postgres -d "$db" -Atc "select node, status, count(*) from jobs group by 1,2 order by 1,2"
-  psql -h 127.0.0.1 -U postgres -d "$db" -Atc "select 'result bytes per job', round(avg(octet_length(result))), 'request', round(avg(octet_length(request))) from jobs"
+  # Results are compact (result_z, migration 4); `result` holds text only in rows
+  # written before it. pg_column_size counts what is on disk (after TOAST).
+  psql -h 127.0.0.1 -U postgres -d "$db" -Atc "select 'result bytes per job', round(avg(octet_length(result_z))), 'on disk', round(avg(pg_column_size(result_z))), 'text rows', count(result), 'request', round(avg(octet_length(request))) from jobs"
+  psql -h 127.0.0.1 -U postgres -d "$db" -Atc "select 'jobs relation bytes per row', pg_total_relation_size('jobs') / greatest(count(*), 1) from jobs"
   psql -h 127.0.0.1 -U postgres -d "$db" -Atc "select 'database bytes', pg_database_size(current_database())"
   kill "${pids[@]}"; wait 2>/dev/null || true
   psql -q -h 127.0.0.1 -U postgres -d test -c "DROP DATABASE $db" >/dev/null

@@ -318,6 +318,11 @@ async fn sync_plan_events_and_metrics() {
         metrics.contains("rover_planner_jobs_finished_total{status=\"succeeded\"} 2"),
         "{metrics}"
     );
+    // Store errors are exported from the start, at 0 while there are none.
+    for op in ["checkpoint", "fsync", "purge", "commit", "read"] {
+        let line = format!("rover_planner_store_errors_total{{op=\"{op}\"}} 0");
+        assert!(metrics.contains(&line), "{line} in {metrics}");
+    }
 }
 
 #[tokio::test]

@@ -170,7 +170,7 @@ async fn a_replica_killed_mid_run_loses_no_job_and_none_runs_twice() {
     // Independently of the views: the rows themselves.
     let rows = query(
         &db.url,
-        "SELECT id, status, node, finished_ms, result IS NOT NULL FROM jobs",
+        "SELECT id, status, node, finished_ms, result_z IS NOT NULL FROM jobs",
     );
     assert_eq!(rows.len(), 500);
     let unique: HashSet<&str> = rows.iter().map(|r| r[0].as_deref().unwrap()).collect();
