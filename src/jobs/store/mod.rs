@@ -5,6 +5,8 @@
 //! trait ([`TerrainStore`]) over the same three places: memory, the data dir, or
 //! the same PostgreSQL database.
 
+mod checkpoint;
+pub mod compact;
 pub mod migrate;
 pub mod pg_queue;
 pub mod postgres;
