@@ -5,7 +5,8 @@
 # the jobs per node and status, the stored bytes, and at the end one summary row
 # per run. Needs `cargo build --release --bin rover-planner --example loadtest`.
 #
-#   RATES="200 400 600" REPLICAS="1 2" DUR=10 POLL_MS=0 loadtest/replicas.sh
+#   RATES="200 400 600" REPLICAS="1 2" DUR=10 POLL_MS=0 QUEUE=64 loadtest/replicas.sh
+# (QUEUE is each replica's --queue-capacity, the server's default 64 unless set)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=target/release/rover-planner
@@ -21,7 +22,7 @@ run() { # $1 = number of replicas, $2 = rate
   for k in $(seq 1 "$1"); do
     port=$((18080 + k)); d=$(mktemp -d)
     $bin serve --addr 127.0.0.1:$port --data-dir "$d" --database-url "$url" --node-name r$k \
-      --queue-capacity 100000 --log-format json >/dev/null 2>&1 &
+      --queue-capacity "${QUEUE:-64}" --log-format json >/dev/null 2>&1 &
     pids+=($!); urls+=("http://127.0.0.1:$port")
   done
   for u in "${urls[@]}"; do for _ in $(seq 100); do curl -sf "$u/readyz" >/dev/null && break; sleep 0.1; done; done
