@@ -158,22 +158,9 @@ fn training_samples() -> Vec<Vec<u8>> {
 
 fn stored_row(id: &str) -> StoredJob {
     StoredJob {
-        id: id.into(),
-        owner: "a".into(),
-        status: "queued".into(),
-        priority: 1,
-        created_ms: 1,
-        started_ms: None,
-        finished_ms: None,
-        deadline_ms: None,
-        request: "{}".into(),
-        result: None,
-        error: None,
         terrain_id: "t".into(),
         algorithm: "astar".into(),
-        node: None,
-        progress: None,
-        cancel_requested: false,
+        ..StoredJob::queued(id, "a", 1)
     }
 }
 

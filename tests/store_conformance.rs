@@ -18,22 +18,10 @@ use pg_support::{TestDb, admin_url};
 
 fn job(id: &str, owner: &str, created: i64) -> StoredJob {
     StoredJob {
-        id: id.into(),
-        owner: owner.into(),
-        status: "queued".into(),
-        priority: 1,
-        created_ms: created,
-        started_ms: None,
-        finished_ms: None,
-        deadline_ms: None,
         request: format!("{{\"n\":{created}}}"),
-        result: None,
-        error: None,
         terrain_id: "t".into(),
         algorithm: "astar".into(),
-        node: None,
-        progress: None,
-        cancel_requested: false,
+        ..StoredJob::queued(id, owner, created)
     }
 }
 

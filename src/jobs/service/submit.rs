@@ -146,22 +146,12 @@ impl Service {
                     .as_millis() as i64
         });
         let row = StoredJob {
-            id: id.to_string(),
-            owner: owner.to_string(),
-            status: "queued".into(),
             priority: req.priority.level() as i64,
-            created_ms,
-            started_ms: None,
-            finished_ms: None,
             deadline_ms,
             request: String::from_utf8_lossy(body).into_owned(),
-            result: None,
-            error: None,
             terrain_id: job.terrain().id.clone(),
             algorithm: algorithm_name(req),
-            node: None,
-            progress: None,
-            cancel_requested: false,
+            ..StoredJob::queued(id.to_string(), owner.to_string(), created_ms)
         };
         let idem =
             idempotency_key.map(|k| (k, guard.as_ref().map(|g| g.hash.as_str()).unwrap_or("")));

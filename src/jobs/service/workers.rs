@@ -425,22 +425,9 @@ mod tests {
         store
             .insert(
                 &StoredJob {
-                    id: "j".into(),
-                    owner: "a".into(),
-                    status: "queued".into(),
-                    priority: 1,
-                    created_ms: 1,
-                    started_ms: None,
-                    finished_ms: None,
-                    deadline_ms: None,
-                    request: "{}".into(),
-                    result: None,
-                    error: None,
                     terrain_id: "t".into(),
                     algorithm: "astar".into(),
-                    node: None,
-                    progress: None,
-                    cancel_requested: false,
+                    ..StoredJob::queued("j", "a", 1)
                 },
                 None,
             )

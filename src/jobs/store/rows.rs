@@ -32,6 +32,31 @@ pub struct StoredJob {
     pub cancel_requested: bool,
 }
 
+impl StoredJob {
+    /// A job just submitted: queued at normal priority, never started, with an
+    /// empty request; the submitter sets what it knows beside (`..StoredJob::queued`).
+    pub fn queued(id: impl Into<String>, owner: impl Into<String>, created_ms: i64) -> Self {
+        Self {
+            id: id.into(),
+            owner: owner.into(),
+            status: "queued".into(),
+            priority: 1,
+            created_ms,
+            started_ms: None,
+            finished_ms: None,
+            deadline_ms: None,
+            request: "{}".into(),
+            result: None,
+            error: None,
+            terrain_id: String::new(),
+            algorithm: String::new(),
+            node: None,
+            progress: None,
+            cancel_requested: false,
+        }
+    }
+}
+
 /// A job's final state, as [`JobStore::finish_many`] commits it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Final {

@@ -378,22 +378,9 @@ mod tests {
 
     fn job(id: &str, created: i64) -> StoredJob {
         StoredJob {
-            id: id.into(),
-            owner: "a".into(),
-            status: "queued".into(),
-            priority: 1,
-            created_ms: created,
-            started_ms: None,
-            finished_ms: None,
-            deadline_ms: None,
-            request: "{}".into(),
-            result: None,
-            error: None,
             terrain_id: "t".into(),
             algorithm: "astar".into(),
-            node: None,
-            progress: None,
-            cancel_requested: false,
+            ..StoredJob::queued(id, "a", created)
         }
     }
 
