@@ -6,54 +6,32 @@
 
 use serde_json::{Value, json};
 use std::collections::{BTreeMap, HashSet};
-use std::io::{BufRead, BufReader};
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 mod pg_support;
+mod server_support;
 use pg_support::{TestDb, admin_url, query};
+use server_support::Server as Replica;
 
 /// The tests here run one at a time: each starts two replicas, and on a
 /// two-core machine the 500-job run would otherwise time the other's cancel.
 static SERIAL: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
 
-struct Replica {
-    child: Child,
-    base: String,
-}
-
-impl Drop for Replica {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-/// Starts `rover-planner serve` on a free port over the database at `url`.
+/// Starts a replica over the database at `url`, with room for the 500-job run.
 fn replica(url: &str, node: &str, data_dir: &Path, lease_ms: u64) -> Replica {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_rover-planner"))
-        .args(["serve", "--addr", "127.0.0.1:0", "--workers", "1"])
-        .args(["--queue-capacity", "2000", "--node-name", node])
-        .args(["--lease-ms", &lease_ms.to_string()])
-        .arg("--data-dir")
-        .arg(data_dir)
-        .env("ROVER_PLANNER_DATABASE_URL", url)
-        .env("RUST_LOG", "warn")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("the replica starts");
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let base = line
-        .trim()
-        .strip_prefix("listening on ")
-        .unwrap_or_else(|| panic!("no listening line from {node}: {line:?}"))
-        .to_string();
-    Replica { child, base }
+    let lease = lease_ms.to_string();
+    let args = [
+        "--workers",
+        "1",
+        "--node-name",
+        node,
+        "--queue-capacity",
+        "2000",
+        "--lease-ms",
+        &lease,
+    ];
+    server_support::serve(data_dir, &args, &[("ROVER_PLANNER_DATABASE_URL", url)])
 }
 
 async fn view(client: &reqwest::Client, base: &str, id: &str) -> Value {

@@ -5,51 +5,21 @@
 //! holds on both, although the first still has the terrain in its cache.
 
 use serde_json::{Value, json};
-use std::io::{BufRead, BufReader};
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 mod pg_support;
+mod server_support;
 use pg_support::{TestDb, admin_url, query};
+use server_support::Server as Replica;
 
-struct Replica {
-    child: Child,
-    base: String,
-}
-
-impl Drop for Replica {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-/// Starts `rover-planner serve` on a free port over the database at `url`, with
-/// keys `alice:ka` and `bob:kb`.
+/// Starts a replica over the database at `url`, with keys `alice:ka` and `bob:kb`.
 fn replica(url: &str, node: &str, data_dir: &Path) -> Replica {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_rover-planner"))
-        .args(["serve", "--addr", "127.0.0.1:0", "--workers", "1"])
-        .args(["--node-name", node])
-        .arg("--data-dir")
-        .arg(data_dir)
-        .env("ROVER_PLANNER_DATABASE_URL", url)
-        .env("ROVER_PLANNER_API_KEYS", "alice:ka,bob:kb")
-        .env("RUST_LOG", "warn")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("the replica starts");
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let base = line
-        .trim()
-        .strip_prefix("listening on ")
-        .unwrap_or_else(|| panic!("no listening line from {node}: {line:?}"))
-        .to_string();
-    Replica { child, base }
+    let env = [
+        ("ROVER_PLANNER_DATABASE_URL", url),
+        ("ROVER_PLANNER_API_KEYS", "alice:ka,bob:kb"),
+    ];
+    server_support::serve(data_dir, &["--workers", "1", "--node-name", node], &env)
 }
 
 /// A wall of rocks (value 9) across column 15, rows 0..25, on a 30 x 30 grid; 0

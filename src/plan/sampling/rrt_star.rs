@@ -206,19 +206,15 @@ pub fn run(run: &mut Run, informed: bool) -> LoopResult {
         // Choose the parent: the cheapest valid edge among the neighbours and the
         // nearest node. If none works and the nearest's edge broke a limit part way,
         // the extension is cut back to its valid part and the parent chosen again.
-        let mut near_set = neighbours(&tree, new, gamma, p);
-        let mut z_new = run.field.height(new).unwrap_or(0.0);
-        let (mut chosen, near_reason) = choose_parent(
-            &run.field,
-            &tree,
-            &zs,
-            new,
-            z_new,
-            near,
-            &near_set,
-            &mut scratch,
-            cos_turn,
-        );
+        let attempt = |new: [f64; 2], scratch: &mut Vec<Candidate>| {
+            let near_set = neighbours(&tree, new, gamma, p);
+            let z_new = run.field.height(new).unwrap_or(0.0);
+            let (chosen, reason) = choose_parent(
+                &run.field, &tree, &zs, new, z_new, near, &near_set, scratch, cos_turn,
+            );
+            (near_set, z_new, chosen, reason)
+        };
+        let (mut near_set, mut z_new, mut chosen, near_reason) = attempt(new, &mut scratch);
         if chosen.is_none()
             && p.extension == Extension::Partial
             && let Some(reason) = near_reason
@@ -227,20 +223,7 @@ pub fn run(run: &mut Run, informed: bool) -> LoopResult {
             && tree.nearest(&q).1 > 0.0
         {
             new = q;
-            near_set = neighbours(&tree, new, gamma, p);
-            z_new = run.field.height(new).unwrap_or(0.0);
-            chosen = choose_parent(
-                &run.field,
-                &tree,
-                &zs,
-                new,
-                z_new,
-                near,
-                &near_set,
-                &mut scratch,
-                cos_turn,
-            )
-            .0;
+            (near_set, z_new, chosen, _) = attempt(new, &mut scratch);
         }
         let Some((parent, parent_edge, _)) = chosen else {
             rej.count(near_reason.unwrap_or(Reject::Turn));
